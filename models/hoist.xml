@@ -2,13 +2,13 @@
   hoist.xml — the mechanism of the hoisting machine (Sokka 2018, KONE MX series), 1:1 roping.
 
   Physics numbers (masses, inertias, stiffnesses, damping, sheave radius, rope-end heights,
-  gravity, time step) are NOT written here: hoisttwin.mujoco_twin.build_spec() sets every one
-  of them from HoistParams (one source for every number), and tests/test_mujoco_model.py proves
+  gravity, time step) are NOT written here: hoisttwin.plant.mujoco_twin.build_spec() sets every one
+  of them from HoistParams (one source for every number), and tests/test_mujoco.py proves
   the compiled model matches the parameters. Values below marked "set from params" are
   placeholders that the compiler never sees unchanged. Visual sizes are written here: they do
   not enter the dynamics (inertiafromgeom="false", all geoms are non-colliding visuals).
 
-  Coordinates match the analytic model (MODEL.md §1):
+  Coordinates match the analytic model (docs/model.md §1):
     frame_z    q1  stator/frame vertical, up +        (slide, k1/c1)
     frame_tilt q2  stator/frame rotation              (hinge, k2/c2)
     sheave     q3  rotor/sheave rotation, + lifts car  (hinge, absolute: sibling of the stator)
@@ -44,7 +44,7 @@
   <worldbody>
     <!-- The machine sits on rubber pads; its body only slides (q1). Gravity on the machine is
          compensated (gravcomp=1) because the thesis' q1 = 0 is the support without gravity on
-         the frame (MODEL.md §1): only rope tensions load the pads. -->
+         the frame (docs/model.md §1): only rope tensions load the pads. -->
     <body name="machine" pos="0 0 0" gravcomp="1">
       <joint name="frame_z" type="slide" axis="0 0 1"/>
       <!-- Rope departure points on the sheave rim (x = ∓r): move with q1, do not rotate. -->
@@ -82,7 +82,7 @@
 
     <!-- Car: the body frame is the rope end; the cabin hangs below it. simple="false": its mass
          changes every step with the rope mass, and a "simple" body would keep the compile-time
-         inertia (dof_M0) while gravity followed the new mass (MODEL.md §8). -->
+         inertia (dof_M0) while gravity followed the new mass (docs/model.md §8). -->
     <body name="car" pos="0 0 0" simple="false">
       <joint name="car_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>  <!-- set from params -->
@@ -105,7 +105,7 @@
 
   <tendon>
     <!-- The rope–sheave coupling is NOT written here: it is one swappable element in Python
-         (hoisttwin.ropes.NoSlipCoupling.install) that adds two fixed tendons, "rope_car" and
+         (hoisttwin.plant.ropes.NoSlipCoupling.install) that adds two fixed tendons, "rope_car" and
          "rope_cw", whose lengths are the rope elongations e_car = q1 + r·q3 − q4 and
          e_cw = q1 − r·q3 + q5 (springlength 0; stiffness E·A/L and damping 1e-4·E·A/L follow
          the car position every step). A rope-slip study installs its own coupling instead. -->
@@ -129,7 +129,7 @@
   <actuator>
     <!-- Speed loop, eq. (13): τ·dM/dt = Km·(ω_ref − ω) − M. The Python callback writes
          ctrl = Km·(ω_ref − ω); the filter state (act) is M. actearly: the force uses the
-         updated M, without the one-step delay that makes this loop diverge (MODEL.md §8).
+         updated M, without the one-step delay that makes this loop diverge (docs/model.md §8).
          dynprm[0] = τ set from params. -->
     <general name="motor" tendon="motor_gap" dyntype="filterexact" dynprm="1e-3"
              gaintype="fixed" gainprm="1" biastype="none" actearly="true"/>

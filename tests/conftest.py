@@ -7,13 +7,12 @@ import functools
 import pytest
 
 import hoisttwin as ht
-from hoisttwin.analytic import SolverSettings
+from hoisttwin.plant.analytic import SolverSettings
+from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
 
-#: The thesis' balance-torque error (MODEL.md §6, docs/replication.md): the weight torque of
-#: the rope-mass imbalance at the start, −r·g·ρ·A·L_tot.
+#: The thesis' balance-torque error (docs/model.md §6, docs/replication.md).
 P = ht.thesis_params()
-THESIS_BALANCE_ERROR_N_M = -(P.machine.sheave_radius_m * P.environment.gravity_m_s2
-                             * P.rope.mass_per_length_kg_m * P.rope.travel_m)
+THESIS_BALANCE_ERROR_N_M = thesis_balance_torque_error_N_m(P)
 
 
 @functools.cache

@@ -7,9 +7,9 @@ import pytest
 from conftest import THESIS_BALANCE_ERROR_N_M, run
 
 import hoisttwin as ht
-from hoisttwin.analytic import STATE_INDEX as S
-from hoisttwin.analytic import AnalyticModel
-from hoisttwin.ropes import RopeModel
+from hoisttwin.plant.analytic import N_MECH, AnalyticModel
+from hoisttwin.plant.analytic import STATE_INDEX as S
+from hoisttwin.plant.ropes import RopeModel
 
 
 def test_equilibrium_is_a_fixed_point():
@@ -74,7 +74,7 @@ def test_jacobian_matches_finite_differences():
         J = model.jac(t, x)
         Jn = np.empty_like(J)
         for i in range(x.size):
-            h = 1e-5 * max(abs(x[i]), 1e-3) if i < 11 else 1.0
+            h = 1e-5 * max(abs(x[i]), 1e-3) if i < N_MECH else 1.0
             xp, xm = x.copy(), x.copy()
             xp[i] += h
             xm[i] -= h
@@ -94,6 +94,7 @@ def test_profile_reference_columns():
     assert trips[1].end_s == pytest.approx(38.5, abs=0.1)
 
 
+@pytest.mark.slow
 def test_thesis_fig8_drift():
     """Zero start, zero reference, thesis balance error: 1.2e-4 rad/s, −6e-3 rad at 50 s."""
     r = run("case1", start="zero", profile="static", err=THESIS_BALANCE_ERROR_N_M)
@@ -102,6 +103,7 @@ def test_thesis_fig8_drift():
     assert np.mean(r["rotor_speed_rad_s"][t > 20]) == pytest.approx(-1.2e-4, rel=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])
 def test_thesis_section31_car_position_error(case):
     """Section 3.1 (load case 1): −4.0 mm, −4.2 mm, −1.1 mm within 0.15 mm; the same setting
@@ -122,6 +124,7 @@ def test_thesis_section31_car_position_error(case):
         assert second < b[1]["car_position_error_m"]["min"] < 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])
 def test_default_solver_accuracy(case):
     """Default solver's car position within 10 µm of a tight-tolerance solution."""

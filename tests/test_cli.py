@@ -61,7 +61,7 @@ def test_params_prints_the_shipped_file(capsys):
     (["--case", "case1", "--duration", "ten"], ["--duration", "'ten'"]),
     (["--case", "case1", "--start", "hot"], ["--start", "'hot'"]),
     (["--case", "case1", "--profile", "wavy"], ["--profile", "'wavy'"]),
-    (["--case", "case1", "--balance-torque-error", "nan"], ["balance_torque_error_N_m"]),
+    (["--case", "case1", "--balance-torque-error", "nan"], ["--balance-torque-error", "finite"]),
     (["--case", "case1", "--set", "rope.nope=1"], ["rope.nope", "unknown parameter"]),
     (["--case", "case1", "--set", "rope.count"], ["--set", "section.key=value"]),
     (["--case", "case1", "--params", "/nonexistent.toml"], ["/nonexistent.toml", "cannot read"]),
@@ -115,7 +115,7 @@ def test_saved_run_reads_back(tmp_path):
     import numpy as np
 
     import hoisttwin as ht
-    from hoisttwin.results import load_run
+    from hoisttwin.io.runs import load_run
 
     r = ht.simulate(ht.build_case(load_kg=500, duration_s=3, start="zero"))
     r.save(tmp_path)

@@ -1,12 +1,11 @@
 """Measured-data import and comparison (issue #6): recovery of injected effects from SYNTHETIC
 logs, the median filter against scipy, phases, outputs, and one test per kind of bad input.
 
-The logs here are synthetic (hoisttwin.synthetic): a simulated run plus known effects.
+The logs here are synthetic (hoisttwin.io.synthetic): a simulated run plus known effects.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
@@ -16,19 +15,16 @@ from scipy import ndimage, signal
 
 import hoisttwin as ht
 from hoisttwin import cli
-from hoisttwin.compare import (
-    GRID_S,
+from hoisttwin.analysis.compare import (
     SPEED_SIGNALS,
-    MeasuredLog,
-    add_compare_parser,
     compare_logs,
     estimate_time_offset,
     median_filter,
     noise_level,
     phase_windows,
 )
-from hoisttwin.params import ParameterError
-from hoisttwin.synthetic import SyntheticEffects, synthetic_logs, write_logs
+from hoisttwin.io.measured import GRID_S, MeasuredLog
+from hoisttwin.io.synthetic import SyntheticEffects, synthetic_logs, write_logs
 
 LOAD_KG = 320.0
 RUNS = 5
@@ -74,28 +70,9 @@ def comparison(paths, source_run):
     return compare_logs(paths, source_run.scenario, result=source_run)
 
 
-def _registered() -> bool:
-    parser = cli.build_parser()
-    return any(isinstance(a, argparse._SubParsersAction) and "compare" in a.choices
-               for a in parser._actions)
-
-
 def run_cli(argv: list[str]) -> int:
-    """``hoisttwin compare …`` as the console script runs it (one-line errors, exit code 2).
-
-    Uses ``hoisttwin.cli.main`` once cli.py registers the command; until then an equivalent
-    parser built the same way (cli._Parser subparsers + add_compare_parser).
-    """
-    if _registered():
-        return cli.main(["compare", *argv])
-    parser = cli._Parser(prog="hoisttwin")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=cli._Parser)
-    add_compare_parser(sub)
-    args = parser.parse_args(["compare", *argv])
-    try:
-        return int(args.func(args))
-    except ParameterError as exc:
-        cli._fail(str(exc))
+    """``hoisttwin compare …`` as the console script runs it (one-line errors, exit code 2)."""
+    return cli.main(["compare", *argv])
 
 
 # -- recovery of the injected effects ---------------------------------------------------------
@@ -266,6 +243,7 @@ def test_metrics_cover_every_window_signal_and_source(comparison):
 
 # -- the command ------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_cli_writes_plots_and_tables(paths, tmp_path, capsys):
     out = tmp_path / "cmp"
     assert run_cli([*paths, "--load", str(LOAD_KG), "--out", str(out), "--quiet"]) == 0

@@ -8,17 +8,17 @@ import pytest
 from conftest import run
 
 import hoisttwin as ht
-from hoisttwin.analytic import AnalyticModel
-from hoisttwin.mujoco_twin import (
+from hoisttwin.params import ParameterError
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel
+from hoisttwin.plant.mujoco_twin import (
     JOINTS,
     MujocoDivergenceError,
     MujocoTwin,
     build_spec,
     speed_loop_step_limit,
 )
-from hoisttwin.params import ParameterError
-from hoisttwin.results import COLUMNS
-from hoisttwin.ropes import RopeModel
+from hoisttwin.plant.result import COLUMNS
+from hoisttwin.plant.ropes import RopeModel
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,8 @@ def test_compiled_model_matches_parameters(twin, thesis):
     assert np.allclose(m.opt.gravity, [0, 0, -thesis.environment.gravity_m_s2], rtol=0, atol=0)
     assert m.actuator_dynprm[m.actuator("motor").id][0] == thesis.drive.time_constant_s
     assert m.actuator_actearly[m.actuator("motor").id] == 1
-    # Rope tendons: coefficients of the no-slip coupling, spring length 0.
+    # Rope tendons: coefficients of the no-slip coupling; spring length 0 with a dead band
+    # below it (tension-only ropes).
     r = mach.sheave_radius_m
     for name, expected in (("rope_car", {"frame_z": 1, "sheave": r, "car_z": -1}),
                            ("rope_cw", {"frame_z": 1, "sheave": -r, "cw_z": 1})):
@@ -56,7 +57,8 @@ def test_compiled_model_matches_parameters(twin, thesis):
         adr, num = int(m.tendon_adr[t.id]), int(m.tendon_num[t.id])
         got = {m.joint(int(m.wrap_objid[k])).name: m.wrap_prm[k] for k in range(adr, adr + num)}
         assert got == pytest.approx(expected, rel=1e-15)
-        assert np.all(m.tendon_lengthspring[t.id] == 0.0)
+        low, high = m.tendon_lengthspring[t.id]
+        assert high == 0.0 and low <= -1e6
 
 
 def test_every_element_named():
@@ -81,8 +83,8 @@ def test_accelerations_equal_analytic_rhs(twin):
         v = rng.normal(size=5) * np.array([1e-3, 1e-3, 30, 6, 6])
         M, t = rng.normal() * 2e3, rng.uniform(0, 50)
         qacc, Mdot = twin.accelerations(q, v, M, t)
-        x = np.zeros(16)
-        x[:5], x[5:10], x[10] = q, v, M
+        x = np.zeros(len(STATE_INDEX))
+        x[:5], x[5:10], x[STATE_INDEX["M"]] = q, v, M
         f = am.rhs(t, x)
         worst = max(worst, np.max(np.abs(qacc - f[5:10]) / (np.abs(f[5:10]) + 1e-12)),
                     abs(Mdot - f[10]) / abs(f[10]))
@@ -90,7 +92,7 @@ def test_accelerations_equal_analytic_rhs(twin):
 
 
 def test_rope_mass_change_changes_inertia_and_gravity(twin):
-    """MODEL.md §8: on a 'simple' body MuJoCo would keep the compile-time inertia."""
+    """docs/model.md §8: on a 'simple' body MuJoCo would keep the compile-time inertia."""
     m, d = twin.model, twin.data
     car = m.body("car").id
     dof = int(m.joint("car_z").dofadr[0])
@@ -110,6 +112,7 @@ def test_equilibrium_holds_still_mujoco():
     assert np.max(np.abs(r["car_position_m"] - r["car_position_m"][0])) < 1e-10
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])
 def test_trajectory_matches_analytic(case):
     """Trajectory level: car within 20 µm, rotor within 1e-4 rad over the whole 50 s."""
@@ -120,6 +123,7 @@ def test_trajectory_matches_analytic(case):
     assert set(m.summary()) == set(a.summary())
 
 
+@pytest.mark.slow
 def test_mujoco_energy_balance_when_tracked():
     sc = ht.build_case(case="case1", duration_s=20.0)
     eb = ht.simulate(sc, "mujoco", track_energy=True).summary()["energy_balance"]

@@ -7,9 +7,9 @@ import math
 import pytest
 
 import hoisttwin as ht
-from hoisttwin.controller import SpeedLoop
 from hoisttwin.params import ParameterError, load_params
-from hoisttwin.ropes import RopeModel
+from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.ropes import RopeModel
 
 
 def test_table1_derived_values(thesis):

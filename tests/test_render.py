@@ -1,7 +1,8 @@
 """Off-screen animations (issue #5): the picture's coordinates, the video file, the command.
 
 Rendering tests need an OpenGL backend (EGL or OSMesa, docs/rendering.md); they are skipped,
-with the reason, only when :func:`hoisttwin.render.gl_backend` finds none.
+with the reason, only when :func:`hoisttwin.viz.render.gl_backend` finds none. The command is
+run through the ``hoisttwin`` entry point (:func:`hoisttwin.cli.main`).
 """
 
 from __future__ import annotations
@@ -14,9 +15,11 @@ import numpy as np
 import pytest
 
 import hoisttwin as ht
-from hoisttwin import render
-from hoisttwin.render import GLBackendError, drawn_coordinates, render_video
-from hoisttwin.results import COLUMNS
+from hoisttwin import cli
+from hoisttwin.plant.result import COLUMNS
+from hoisttwin.viz import render
+from hoisttwin.viz.render import GLBackendError, drawn_coordinates, gl, render_video
+from hoisttwin.viz.render.scene import PANEL_FRACTION
 
 #: A window in which the car moves: trip 1 starts at 1.75 s; from 3 s to 5 s the car
 #: accelerates from ≈1 to ≈3 m/s and travels ≈4 m down.
@@ -67,7 +70,7 @@ def test_drawn_coordinates_scale_every_deformation_by_x():
     q1, q2, q3, q4, q5 = drawn_coordinates(r, t, X).T
     e_car = np.interp(t, r.time_s, r["rope_elongation_car_m"])
     e_cw = np.interp(t, r.time_s, r["rope_elongation_cw_m"])
-    # Rope elongations of the picture are X times the run's (eq. of MODEL.md §1) ...
+    # Rope elongations of the picture are X times the run's (eq. of docs/model.md §1) ...
     assert np.allclose(q1 + radius * q3 - q4, X * e_car, rtol=1e-9, atol=1e-9)
     assert np.allclose(q1 - radius * q3 + q5, X * e_cw, rtol=1e-9, atol=1e-9)
     # ... the stator moves X times as much, and the sheave turns as computed.
@@ -78,10 +81,10 @@ def test_drawn_coordinates_scale_every_deformation_by_x():
 
 
 def test_no_backend_is_one_clear_message(monkeypatch):
-    monkeypatch.setattr(render, "_chosen_backend", None)
+    monkeypatch.setattr(gl, "_chosen_backend", None)
     monkeypatch.delenv("MUJOCO_GL", raising=False)
-    monkeypatch.setattr(render, "_probe", lambda b: (False, f"{b} said no"))
-    monkeypatch.setattr(render, "_bound_opengl_platform", lambda: None)
+    monkeypatch.setattr(gl, "_probe", lambda b: (False, f"{b} said no"))
+    monkeypatch.setattr(gl, "_bound_opengl_platform", lambda: None)
     with pytest.raises(GLBackendError) as exc:
         render.gl_backend()
     msg = str(exc.value)
@@ -102,6 +105,7 @@ def clip(backend, tmp_path_factory):
     return report, meta, frames
 
 
+@pytest.mark.slow
 def test_clip_has_duration_times_fps_frames_at_the_size(clip):
     report, meta, frames = clip
     n = int(round(CLIP_S * FPS))
@@ -116,14 +120,14 @@ def test_clip_has_duration_times_fps_frames_at_the_size(clip):
 def test_frames_are_not_blank(clip):
     _report, _meta, frames = clip
     for f in frames[[0, len(frames) // 2, -1]]:
-        scene = f[:, : SIZE[0] - int(round(render.PANEL_FRACTION * SIZE[0]))]
+        scene = f[:, : SIZE[0] - int(round(PANEL_FRACTION * SIZE[0]))]
         assert scene.std() > 15.0  # not one colour
         assert len(np.unique(scene.reshape(-1, 3) // 32, axis=0)) > 8  # several materials
 
 
 def test_panel_is_present_with_a_moving_cursor(clip):
     _report, _meta, frames = clip
-    x0 = SIZE[0] - 2 * int(round(render.PANEL_FRACTION * SIZE[0] / 2))
+    x0 = SIZE[0] - 2 * int(round(PANEL_FRACTION * SIZE[0] / 2))
     first, last = frames[0, :, x0:].astype(int), frames[-1, :, x0:].astype(int)
     assert first.mean() > 200  # white background ...
     assert (first.min(axis=2) < 100).mean() > 0.01  # ... with axes, traces and text
@@ -164,6 +168,7 @@ def test_car_pixels_move_down_between_first_and_last_frame(clip):
     assert diff[moved].mean() > 40 and diff[~(first | last)].mean() < 10
 
 
+@pytest.mark.slow
 def test_every_camera_renders(backend):
     with render.Animation(moving_run(), start_s=START_S, duration_s=0.2, fps=FPS, size=SIZE,
                           exaggerate=100.0) as anim:
@@ -182,10 +187,10 @@ def test_render_command_from_a_saved_run(backend, tmp_path, capsys):
     run_dir = tmp_path / "run"
     moving_run().save(run_dir)
     out = tmp_path / "anim" / "from_run.mp4"
-    code = render.main(["--run", str(run_dir), "--start-time", "4", "--duration", "0.5",
-                        "--fps", "10", "--size", "320x180", "--camera", "car",
-                        "--exaggerate", "100", "--stills", "1", "--timing", "--quiet",
-                        "--out", str(out)])
+    code = cli.main(["render", "--run", str(run_dir), "--start-time", "4", "--duration", "0.5",
+                     "--fps", "10", "--size", "320x180", "--camera", "car",
+                     "--exaggerate", "100", "--stills", "1", "--timing", "--quiet",
+                     "--out", str(out)])
     assert code == 0
     text = capsys.readouterr().out
     assert "rendered 5 frames" in text and str(out) in text
@@ -206,7 +211,7 @@ def test_render_command_from_a_saved_run(backend, tmp_path, capsys):
 def test_bad_input_one_line_exit_2(tmp_path, capsys, monkeypatch, args, words):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as exc:
-        render.main(args)
+        cli.main(["render", *args])
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("hoisttwin: error:") and "\n" not in err, err
@@ -219,10 +224,10 @@ def test_unknown_camera_is_refused_before_simulating(backend, capsys, monkeypatc
     def no_simulation(*args, **kwargs):
         raise AssertionError("simulated before checking the camera")
 
-    # hoisttwin.simulate is also the name of the function the package exports.
-    monkeypatch.setattr(sys.modules["hoisttwin.simulate"], "simulate", no_simulation)
+    # hoisttwin.plant.simulate is also the name of the function the package exports.
+    monkeypatch.setattr(sys.modules["hoisttwin.plant.simulate"], "simulate", no_simulation)
     with pytest.raises(SystemExit) as exc:
-        render.main(["--case", "case1", "--camera", "roof", "--out", "x.mp4"])
+        cli.main(["render", "--case", "case1", "--camera", "roof", "--out", "x.mp4"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "camera = 'roof'" in err and "follow_car" in err and "machine" in err

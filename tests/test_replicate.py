@@ -9,6 +9,7 @@ import pytest
 from hoisttwin.cli import main
 
 
+@pytest.mark.slow
 def test_replicate_writes_report(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["replicate", "--out", str(out), "--quiet"]) == 0

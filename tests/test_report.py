@@ -13,13 +13,11 @@ import pytest
 from conftest import THESIS_BALANCE_ERROR_N_M, run
 
 import hoisttwin as ht
-from hoisttwin import figures
-from hoisttwin.report import (
-    add_report_parser,
+from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
+from hoisttwin.viz import figures
+from hoisttwin.viz.report import (
     build_report,
-    cmd_report,
     static_scenario_for,
-    thesis_balance_torque_error_N_m,
 )
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -52,10 +50,14 @@ class _Resources(HTMLParser):
                 self.refs.append((tag, key, a[key]))
 
 
+def cli_report(args: argparse.Namespace) -> int:
+    return args.func(args)
+
+
 def _parse_cli(argv: list[str]) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="hoisttwin")
-    add_report_parser(parser.add_subparsers(dest="command", required=True))
-    return parser.parse_args(["report", *argv])
+    from hoisttwin import cli
+
+    return cli.build_parser().parse_args(["report", *argv])
 
 
 @pytest.fixture(scope="module")
@@ -93,11 +95,12 @@ def _check_report(out: Path, files: dict[str, Path]) -> tuple[str, list[Path]]:
     return html_text, pngs
 
 
+@pytest.mark.slow
 def test_cli_report_end_to_end(run_dirs, tmp_path, capsys):
     out = tmp_path / "rep"
     args = _parse_cli([str(run_dirs / "case1-analytic"), str(run_dirs / "static"),
                        "--out", str(out)])
-    assert cmd_report(args) == 0
+    assert cli_report(args) == 0
     assert "report of 2 run(s)" in capsys.readouterr().out
     files = {p.stem: p for p in out.iterdir()}
     html_text, pngs = _check_report(out, files)
@@ -124,6 +127,7 @@ def test_cli_report_end_to_end(run_dirs, tmp_path, capsys):
         assert text in html_text
 
 
+@pytest.mark.slow
 def test_build_report_simulates_the_static_run_and_says_so(tmp_path, capsys):
     r = run("case1", duration=4.0)
     files = build_report([r], tmp_path / "rep", progress=True)
@@ -144,9 +148,10 @@ def test_static_scenario_is_the_thesis_setting():
         THESIS_BALANCE_ERROR_N_M)
 
 
+@pytest.mark.slow
 def test_no_static(run_dirs, tmp_path):
     out = tmp_path / "rep"
-    assert cmd_report(_parse_cli([str(run_dirs / "case1-analytic"), "--no-static", "--quiet",
+    assert cli_report(_parse_cli([str(run_dirs / "case1-analytic"), "--no-static", "--quiet",
                                   "--friction-factor", "0.3", "--out", str(out)])) == 0
     assert not list(out.glob("*fig08*"))
     doc = json.loads((out / "report.json").read_text(encoding="utf-8"))
@@ -167,7 +172,7 @@ def test_no_static(run_dirs, tmp_path):
 def test_errors_name_the_folder_and_write_nothing(run_dirs, tmp_path, make_args, words):
     args = _parse_cli(make_args(run_dirs, tmp_path))
     with pytest.raises(ht.ParameterError) as exc:
-        cmd_report(args)
+        cli_report(args)
     for w in words:
         assert w in str(exc.value)
     assert not (tmp_path / "o").exists()

@@ -1,4 +1,4 @@
-"""Known-answer tests of :mod:`hoisttwin.ridequality` (ISO 18738-1 / ISO 2631-1 Wk)."""
+"""Known-answer tests of :mod:`hoisttwin.analysis.ridequality` (ISO 18738-1 / ISO 2631-1 Wk)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hoisttwin.ridequality import (
+from hoisttwin.analysis.ridequality import (
     TripRideQuality,
     a95,
     apply_wk,

@@ -9,10 +9,11 @@ import pytest
 from conftest import THESIS_BALANCE_ERROR_N_M, run
 
 import hoisttwin as ht
-from hoisttwin import sensors as sn
-from hoisttwin.analytic import STATE_INDEX, AnalyticModel, SolverSettings, integrate
-from hoisttwin.results import ENERGY_KEYS, load_run, make_result
-from hoisttwin.simulate import sample_times
+from hoisttwin.analysis import sensors as sn
+from hoisttwin.io.runs import load_run
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, SolverSettings, integrate
+from hoisttwin.plant.result import ENERGY_KEYS, make_result
+from hoisttwin.plant.sampling import sample_times
 
 P = ht.thesis_params()
 G = P.environment.gravity_m_s2

@@ -12,10 +12,10 @@ import re
 import numpy as np
 import pytest
 
-from hoisttwin.trajectory import (
+from hoisttwin.constants import THESIS_DURATION_S
+from hoisttwin.plant.trajectory import (
     DEFAULT_LIMITS,
     SEGMENTS_PER_TRIP,
-    THESIS_RUN_DURATION_S,
     THESIS_TRIPS,
     MotionLimits,
     Profile,
@@ -64,13 +64,13 @@ def _closed_form_duration(d: float, limits: MotionLimits = DEFAULT_LIMITS) -> fl
 
 def test_thesis_limits_respected_on_dense_grid() -> None:
     profile = thesis_profile()
-    _assert_within_limits(profile, _grid(profile, THESIS_RUN_DURATION_S), DEFAULT_LIMITS)
+    _assert_within_limits(profile, _grid(profile, THESIS_DURATION_S), DEFAULT_LIMITS)
 
 
 def test_thesis_reaches_all_limits() -> None:
     # 49.7 m > D_SPEED_MAX_M = 39.26 m, so both trips cruise at v_max after holding a_max.
     profile = thesis_profile()
-    s = profile.sample(_grid(profile, THESIS_RUN_DURATION_S))
+    s = profile.sample(_grid(profile, THESIS_DURATION_S))
     assert np.max(np.abs(s["speed_m_s"])) == pytest.approx(V, abs=1e-12)
     assert np.max(np.abs(s["accel_m_s2"])) == pytest.approx(A, abs=1e-12)
     assert np.max(np.abs(s["jerk_m_s3"])) == pytest.approx(J, abs=1e-12)
@@ -86,7 +86,7 @@ def test_thesis_end_positions_are_exact() -> None:
     assert profile.position_at(trip1.end_s) == -49.7
     assert profile.position_at(trip2.end_s) == 0.0
     rest1 = np.linspace(trip1.end_s, trip2.start_s, 101)[:-1]  # trip 2's jerk starts at its start
-    rest2 = np.linspace(trip2.end_s, THESIS_RUN_DURATION_S, 101)
+    rest2 = np.linspace(trip2.end_s, THESIS_DURATION_S, 101)
     np.testing.assert_array_equal(profile.position_m(rest1), -49.7)
     np.testing.assert_array_equal(profile.position_m(rest2), 0.0)
     for rest in (rest1, rest2):
@@ -152,7 +152,7 @@ def test_thesis_segment_jerk_pattern() -> None:
 def test_numerical_derivatives_match() -> None:
     profile = thesis_profile()
     h = 1e-3
-    t = np.linspace(0.0, THESIS_RUN_DURATION_S, 20_001)
+    t = np.linspace(0.0, THESIS_DURATION_S, 20_001)
     # Keep points whose stencil [t - h, t + h] stays inside one segment.
     near = np.min(np.abs(t[:, None] - profile.breakpoints_s[None, :]), axis=1) <= 1.5 * h
     t = t[~near]
@@ -175,7 +175,7 @@ def test_integrals_match() -> None:
     over 1e5 cells).
     """
     profile = thesis_profile()
-    t = np.union1d(np.linspace(0.0, THESIS_RUN_DURATION_S, 100_001), profile.breakpoints_s)
+    t = np.union1d(np.linspace(0.0, THESIS_DURATION_S, 100_001), profile.breakpoints_s)
     dt = np.diff(t)
     mid = 0.5 * (t[:-1] + t[1:])
     accel = np.concatenate(([0.0], np.cumsum(profile.jerk_m_s3(mid) * dt)))

@@ -19,6 +19,7 @@ import argparse
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -28,9 +29,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import hoisttwin as ht
-from hoisttwin.analytic import STATE_INDEX, AnalyticModel, SolverSettings
-from hoisttwin.results import write_atomic
-from hoisttwin.simulate import sample_times
+from hoisttwin.files import write_atomic
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, SolverSettings
+from hoisttwin.plant.sampling import sample_times
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 START, END = "<!-- bench:start -->", "<!-- bench:end -->"
@@ -56,6 +57,24 @@ def ours(case: ht.Scenario, model: str, **opts: object) -> Callable[[], dict]:
         r = ht.simulate(case, model, **opts)
         return {"car": r["car_position_m"], "rotor": r["rotor_angle_rad"]}
     return go
+
+
+def cli_startup(repeats: int = 5) -> list[str]:
+    """Median wall time of the light commands (the parser must not import numpy & co.)."""
+    exe = Path(sys.executable).with_name("hoisttwin")
+    cmd0 = [str(exe)] if exe.exists() else [sys.executable, "-m", "hoisttwin"]
+    lines = ["", "Command-line start-up (median of "
+             f"{repeats} runs each, wall time of the whole process):", "",
+             "| command | median (s) | min (s) | max (s) |", "|---|---|---|---|"]
+    for args in (["--help"], ["cases"], ["params"]):
+        walls = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            subprocess.run([*cmd0, *args], check=True, stdout=subprocess.DEVNULL)
+            walls.append(time.perf_counter() - t0)
+        lines.append(f"| `hoisttwin {' '.join(args)}` | {statistics.median(walls):.3f} | "
+                     f"{min(walls):.3f} | {max(walls):.3f} |")
+    return lines
 
 
 def main() -> int:
@@ -121,6 +140,7 @@ def main() -> int:
               "at equilibrium, LSODA with tight tolerances takes one step across the whole run "
               "(4 right-hand-side calls) and returns a car that never moved, reporting success. "
               "hoisttwin restarts its solver at every jerk breakpoint of the reference."]
+    lines += cli_startup()
     text = "\n".join(lines) + "\n"
     print(text)
     out_path = Path(args.out)

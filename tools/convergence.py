@@ -20,9 +20,10 @@ from pathlib import Path
 import numpy as np
 
 import hoisttwin as ht
-from hoisttwin.analytic import SolverSettings
-from hoisttwin.mujoco_twin import MujocoDivergenceError
-from hoisttwin.results import RunResult, write_atomic
+from hoisttwin.files import write_atomic
+from hoisttwin.plant.analytic import SolverSettings
+from hoisttwin.plant.mujoco_twin import MujocoDivergenceError
+from hoisttwin.plant.result import RunResult
 
 # Steps divide the 5 ms output interval; 5e-3/35 ≈ 1.43e-4 s sits just below the Euler
 # stability limit of the speed loop (≈ 1.55e-4 s), 5e-3/30 ≈ 1.67e-4 s just above it.

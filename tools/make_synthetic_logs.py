@@ -6,7 +6,7 @@ Simulates one load case and writes RUNS logs in the format of docs/measured_data
   DIR/synthetic_run_<i>.json   sidecar: synthetic = true, the source run and every injected
                                value (time offset of that run, encoder offsets, rope creep,
                                noise levels, spike counts)
-See hoisttwin.synthetic for the effects injected. Example:
+See hoisttwin.io.synthetic for the effects injected. Example:
   python tools/make_synthetic_logs.py --load 320 --runs 5 --seed 1 --out outputs/synthetic-320
   hoisttwin compare outputs/synthetic-320/*.csv --load 320 --out outputs/compare-320
 """
@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 import hoisttwin as ht
-from hoisttwin.synthetic import SyntheticEffects, make_synthetic_logs, write_logs
+from hoisttwin.io.synthetic import SyntheticEffects, make_synthetic_logs, write_logs
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,10 +18,10 @@ import time
 from pathlib import Path
 
 import hoisttwin as ht
-from hoisttwin.crosscheck import TOLERANCES
-from hoisttwin.replicate import replicate
-from hoisttwin.report import build_report
-from hoisttwin.results import write_atomic
+from hoisttwin.analysis.crosscheck import TOLERANCES
+from hoisttwin.analysis.replicate import replicate
+from hoisttwin.files import write_atomic
+from hoisttwin.viz.report import build_report
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

@@ -7,13 +7,43 @@ Python API::
     result = ht.simulate(case, model="analytic")        # or model="mujoco"
     result["car_position_error_m"]                      # named arrays, units in the names
     result.save("outputs/case1")                        # timeseries.csv + summary.json
+    again = ht.load_run("outputs/case1")                # the same RunResult, read back
+
+The names below are imported on first use, so ``import hoisttwin`` (and the command line's
+``--help``) does not pay for numpy, scipy or MuJoCo.
+
+Layers (arrows point one way; nothing imports from a layer above it):
+``cli`` → ``viz`` → ``analysis`` → ``io`` → ``plant`` → ``params``/``constants``/``files``.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
 
-from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_params  # noqa: E402
-from hoisttwin.scenario import Scenario, build_case  # noqa: E402
-from hoisttwin.simulate import MODELS, simulate  # noqa: E402
+from importlib import import_module
+from typing import Any
 
-__all__ = ["__version__", "HoistParams", "ParameterError", "load_params", "thesis_params",
-           "Scenario", "build_case", "simulate", "MODELS"]
+from hoisttwin.version import __version__
+
+#: Public name -> module that defines it.
+_API = {
+    "HoistParams": "hoisttwin.params",
+    "ParameterError": "hoisttwin.params",
+    "load_params": "hoisttwin.params",
+    "thesis_params": "hoisttwin.params",
+    "Scenario": "hoisttwin.plant.scenario",
+    "build_case": "hoisttwin.plant.scenario",
+    "simulate": "hoisttwin.plant.simulate",
+    "MODELS": "hoisttwin.plant.simulate",
+    "BACKENDS": "hoisttwin.plant.simulate",
+    "RunResult": "hoisttwin.plant.result",
+    "load_run": "hoisttwin.io.runs",
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        value = getattr(import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'hoisttwin' has no attribute {name!r}")

@@ -6,7 +6,8 @@ machine; every key is required and unknown keys are rejected, so a typo cannot s
 fall back to a default.
 
 Only primary quantities are stored; everything derived (rope area, EA, ρA, rope stiffness
-and mass at a car position, M_bal) is computed from them in one place (:mod:`hoisttwin.ropes`).
+and mass at a car position, M_bal) is computed from them in one place
+(:mod:`hoisttwin.plant.ropes`).
 """
 
 from __future__ import annotations
@@ -19,8 +20,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from hoisttwin.trajectory import MotionLimits
-
 __all__ = [
     "ParameterError",
     "EnvironmentParams",
@@ -28,10 +27,13 @@ __all__ = [
     "MachineParams",
     "CarParams",
     "DriveParams",
+    "TractionParams",
+    "GROOVES",
     "HoistParams",
     "thesis_params",
     "load_params",
     "THESIS_PARAMS_FILE",
+    "thesis_params_text",
 ]
 
 #: The shipped parameter file (thesis machine).
@@ -42,9 +44,11 @@ class ParameterError(ValueError):
     """A user-supplied value is invalid; the message names the field, value and range."""
 
 
-def _spec(unit: str, doc: str, low: float = 0.0, low_inclusive: bool = False) -> Any:
-    """Field metadata: unit, one-line doc and lower bound used by the validator."""
-    return field(metadata={"unit": unit, "doc": doc, "low": low, "low_inclusive": low_inclusive})
+def _spec(unit: str, doc: str, low: float = 0.0, low_inclusive: bool = False,
+          high: float = math.inf, choices: tuple[str, ...] = ()) -> Any:
+    """Field metadata: unit, one-line doc and the bounds (or text choices) the validator uses."""
+    return field(metadata={"unit": unit, "doc": doc, "low": low, "low_inclusive": low_inclusive,
+                           "high": high, "choices": choices})
 
 
 class _Validated:
@@ -56,17 +60,61 @@ class _Validated:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
             name = f"{self._section}.{f.name}" if self._section else f.name
+            if f.metadata["choices"]:
+                if value not in f.metadata["choices"]:
+                    raise ParameterError(f"{name} = {value!r}: expected one of "
+                                         f"{', '.join(f.metadata['choices'])}")
+                continue
             _check_number(name, value, f.metadata["unit"], f.metadata["low"],
-                          f.metadata["low_inclusive"])
+                          f.metadata["low_inclusive"], f.metadata["high"])
 
 
-def _check_number(name: str, value: Any, unit: str, low: float, low_inclusive: bool) -> None:
+def _check_number(name: str, value: Any, unit: str, low: float, low_inclusive: bool,
+                  high: float = math.inf) -> None:
     op = "≥" if low_inclusive else ">"
-    expected = f"expected a finite number {op} {low:g} {unit}".rstrip()
+    upper = f" and ≤ {high:g}" if math.isfinite(high) else ""
+    expected = f"expected a finite number {op} {low:g}{upper} {unit}".rstrip()
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{name} = {value!r}: {expected}")
-    if not math.isfinite(value) or value < low or (value == low and not low_inclusive):
+    if not math.isfinite(value) or value < low or (value == low and not low_inclusive) \
+            or value > high:
         raise ParameterError(f"{name} = {value!r}: {expected}")
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Bounds of the reference motion (magnitudes, symmetric in both directions).
+
+    Parameters
+    ----------
+    jerk_max_m_s3 : float
+        Largest jerk magnitude, m/s^3. Default 1.84 (Sokka 2018, Table 2).
+    accel_max_m_s2 : float
+        Largest acceleration magnitude, m/s^2. Default 1.0 (Table 2).
+    speed_max_m_s : float
+        Largest speed magnitude (rated speed), m/s. Default 6.0 (Table 2).
+
+    Raises
+    ------
+    ValueError
+        If a limit is not finite or not strictly positive; the message names the field,
+        its value and the expected range.
+    """
+
+    jerk_max_m_s3: float = 1.84
+    accel_max_m_s2: float = 1.0
+    speed_max_m_s: float = 6.0
+
+    def __post_init__(self) -> None:
+        """Validate the limits."""
+        for name, unit in (
+            ("jerk_max_m_s3", "m/s^3"),
+            ("accel_max_m_s2", "m/s^2"),
+            ("speed_max_m_s", "m/s"),
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} = {value!r}: expected a finite value > 0 {unit}")
 
 
 @dataclass(frozen=True)
@@ -152,12 +200,38 @@ class DriveParams(_Validated):
     time_constant_s: float = _spec("s", "τ: motor time constant")
 
 
+#: Groove shapes of the traction sheave (formulas in :mod:`hoisttwin.plant.traction`).
+GROOVES = ("semicircular", "v")
+
+
+@dataclass(frozen=True)
+class TractionParams(_Validated):
+    """Rope–groove friction at the traction sheave: one source for the traction sensor and the
+    slip coupling (capstan law T_high/T_low ≤ e^(f·α), f from μ and the groove shape)."""
+
+    _section = "traction"
+    friction_coefficient: float = _spec("", "μ: rope–groove friction coefficient", 0.0, False,
+                                        2.0)
+    groove: str = _spec("", "groove shape", choices=GROOVES)
+    undercut_angle_deg: float = _spec("deg", "β: undercut angle of a semicircular groove (0: "
+                                      "none)", 0.0, True, 106.0)
+    groove_angle_deg: float = _spec("deg", "γ: groove angle", 0.0, False, 180.0)
+    wrap_angle_deg: float = _spec("deg", "α: angle of wrap of the ropes on the sheave", 0.0,
+                                  False, 720.0)
+    kinetic_friction_ratio: float = _spec("", "μ_kinetic/μ while the ropes slide", 0.0, False,
+                                          1.0)
+    slip_regularisation_speed_m_s: float = _spec(
+        "m/s", "slip speed below which friction is viscous (regularised Coulomb law)", 0.0,
+        False, 1e-2)
+
+
 _SECTIONS: dict[str, type] = {
     "environment": EnvironmentParams,
     "rope": RopeParams,
     "machine": MachineParams,
     "car": CarParams,
     "drive": DriveParams,
+    "traction": TractionParams,
 }
 _PROFILE_KEYS = ("jerk_max_m_s3", "accel_max_m_s2", "speed_max_m_s")
 
@@ -170,6 +244,8 @@ class HoistParams:
     ----------
     environment, rope, machine, car, drive
         Sections of Table 1.
+    traction : TractionParams
+        Rope–groove friction (not in the thesis; EN 81-50 design values by default).
     profile : MotionLimits
         Reference-trajectory limits (Table 2).
     cases : dict[str, float]
@@ -183,6 +259,7 @@ class HoistParams:
     machine: MachineParams
     car: CarParams
     drive: DriveParams
+    traction: TractionParams
     profile: MotionLimits
     cases: dict[str, float]
     source: str = "thesis default"
@@ -292,7 +369,11 @@ def load_params(path: str | Path) -> HoistParams:
     return HoistParams.from_dict(data, source=str(p))
 
 
+def thesis_params_text() -> str:
+    """The shipped machine file of the thesis machine as text (``hoisttwin params`` prints it)."""
+    return resources.files("hoisttwin.data").joinpath(THESIS_PARAMS_FILE).read_text("utf-8")
+
+
 def thesis_params() -> HoistParams:
     """The machine of Sokka (2018), Tables 1–2, from the shipped data file."""
-    text = resources.files("hoisttwin.data").joinpath(THESIS_PARAMS_FILE).read_text("utf-8")
-    return HoistParams.from_dict(tomllib.loads(text), source="thesis default")
+    return HoistParams.from_dict(tomllib.loads(thesis_params_text()), source="thesis default")

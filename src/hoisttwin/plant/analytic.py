@@ -1,4 +1,4 @@
-"""Analytic 5-DOF reference model: thesis eq. (11) + speed loop eq. (13), MODEL.md §1–3.
+"""Analytic 5-DOF reference model: thesis eq. (11) + speed loop eq. (13), docs/model.md §1–3.
 
 State vector (read it by name through :data:`STATE_INDEX`, never by position):
 
@@ -15,7 +15,7 @@ M      dynamic motor torque (eq. 13)                N·m
 W_*    energy integrals (see below)                 J
 =====  ==========================================  =========
 
-Equations (MODEL.md §1), with T_c = k3·e_c + c3·ė_c, T_w = k4·e_w + c4·ė_w::
+Equations (docs/model.md §1), with T_c = k3·e_c + c3·ė_c, T_w = k4·e_w + c4·ė_w::
 
     m1 q̈1 = −k1 q1 − c1 q̇1 − T_c − T_w
     J1 q̈2 = −k2 q2 − c2 q̇2 − (M + M_bal)
@@ -25,7 +25,7 @@ Equations (MODEL.md §1), with T_c = k3·e_c + c3·ė_c, T_w = k4·e_w + c4·ė_
     τ  Ṁ  = Km (ω_ref − q̇3) − M
 
 k3, k4, c3, c4, m2 and m3 follow the car position continuously
-(:class:`~hoisttwin.ropes.RopeModel`).
+(:class:`~hoisttwin.plant.ropes.RopeModel`).
 
 Energy integrals. Four quadrature states integrate, exactly alongside the motion, the motor
 power (M+M_bal)(q̇3 − q̇2), the gravity power −m2 g q̇4 + m3 g q̇5, the dissipated power
@@ -45,27 +45,28 @@ discontinuities of jerk never sit inside a step.
 from __future__ import annotations
 
 import math
-import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
-from hoisttwin.controller import SpeedLoop
-from hoisttwin.ropes import RopeModel
-from hoisttwin.scenario import Scenario
+from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
+from hoisttwin.plant.ropes import RopeModel, SlipCoupling, make_coupling
+from hoisttwin.plant.sampling import ProgressFn, sample_times, stderr_progress
+from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["STATE_NAMES", "STATE_INDEX", "AnalyticModel", "SolverSettings", "equilibrium_state",
            "SOLVER_METHODS"]
 
 STATE_NAMES: tuple[str, ...] = (
-    "q1", "q2", "q3", "q4", "q5", "v1", "v2", "v3", "v4", "v5", "M",
-    "W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_motor_gross",
+    "q1", "q2", "q3", "q4", "q5", "v1", "v2", "v3", "v4", "v5", "M", "s", "vs",
+    "W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_motor_gross", "W_friction",
 )
 STATE_INDEX: dict[str, int] = {n: i for i, n in enumerate(STATE_NAMES)}
-N_MECH = 11  # mechanical + drive states; the rest are energy quadratures
+N_MECH = 13  # mechanical + drive states; the rest are energy quadratures
+_N = len(STATE_NAMES)
 
 #: Integration methods offered. "lsoda" (default) uses the analytic Jacobian; the others exist
 #: for the benchmark and for cross-checks ("rk45" is the thesis' ode45).
@@ -103,9 +104,11 @@ class SolverSettings:
 #: round-off: q1 ~ 4e-7 m is resolved to 1e-10 m, q2 ~ 3e-5 rad to 1e-9 rad, positions to
 #: 10 nm, M to 0.1 N·m, energies to 1 J. Tighter values on the stiff stator/drive states only
 #: force the solver to resolve the 1–2 kHz modes to no purpose (measured: 10x more steps).
+#: The rope slip s is resolved to 10 nm like the positions, its speed to 1e-7 m/s (a tenth of
+#: the default regularisation speed, so the stick phases are resolved).
 BASE_ATOL = np.array([1e-10, 1e-9, 1e-8, 1e-8, 1e-8,
-                      1e-7, 1e-6, 1e-6, 1e-7, 1e-7, 1e-1,
-                      1.0, 1.0, 1.0, 1.0, 1.0])
+                      1e-7, 1e-6, 1e-6, 1e-7, 1e-7, 1e-1, 1e-8, 1e-7,
+                      1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 
 
 class AnalyticModel:
@@ -136,26 +139,53 @@ class AnalyticModel:
         self.Km = p.drive.speed_gain_N_m_s
         self.tau = p.drive.time_constant_s
         self.err = scenario.balance_torque_error_N_m
+        # The rope–sheave coupling: None without slip; with slip the friction law and the
+        # inertia of the slip coordinate (the rope on the sheave arc, SlipCoupling).
+        coupling = make_coupling(scenario.coupling, p)
+        self.slip: SlipCoupling | None = coupling if isinstance(coupling, SlipCoupling) else None
+        self.m_slip = coupling.slip_inertia_kg if self.slip is not None else 0.0
+        # Constant pieces of the Jacobian: unit vectors and the elongation gradients
+        # ∂e/∂x, ∂ė/∂x (built once; jac() then only scales them).
+        u = {n: np.eye(_N)[STATE_INDEX[n]] for n in STATE_NAMES}
+        self._u = u
+        k = 1.0 if self.slip is not None else 0.0
+        self._ec_x = u["q1"] + self.r * u["q3"] - u["q4"] - k * u["s"]
+        self._ew_x = u["q1"] - self.r * u["q3"] + u["q5"] + k * u["s"]
+        self._ecd_x = u["v1"] + self.r * u["v3"] - u["v4"] - k * u["vs"]
+        self._ewd_x = u["v1"] - self.r * u["v3"] + u["v5"] + k * u["vs"]
+        self._zero = np.zeros(_N)
 
     # -- equations -------------------------------------------------------------------------
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         """dx/dt at time ``t`` (s) for state ``x`` (layout :data:`STATE_NAMES`)."""
         # Python floats: arithmetic on them is ~3x faster than on numpy scalars, and this
         # function is called ~1e5 times per run.
-        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M = x[:N_MECH].tolist()
+        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
+        if self.slip is None:
+            s = vs = 0.0
         r, g = self.r, self.g
         kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
-        ec = q1 + r * q3 - q4
-        ew = q1 - r * q3 + q5
-        ecd = v1 + r * v3 - v4
-        ewd = v1 - r * v3 + v5
-        Tc = kc * ec + cc * ecd
-        Tw = kw * ew + cw * ewd
+        # Rope elongations; the slip s moves the rope relative to the sheave rim (+: car side
+        # down), so it enters both sides with opposite signs (s ≡ 0 without slip).
+        ec = q1 + r * q3 - q4 - s
+        ew = q1 - r * q3 + q5 + s
+        ecd = v1 + r * v3 - v4 - vs
+        ewd = v1 - r * v3 + v5 + vs
+        # Tension-only ropes: k·e + c·ė while taut, nothing while slack (rope_tension).
+        Tc = kc * ec + cc * ecd if ec > 0.0 else 0.0
+        Tw = kw * ew + cw * ewd if ew > 0.0 else 0.0
         Mt = M + r * g * (m2 - m3) + self.err
         wref = self.reference.speed_at(t) / r
         L_car = self.ropes.L0_m - q4
         L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
         rhoA = self.ropes.rho_A_kg_m
+        ecp = ec if ec > 0.0 else 0.0
+        ewp = ew if ew > 0.0 else 0.0
+        if self.slip is not None:
+            F = self.slip.friction_force(vs, Tc, Tw)
+            acc_s = (Tc - Tw + F) / self.m_slip
+        else:
+            F = acc_s = 0.0
         return np.array((
             v1, v2, v3, v4, v5,
             (-self.k1 * q1 - self.c1 * v1 - Tc - Tw) / self.m1,
@@ -164,20 +194,29 @@ class AnalyticModel:
             Tc / m2 - g,
             g - Tw / m3,
             (self.Km * (wref - v3) - M) / self.tau,
+            vs, acc_s,
             Mt * (v3 - v2),
             g * (m3 * v5 - m2 * v4),
-            self.c1 * v1 * v1 + self.c2 * v2 * v2 + cc * ecd * ecd + cw * ewd * ewd,
-            0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ec * ec - kw / L_cw * ew * ew),
+            # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
+            self.c1 * v1 * v1 + self.c2 * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
+            + (cw * ewd * ewd if ew > 0.0 else 0.0),
+            0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ecp * ecp
+                        - kw / L_cw * ewp * ewp),
             abs(Mt * (v3 - v2)),
+            -F * vs,
         ))
 
     def jac(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Analytic Jacobian d(rhs)/dx, shape (16, 16).
+        """Analytic Jacobian d(rhs)/dx, shape (19, 19).
 
-        Written row by row with Python floats (a dense numpy build costs ~10x more); the
-        test suite checks it against central differences of :meth:`rhs`.
+        Built from the gradients of the elongations, tensions and friction force (chain rule
+        on named index vectors); the test suite checks it against central differences of
+        :meth:`rhs`. It is called ~100x less often than :meth:`rhs`, so clarity wins here.
         """
-        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M = x[:N_MECH].tolist()
+        i = STATE_INDEX
+        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
+        if self.slip is None:
+            s = vs = 0.0
         r, g = self.r, self.g
         kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
         d = self.ropes.damping_per_stiffness_s
@@ -185,69 +224,69 @@ class AnalyticModel:
         EA = self.ropes.EA_N
         L_car = self.ropes.L0_m - q4
         L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
-        ec = q1 + r * q3 - q4
-        ew = q1 - r * q3 + q5
-        ecd = v1 + r * v3 - v4
-        ewd = v1 - r * v3 + v5
-        Tc = kc * ec + cc * ecd
-        Tw = kw * ew + cw * ewd
-        Mt = M + r * g * (m2 - m3) + self.err
-        # Position derivatives of the rope properties (L_car = L0 − q4, L_cw = L0 + L_tot + q4).
-        dkc = kc / L_car
-        dkw = -kw / L_cw
+        slip = self.slip is not None
+        ec = q1 + r * q3 - q4 - s
+        ew = q1 - r * q3 + q5 + s
+        ecd = v1 + r * v3 - v4 - vs
+        ewd = v1 - r * v3 + v5 + vs
+        u = self._u
+
+        def unit(name: str) -> np.ndarray:
+            return u[name]
+
+        # Gradients of elongations and their rates (∂e/∂x), of k(q4) and of the masses.
+        ec_x, ew_x, ecd_x, ewd_x = self._ec_x, self._ew_x, self._ecd_x, self._ewd_x
+        dkc, dkw = kc / L_car, -kw / L_cw
+        e4 = unit("q4")
+        Tc_lin, Tw_lin = kc * ec + cc * ecd, kw * ew + cw * ewd
+        taut_c, taut_w = ec > 0.0, ew > 0.0
+        Tc = Tc_lin if taut_c else 0.0
+        Tw = Tw_lin if taut_w else 0.0
+        zero = self._zero
+        Tc_x = kc * ec_x + cc * ecd_x + (dkc * ec + d * dkc * ecd) * e4 if taut_c else zero
+        Tw_x = kw * ew_x + cw * ewd_x + (dkw * ew + d * dkw * ewd) * e4 if taut_w else zero
         dm2, dm3 = -rhoA, rhoA
-        dMt4 = r * g * (dm2 - dm3)
-        # ∂T/∂q and ∂T/∂v; ∂e_c/∂q = (1, 0, r, −1, 0), ∂e_w/∂q = (1, 0, −r, 0, 1).
-        Tc_q = (kc, 0.0, kc * r, -kc + dkc * ec + d * dkc * ecd, 0.0)
-        Tw_q = (kw, 0.0, -kw * r, dkw * ew + d * dkw * ewd, kw)
-        Tc_v = (cc, 0.0, cc * r, -cc, 0.0)
-        Tw_v = (cw, 0.0, -cw * r, 0.0, cw)
-        m1, J1, J2 = self.m1, self.J1, self.J2
-        z5 = [0.0] * 5
-        z6 = [0.0] * 6
-        rows = [
-            [0.0] * 5 + [1.0, 0.0, 0.0, 0.0, 0.0] + z6,
-            [0.0] * 5 + [0.0, 1.0, 0.0, 0.0, 0.0] + z6,
-            [0.0] * 5 + [0.0, 0.0, 1.0, 0.0, 0.0] + z6,
-            [0.0] * 5 + [0.0, 0.0, 0.0, 1.0, 0.0] + z6,
-            [0.0] * 5 + [0.0, 0.0, 0.0, 0.0, 1.0] + z6,
-        ]
-        row = [-(a + b) / m1 for a, b in zip(Tc_q + Tc_v, Tw_q + Tw_v, strict=True)] + z6
-        row[0] -= self.k1 / m1
-        row[5] -= self.c1 / m1
-        rows.append(row)
-        rows.append([0.0, -self.k2 / J1, 0.0, -dMt4 / J1, 0.0,
-                     0.0, -self.c2 / J1, 0.0, 0.0, 0.0, -1.0 / J1] + [0.0] * 5)
-        row = [r * (b - a) / J2 for a, b in zip(Tc_q + Tc_v, Tw_q + Tw_v, strict=True)]
-        row += [1.0 / J2] + z5
-        row[3] += dMt4 / J2
-        rows.append(row)
-        row = [a / m2 for a in Tc_q + Tc_v] + z6          # q̈4 = T_c/m2 − g
-        row[3] -= Tc * dm2 / m2**2
-        rows.append(row)
-        row = [-a / m3 for a in Tw_q + Tw_v] + z6         # q̈5 = g − T_w/m3
-        row[3] += Tw * dm3 / m3**2
-        rows.append(row)
-        rows.append([0.0] * 7 + [-self.Km / self.tau, 0.0, 0.0, -1.0 / self.tau] + z5)
-        # Energy quadratures: P_motor, P_gravity, P_dissipated, P_parametric, |P_motor|.
+        Mt = M + r * g * (m2 - m3) + self.err
+        Mt_x = unit("M") + r * g * (dm2 - dm3) * e4
+
+        J = np.zeros((_N, _N))
+        for k in range(1, 6):
+            J[i[f"q{k}"], i[f"v{k}"]] = 1.0
+        J[i["v1"]] = (-self.k1 * unit("q1") - self.c1 * unit("v1") - Tc_x - Tw_x) / self.m1
+        J[i["v2"]] = (-self.k2 * unit("q2") - self.c2 * unit("v2") - Mt_x) / self.J1
+        J[i["v3"]] = (r * (Tw_x - Tc_x) + Mt_x) / self.J2
+        J[i["v4"]] = Tc_x / m2 - Tc * dm2 / m2**2 * e4
+        J[i["v5"]] = -Tw_x / m3 + Tw * dm3 / m3**2 * e4
+        J[i["M"]] = (-self.Km * unit("v3") - unit("M")) / self.tau
+        F_x = zero
+        if slip:
+            F, F_x = self.slip.friction_force_gradient(vs, Tc, Tw, Tc_x, Tw_x, unit("vs"))
+            J[i["s"], i["vs"]] = 1.0
+            J[i["vs"]] = (Tc_x - Tw_x + F_x) / self.m_slip
+        # Energy quadratures: P_motor, P_gravity, P_dissipated, P_parametric, |P_motor|, P_fr.
         w = v3 - v2
-        p_motor = [0.0, 0.0, 0.0, dMt4 * w, 0.0, 0.0, -Mt, Mt, 0.0, 0.0, w] + z5
-        rows.append(p_motor)
-        rows.append([0.0, 0.0, 0.0, g * (dm3 * v5 - dm2 * v4), 0.0,
-                     0.0, 0.0, 0.0, -g * m2, g * m3, 0.0] + z5)
-        a, b = 2.0 * cc * ecd, 2.0 * cw * ewd
-        rows.append([0.0, 0.0, 0.0, d * dkc * ecd**2 + d * dkw * ewd**2, 0.0,
-                     a + b + 2.0 * self.c1 * v1, 2.0 * self.c2 * v2, r * (a - b), -a, b,
-                     0.0] + z5)
-        # P_par = ½ v4 (ρA (v5² − v4²) + EA/L_car² e_c² − EA/L_cw² e_w²)
-        a, b = v4 * dkc * ec, v4 * dkw * ew
-        rows.append([a + b, 0.0, r * (a - b), -a + v4 * EA * (ec**2 / L_car**3 + ew**2 / L_cw**3),
-                     b, 0.0, 0.0, 0.0,
-                     0.5 * (rhoA * (v5**2 - 3 * v4**2) + dkc * ec**2 + dkw * ew**2),
-                     rhoA * v4 * v5, 0.0] + z5)
-        sgn = 1.0 if Mt * w >= 0.0 else -1.0
-        rows.append([sgn * e for e in p_motor])
-        return np.array(rows)
+        p_motor = w * Mt_x + Mt * (unit("v3") - unit("v2"))
+        J[i["W_motor"]] = p_motor
+        J[i["W_gravity"]] = (g * (dm3 * v5 - dm2 * v4) * e4 + g * m3 * unit("v5")
+                             - g * m2 * unit("v4"))
+        ecp, ewp = max(ec, 0.0), max(ew, 0.0)
+        ecp_x = ec_x if taut_c else zero
+        ewp_x = ew_x if taut_w else zero
+        J[i["W_dissipated"]] = 2.0 * self.c1 * v1 * unit("v1") + 2.0 * self.c2 * v2 * unit("v2")
+        if taut_c:
+            J[i["W_dissipated"]] += d * dkc * ecd**2 * e4 + 2.0 * cc * ecd * ecd_x
+        if taut_w:
+            J[i["W_dissipated"]] += d * dkw * ewd**2 * e4 + 2.0 * cw * ewd * ewd_x
+        # P_par = ½ v4 (ρA (v5² − v4²) + EA/L_car² e_c⁺² − EA/L_cw² e_w⁺²)
+        par = rhoA * (v5**2 - v4**2) + dkc * ecp**2 + dkw * ewp**2
+        par_x = (rhoA * (2 * v5 * unit("v5") - 2 * v4 * unit("v4"))
+                 + 2 * dkc * ecp * ecp_x + 2 * dkw * ewp * ewp_x
+                 + 2 * EA * (ecp**2 / L_car**3 + ewp**2 / L_cw**3) * e4)
+        J[i["W_parametric"]] = 0.5 * par * unit("v4") + 0.5 * v4 * par_x
+        J[i["W_motor_gross"]] = (1.0 if Mt * w >= 0.0 else -1.0) * p_motor
+        if slip:
+            J[i["W_friction"]] = -F_x * vs - F * unit("vs")
+        return J
 
     # -- initial state ---------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
@@ -258,7 +297,7 @@ class AnalyticModel:
 
 
 def equilibrium_state(model: AnalyticModel) -> np.ndarray:
-    """Static equilibrium with q3 = 0 and M = 0 (MODEL.md §5).
+    """Static equilibrium with q3 = 0 and M = 0 (docs/model.md §5).
 
     q1 = −(m2+m3)g/k1, q2 = −M_bal/k2, q4 = q1 − m2 g/k3, q5 = m3 g/k4 − q1, where m2, m3, k3
     and k4 are evaluated at the equilibrium car position itself (a fixed point reached in a
@@ -286,7 +325,6 @@ def equilibrium_state(model: AnalyticModel) -> np.ndarray:
     return x
 
 
-ProgressFn = Callable[[float], None]
 
 
 def _chunks(t_end: float, breakpoints: np.ndarray, max_chunk_s: float) -> list[float]:
@@ -369,15 +407,29 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
     return out, info
 
 
-def stderr_progress(total_s: float, label: str = "") -> ProgressFn:
-    """A progress callback printing a line on stderr at most every ~10 % of simulated time."""
-    state = {"next": 0.0, "start": time.perf_counter()}
+def simulate_analytic(scenario: Scenario, *, progress: bool = False,
+                      settings: SolverSettings | None = None) -> RunResult:
+    """Run a scenario on the analytic model and return the common RunResult.
 
-    def report(t: float) -> None:
-        frac = t / total_s if total_s > 0 else 1.0
-        if frac + 1e-12 >= state["next"] or frac >= 1.0:
-            wall = time.perf_counter() - state["start"]
-            print(f"[hoisttwin] {label} t = {t:6.2f} / {total_s:.2f} s "
-                  f"({100 * frac:3.0f} %), wall {wall:5.1f} s", file=sys.stderr, flush=True)
-            state["next"] = frac + 0.1
-    return report
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`hoisttwin.build_case`.
+    progress : bool
+        Print periodic progress lines on stderr.
+    settings : SolverSettings, optional
+        Integrator and tolerances (default :class:`SolverSettings`).
+    """
+    settings = settings or SolverSettings()
+    model = AnalyticModel(scenario)
+    t = sample_times(scenario)
+    cb = stderr_progress(scenario.duration_s, f"analytic {scenario.label}") if progress else None
+    wall0 = time.perf_counter()
+    x, info = integrate(model, t, settings, progress=cb)
+    wall = time.perf_counter() - wall0
+    qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
+    vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
+    energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    solver = {"backend": "analytic (thesis eq. 11 + 13, scipy)", **settings.describe(), **info}
+    return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
+                       energy, solver, wall)

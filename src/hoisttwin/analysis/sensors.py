@@ -3,13 +3,13 @@
 Thesis Section 1.1.2 and Figs. 22–23: the twin's state gives rope tensions, rope stiffness and
 stretch, motor torque, stator motion, counterweight motion, car jerk, the load on the machine
 frame and the traction demand at the sheave. Every function here is a pure function of a
-:class:`~hoisttwin.results.RunResult` (analytic or MuJoCo, fresh or read back with
-:func:`~hoisttwin.results.load_run`) and returns named arrays with the unit in the name;
+:class:`~hoisttwin.plant.result.RunResult` (analytic or MuJoCo, fresh or read back with
+:func:`~hoisttwin.io.runs.load_run`) and returns named arrays with the unit in the name;
 :data:`SENSORS` documents each name. Nothing here simulates.
 
 Where a sensor is a derivative of a sampled signal (jerk, frame-support damping force) the
 function says how it is formed; everything else is an exact algebraic function of the sampled
-state (MODEL.md §1–3). See ``docs/virtual_sensors.md`` for the definitions, the traction
+state (docs/model.md §1–3). See ``docs/virtual_sensors.md`` for the definitions, the traction
 assumptions and the numbers measured on the thesis cases.
 """
 
@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hoisttwin.analysis.ridequality import lowpass, trip_ride_quality
 from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.results import RunResult
-from hoisttwin.ridequality import lowpass, trip_ride_quality
-from hoisttwin.ropes import RopeModel
+from hoisttwin.plant.result import RunResult
+from hoisttwin.plant.ropes import RopeModel
 
 __all__ = [
     "SENSORS",
@@ -50,7 +50,8 @@ __all__ = [
 Array = NDArray[np.float64]
 
 #: Cut-off of the zero-phase low pass applied to the car acceleration before it is
-#: differentiated into jerk, Hz: the ISO 18738 acceleration band (:mod:`hoisttwin.ridequality`).
+#: differentiated into jerk, Hz: the ISO 18738 acceleration band
+#: (:mod:`hoisttwin.analysis.ridequality`).
 JERK_CUTOFF_HZ = 10.0
 #: Cut-off of the zero-phase low pass that turns an oscillating signal into the "average"
 #: curve the thesis reads its torque and stator-rotation ranges from (Fig. 23), Hz. It keeps
@@ -265,10 +266,10 @@ def car_sensors(result: RunResult, jerk_cutoff_hz: float | None = JERK_CUTOFF_HZ
     no numerical differentiation). Jerk has no closed form in the sampled columns (it needs
     d²e/dt², i.e. the accelerations of q1, q3 and q4), so it is the derivative of that
     acceleration: first a zero-phase Butterworth low pass with −3 dB at ``jerk_cutoff_hz``
-    (:func:`hoisttwin.ridequality.lowpass`, order 2 forward and backward), then second-order
-    central differences (:func:`numpy.gradient`). The low pass removes the car-rope mode
-    (28–34 Hz) and what the 200 Hz sampling aliases of the 1–2 kHz drive and stator modes,
-    which would otherwise dominate a differentiated signal.
+    (:func:`hoisttwin.analysis.ridequality.lowpass`, order 2 forward and backward), then
+    second-order central differences (:func:`numpy.gradient`). The low pass removes the
+    car-rope mode (28–34 Hz) and what the 200 Hz sampling aliases of the 1–2 kHz drive and
+    stator modes, which would otherwise dominate a differentiated signal.
 
     Parameters
     ----------
@@ -732,7 +733,7 @@ def ride_quality(result: RunResult, **options: Any) -> list[dict[str, Any]]:
 
     Each trip window (:func:`trip_windows`, 0.5 s before to 1.5 s after the reference trip)
     of the simulated car acceleration and speed goes to
-    :func:`hoisttwin.ridequality.trip_ride_quality` unchanged; see ``docs/ride_quality.md``
+    :func:`hoisttwin.analysis.ridequality.trip_ride_quality` unchanged; see ``docs/ride_quality.md``
     for the metrics and the readings of the standard they rest on.
 
     Parameters
@@ -740,14 +741,14 @@ def ride_quality(result: RunResult, **options: Any) -> list[dict[str, Any]]:
     result : RunResult
         Any run.
     **options
-        Keyword options of :func:`~hoisttwin.ridequality.trip_ride_quality`
+        Keyword options of :func:`~hoisttwin.analysis.ridequality.trip_ride_quality`
         (e.g. ``constant_speed_margin_s=2.0``).
 
     Returns
     -------
     list of dict
         Per trip of the reference: the :func:`trip_windows` entry plus, for complete trips,
-        ``metrics`` (:meth:`~hoisttwin.ridequality.TripRideQuality.as_dict`, SI units) — or
+        ``metrics`` (:meth:`~hoisttwin.analysis.ridequality.TripRideQuality.as_dict`, SI units) — or
         ``metrics = None`` and ``reason`` for trips the run does not cover.
     """
     t = _stamp(result)

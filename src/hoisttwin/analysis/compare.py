@@ -1,4 +1,4 @@
-"""Measured encoder logs against the twin: import, average, filter, align and compare.
+"""Measured encoder logs against the twin: check, align, average, filter and compare.
 
 This follows the verification of the thesis (Sokka 2018, Section 2.3): encoder logs of the
 rotor (angle, speed) and of the car (position, speed), sampled at 5 ms, five runs per load
@@ -6,11 +6,11 @@ case averaged, speeds median filtered (order 100 = 0.5 s), then measured and sim
 responses plotted against the same reference with their errors (Figs. 9–12).
 
 Pipeline of :func:`compare_logs`; every step that can fail on user input runs before
-anything is simulated or written:
+anything is simulated:
 
-1. :func:`read_log` reads each CSV file and checks it: known column names (with a
-   suggestion for a misspelt one), numbers everywhere, strictly increasing time without
-   gaps, sample step in seconds.
+1. :func:`hoisttwin.io.measured.read_logs` reads each CSV file and checks it: known column
+   names (with a suggestion for a misspelt one), numbers everywhere, strictly increasing time
+   without gaps, sample step in seconds, the same columns in every run.
 2. :func:`check_units` compares the range of every signal with the reference and names the
    likely unit when it is off (degrees, millimetres, rpm, …).
 3. :func:`estimate_time_offset` aligns each file with the reference (cross-correlation of
@@ -24,23 +24,16 @@ anything is simulated or written:
 6. The scenario is simulated and measured and simulated errors against the reference are
    summarised per trip phase (:func:`phase_windows`) and at each stop.
 
-:func:`write_comparison` writes the plots and tables; :func:`add_compare_parser` and
-:func:`cmd_compare` are the ``hoisttwin compare`` command. The log format is documented in
-``docs/measured_data.md``.
+The result is a :class:`Comparison`; nothing here draws or writes files.
+:mod:`hoisttwin.viz.compare_report` writes its plots and tables,
+:mod:`hoisttwin.cli.compare` is the ``hoisttwin compare`` command, and the log format is
+documented in ``docs/measured_data.md``.
 """
 
 from __future__ import annotations
 
-import argparse
-import csv
-import difflib
-import hashlib
-import io
-import json
 import math
-import os
-import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -49,56 +42,40 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hoisttwin import __version__
+from hoisttwin.constants import THESIS_MEDIAN_ORDER
+from hoisttwin.io.measured import (
+    ALTERNATIVE_UNITS,
+    GRID_S,
+    LOG_SIGNALS,
+    MIN_ROWS,
+    FloatArray,
+    MeasuredLog,
+    check_column_map,
+    check_scales,
+    read_logs,
+)
 from hoisttwin.params import ParameterError
-from hoisttwin.results import RunResult, write_atomic
-from hoisttwin.scenario import DEFAULT_SAMPLE_INTERVAL_S, THESIS_DURATION_S, Scenario
+from hoisttwin.plant.result import RunResult
+from hoisttwin.plant.scenario import Scenario
+from hoisttwin.version import __version__
 
 __all__ = [
-    "LOG_SIGNALS", "TIME_COLUMN", "KNOWN_COLUMNS", "SPEED_SIGNALS", "POSITION_SIGNALS",
-    "GRID_S", "THESIS_MEDIAN_ORDER", "MeasuredLog", "Alignment", "Window", "Comparison",
-    "read_log", "check_column_map", "check_scales", "check_units", "estimate_time_offset",
-    "median_filter", "noise_level", "count_spikes", "phase_windows",
-    "reference_signal", "compare_logs", "write_comparison", "plot_signal",
-    "add_compare_parser", "cmd_compare", "SYNTHETIC_MARKER",
+    "SPEED_SIGNALS", "POSITION_SIGNALS", "Alignment", "Window", "Comparison",
+    "check_units", "estimate_time_offset", "median_filter", "noise_level", "count_spikes",
+    "phase_windows", "reference_signal", "compare_logs",
 ]
 
-# -- the log format ---------------------------------------------------------------------------
+# -- signal roles -----------------------------------------------------------------------------
 
-#: Time column every log must have, s.
-TIME_COLUMN = "time_s"
-#: Signal columns a log may hold: name -> (unit, description). Same names and units as the
-#: simulation output (:data:`hoisttwin.results.COLUMNS`).
-LOG_SIGNALS: dict[str, tuple[str, str]] = {
-    "rotor_angle_rad": ("rad", "rotor angle (encoder on the rotor axle), positive lifts the car"),
-    "rotor_speed_rad_s": ("rad/s", "rotor speed (encoder on the rotor axle)"),
-    "car_position_m": ("m", "car position (encoder on the car), up positive"),
-    "car_speed_m_s": ("m/s", "car speed (encoder on the car), up positive"),
-}
-#: Every column name a log may use (after ``--map``).
-KNOWN_COLUMNS: tuple[str, ...] = (TIME_COLUMN, *LOG_SIGNALS)
 #: Speeds are median filtered after averaging (thesis Section 2.3); positions are not.
 SPEED_SIGNALS = ("rotor_speed_rad_s", "car_speed_m_s")
-POSITION_SIGNALS = ("rotor_angle_rad", "car_position_m")
 #: Signals whose zero is set by an encoder (subject to ``zero="start"``).
+POSITION_SIGNALS = ("rotor_angle_rad", "car_position_m")
+#: Position -> its speed, to align a log that has positions only.
 _DERIVATIVE_OF = {"rotor_angle_rad": "rotor_speed_rad_s", "car_position_m": "car_speed_m_s"}
-#: A comment line containing this word marks a file as synthetic (see hoisttwin.synthetic).
-SYNTHETIC_MARKER = "SYNTHETIC"
-#: ``--map NAME=-`` drops a column.
-DROP = "-"
 
 # -- processing constants ---------------------------------------------------------------------
 
-#: Comparison grid, s: the thesis imported its data and sampled its simulation at 0.005 s.
-GRID_S = DEFAULT_SAMPLE_INTERVAL_S
-#: Median filter order of the thesis: 100 samples = 100 · 0.005 s = 0.5 s.
-THESIS_MEDIAN_ORDER = 100
-#: A step longer than this many median steps is a gap in the log.
-GAP_FACTOR = 10.0
-#: Coarsest accepted median log step, s: 10 grid steps (0.05 s).
-MAX_LOG_STEP_S = 10 * GRID_S
-#: Fewest data rows accepted: 1 s at 5 ms.
-MIN_ROWS = 200
 #: Files of different duration are averaged over their common span if it covers ≥ 90 % of
 #: every file's own span.
 MIN_OVERLAP_FRACTION = 0.9
@@ -125,338 +102,6 @@ MIN_ZERO_SAMPLES = 40
 #: MAD → σ for a normal distribution: 1 / Φ⁻¹(3/4) = 1.4826.
 MAD_TO_SIGMA = 1.482602218505602
 
-#: Likely wrong units per signal: (factor = value in that unit / value in SI, unit name,
-#: the --scale factor that fixes it is 1/factor).
-ALTERNATIVE_UNITS: dict[str, tuple[tuple[float, str], ...]] = {
-    "rotor_angle_rad": ((180.0 / math.pi, "degrees"), (1.0 / (2.0 * math.pi), "revolutions"),
-                        (1e3, "milliradians")),
-    "rotor_speed_rad_s": ((180.0 / math.pi, "degrees per second"),
-                          (60.0 / (2.0 * math.pi), "rpm"),
-                          (1.0 / (2.0 * math.pi), "revolutions per second")),
-    "car_position_m": ((1e3, "millimetres"), (1e2, "centimetres"), (1.0 / 0.3048, "feet"),
-                       (1.0 / 0.0254, "inches")),
-    "car_speed_m_s": ((1e3, "mm/s"), (1e2, "cm/s"), (60.0, "m/min"), (1.0 / 0.3048, "ft/s"),
-                      (60.0 / 0.3048, "ft/min")),
-}
-#: Likely wrong units of time: (factor, name).
-_TIME_UNITS = ((1e3, "milliseconds"), (1e6, "microseconds"))
-
-FloatArray = NDArray[np.float64]
-
-
-# -- reading a log ----------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class MeasuredLog:
-    """One log file, read and checked by :func:`read_log`.
-
-    Attributes
-    ----------
-    path : str
-        The file as the user named it (used in every message).
-    time_s : ndarray
-        Sample times, s, strictly increasing.
-    columns : dict[str, ndarray]
-        Signals by canonical name (:data:`LOG_SIGNALS`), SI units, after ``scales``.
-    lines : ndarray of int
-        1-based line number in the file of each row (for messages).
-    comments : tuple of str
-        Comment lines (``#`` stripped).
-    sha256 : str
-        Hash of the file's bytes.
-    renamed : dict[str, str]
-        Columns renamed by the column map, file name -> canonical name.
-    """
-
-    path: str
-    time_s: FloatArray
-    columns: dict[str, FloatArray]
-    lines: NDArray[np.int64]
-    comments: tuple[str, ...]
-    sha256: str
-    renamed: dict[str, str] = field(default_factory=dict)
-
-    @property
-    def synthetic(self) -> bool:
-        """Whether a comment line marks the file as synthetic (:data:`SYNTHETIC_MARKER`)."""
-        return any(SYNTHETIC_MARKER in c for c in self.comments)
-
-    @property
-    def signals(self) -> tuple[str, ...]:
-        """Signal columns present, in :data:`LOG_SIGNALS` order."""
-        return tuple(s for s in LOG_SIGNALS if s in self.columns)
-
-    @property
-    def median_step_s(self) -> float:
-        """Median sample step, s."""
-        return float(np.median(np.diff(self.time_s)))
-
-    def describe(self) -> dict[str, Any]:
-        """JSON-ready description for summaries."""
-        return {"file": self.path, "sha256": self.sha256, "rows": int(self.time_s.size),
-                "time_span_s": [float(self.time_s[0]), float(self.time_s[-1])],
-                "median_step_s": self.median_step_s, "columns": list(self.signals),
-                "renamed": dict(self.renamed), "synthetic": self.synthetic,
-                "comments": list(self.comments[:20])}
-
-
-def _unit(name: str) -> str:
-    return "s" if name == TIME_COLUMN else LOG_SIGNALS[name][0]
-
-
-def _suggest(name: str, candidates: Sequence[str]) -> str | None:
-    hits = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    if not hits:  # "time" vs "time_s", "car_pos" vs "car_position_m": prefix matches
-        hits = [c for c in candidates if c.startswith(name.lower()) or name.lower().startswith(c)]
-    return hits[0] if hits else None
-
-
-def check_column_map(column_map: dict[str, str] | None) -> dict[str, str]:
-    """Validate a column map ``{name in the file: canonical name or "-"}``.
-
-    Parameters
-    ----------
-    column_map : dict or None
-        Header renames; ``"-"`` as the target drops the column.
-
-    Returns
-    -------
-    dict[str, str]
-        The map with names stripped of surrounding blanks.
-
-    Raises
-    ------
-    ParameterError
-        If a target is not a known column name (the message suggests the closest).
-    """
-    out = {}
-    for src, dst in (column_map or {}).items():
-        src, dst = str(src).strip(), str(dst).strip()
-        if not src:
-            raise ParameterError(f"--map {src}={dst}: expected NAME_IN_FILE=CANONICAL_NAME")
-        if dst != DROP and dst not in KNOWN_COLUMNS:
-            hint = _suggest(dst, KNOWN_COLUMNS)
-            hint = f"did you mean {hint!r}? " if hint else ""
-            raise ParameterError(f"--map {src}={dst}: {dst!r} is not a log column; {hint}"
-                                 f"expected one of {', '.join(KNOWN_COLUMNS)} or '-' to drop it")
-        out[src] = dst
-    return out
-
-
-def check_scales(scales: dict[str, float] | None) -> dict[str, float]:
-    """Validate unit scale factors ``{canonical name: factor}`` (value_SI = factor · value).
-
-    Parameters
-    ----------
-    scales : dict or None
-        Factor per canonical column (dimensionless; e.g. 1e-3 for a file in mm).
-
-    Returns
-    -------
-    dict[str, float]
-        The checked factors.
-
-    Raises
-    ------
-    ParameterError
-        If a name is not a known column or a factor is not a finite non-zero number.
-    """
-    out = {}
-    for name, factor in (scales or {}).items():
-        if name not in KNOWN_COLUMNS:
-            hint = _suggest(name, KNOWN_COLUMNS)
-            hint = f"did you mean {hint!r}? " if hint else ""
-            raise ParameterError(f"--scale {name}={factor}: {name!r} is not a log column; "
-                                 f"{hint}expected one of {', '.join(KNOWN_COLUMNS)}")
-        if isinstance(factor, bool) or not isinstance(factor, (int, float)) \
-                or not math.isfinite(factor) or factor == 0:
-            raise ParameterError(f"--scale {name}={factor!r}: expected a finite non-zero factor")
-        out[name] = float(factor)
-    return out
-
-
-def read_log(path: str | Path, column_map: dict[str, str] | None = None,
-             scales: dict[str, float] | None = None) -> MeasuredLog:
-    """Read and check one log file (format: ``docs/measured_data.md``).
-
-    Parameters
-    ----------
-    path : str or Path
-        CSV file: optional ``#`` comment lines, a header row, then one row per sample.
-    column_map : dict, optional
-        Renames header names to canonical ones (``{"t": "time_s"}``); ``"-"`` drops a column.
-    scales : dict, optional
-        Multiplies a canonical column by a factor after reading (``{"car_position_m": 1e-3}``
-        for a file in mm).
-
-    Returns
-    -------
-    MeasuredLog
-        Times in s, signals in SI units.
-
-    Raises
-    ------
-    ParameterError
-        One line naming the file, the line (1-based, as in an editor) or column, the value
-        and what was expected: unreadable file, unknown or missing columns, wrong field
-        count, text or NaN in a numeric field, time not strictly increasing, gaps, time not
-        in seconds.
-    """
-    column_map = check_column_map(column_map)
-    scales = check_scales(scales)
-    name = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except OSError as exc:
-        raise ParameterError(f"{name}: cannot read ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ParameterError(f"{name}: not a UTF-8 text file: expected a CSV log "
-                             f"(see docs/measured_data.md)") from None
-    comments: list[str] = []
-    records: list[tuple[int, str]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if stripped.startswith("#"):
-            comments.append(stripped[1:].strip())
-        elif stripped:
-            records.append((lineno, line))
-    # One record per line: a numeric log has no quoted line breaks.
-    parsed = list(csv.reader([line for _, line in records]))
-    header: list[str] | None = None
-    header_line = 0
-    if parsed:
-        header, header_line = [f.strip() for f in parsed[0]], records[0][0]
-    rows = parsed[1:]
-    row_lines = [lineno for lineno, _ in records[1:]]
-    if header is None:
-        raise ParameterError(f"{name}: no header row: expected a CSV header such as "
-                             f"'{TIME_COLUMN},{','.join(LOG_SIGNALS)}'")
-    keep = _check_header(name, header, header_line, column_map)
-    if not rows:
-        raise ParameterError(f"{name}: no data rows after the header (line {header_line}): "
-                             f"expected at least {MIN_ROWS} samples")
-    data = _parse_rows(name, header, keep, rows, row_lines)
-    for col, factor in scales.items():
-        if col in data:
-            data[col] = data[col] * factor
-    lines = np.asarray(row_lines, dtype=np.int64)
-    t = data.pop(TIME_COLUMN)
-    _check_time(name, t, lines)
-    return MeasuredLog(path=name, time_s=t, columns=data, lines=lines, comments=tuple(comments),
-                       sha256=hashlib.sha256(raw).hexdigest(),
-                       renamed={h: column_map[h] for h in header
-                                if h in column_map and column_map[h] != DROP})
-
-
-def _check_header(name: str, header: list[str], line: int,
-                  column_map: dict[str, str]) -> dict[int, str]:
-    """Map header fields to canonical names; return {field index: canonical name}."""
-    if len(header) == 1:
-        for sep, what in ((";", "semicolons"), ("\t", "tabs")):
-            if sep in header[0]:
-                raise ParameterError(
-                    f"{name}: line {line}: columns are separated by {what}: expected "
-                    f"comma-separated values with '.' as the decimal point")
-    keep: dict[int, str] = {}
-    seen: dict[str, int] = {}
-    for i, raw in enumerate(header):
-        col = column_map.get(raw, raw)
-        where = f"{name}: line {line}, column {i + 1}"
-        if not raw:
-            raise ParameterError(f"{where}: empty column name: expected one of "
-                                 f"{', '.join(KNOWN_COLUMNS)}")
-        if col == DROP:
-            continue
-        if col not in KNOWN_COLUMNS:
-            hint = _suggest(raw, KNOWN_COLUMNS)
-            fix = (f"did you mean {hint!r}? (rename it or pass --map {raw}={hint})" if hint
-                   else f"expected one of {', '.join(KNOWN_COLUMNS)} "
-                        f"(rename it with --map {raw}=NAME or drop it with --map {raw}=-)")
-            raise ParameterError(f"{where}: unknown column {raw!r}: {fix}")
-        if col in seen:
-            raise ParameterError(f"{where}: column {raw!r} gives {col!r} a second time "
-                                 f"(also column {seen[col] + 1}): expected each column once")
-        seen[col] = i
-        keep[i] = col
-    if TIME_COLUMN not in seen:
-        hint = next((h for h in header if _suggest(h, (TIME_COLUMN,))), None)
-        fix = f" (is {hint!r} the time? pass --map {hint}={TIME_COLUMN})" if hint else ""
-        raise ParameterError(f"{name}: line {line}: no column {TIME_COLUMN!r}: expected the "
-                             f"sample time in seconds{fix}")
-    if len(seen) == 1:
-        raise ParameterError(f"{name}: line {line}: only {TIME_COLUMN!r}: expected at least one "
-                             f"of {', '.join(LOG_SIGNALS)}")
-    return keep
-
-
-def _parse_rows(name: str, header: list[str], keep: dict[int, str], rows: list[list[str]],
-                row_lines: list[int]) -> dict[str, FloatArray]:
-    n_fields = len(header)
-    idx = list(keep)
-    out = np.empty((len(rows), len(idx)))
-    for r, (fields, lineno) in enumerate(zip(rows, row_lines, strict=True)):
-        if len(fields) != n_fields:
-            raise ParameterError(f"{name}: line {lineno}: {len(fields)} values: expected "
-                                 f"{n_fields}, one per header column")
-        try:
-            out[r] = [float(fields[i]) for i in idx]
-        except ValueError:
-            for j, i in enumerate(idx):
-                text = fields[i].strip()
-                col = keep[i]
-                try:
-                    out[r, j] = float(text)
-                except ValueError:
-                    what = "empty value" if not text else f"{text!r} is not a number"
-                    raise ParameterError(
-                        f"{name}: line {lineno}, column {header[i]!r}: {what}: expected a "
-                        f"number in {_unit(col)}") from None
-    bad = ~np.isfinite(out)
-    if bad.any():
-        r, j = np.argwhere(bad)[0]
-        i = idx[j]
-        raise ParameterError(
-            f"{name}: line {row_lines[r]}, column {header[i]!r}: value "
-            f"{rows[r][i].strip()!r} is not finite: expected a finite number in "
-            f"{_unit(keep[i])} (fill or remove the row)")
-    return {keep[i]: out[:, j].copy() for j, i in enumerate(idx)}
-
-
-def _check_time(name: str, t: FloatArray, lines: NDArray[np.int64]) -> None:
-    if t.size < MIN_ROWS:
-        raise ParameterError(f"{name}: {t.size} data rows: expected at least {MIN_ROWS} "
-                             f"({MIN_ROWS * GRID_S:g} s at {GRID_S:g} s)")
-    dt = np.diff(t)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        k = int(bad[0])
-        a, b = t[k], t[k + 1]
-        what = (f"{TIME_COLUMN} = {float(b):.10g} s repeats line {lines[k]} (duplicated time "
-                f"stamp)" if b == a else
-                f"{TIME_COLUMN} = {float(b):.10g} s is before {float(a):.10g} s on line "
-                f"{lines[k]}")
-        raise ParameterError(f"{name}: line {lines[k + 1]}: {what}: expected strictly "
-                             f"increasing time stamps")
-    step = float(np.median(dt))
-    if step > MAX_LOG_STEP_S:
-        # In ms (µs) a 5 ms log has a median step of 5 (5000): the step would fit in s.
-        unit = next(((f, u) for f, u in _TIME_UNITS if 1e-4 <= step / f <= MAX_LOG_STEP_S),
-                    None)
-        looks = (f"; looks like {unit[1]} (convert it or pass --scale {TIME_COLUMN}="
-                 f"{1.0 / unit[0]:g})") if unit else ""
-        raise ParameterError(f"{name}: column {TIME_COLUMN!r}: median step {step:g}: expected "
-                             f"seconds with a step ≤ {MAX_LOG_STEP_S:g} s (the comparison grid "
-                             f"is {GRID_S:g} s){looks}")
-    gaps = np.flatnonzero(dt > GAP_FACTOR * step)
-    if gaps.size:
-        k = int(gaps[0])
-        raise ParameterError(
-            f"{name}: line {lines[k + 1]}: gap of {dt[k]:.6g} s in {TIME_COLUMN} after line "
-            f"{lines[k]} ({t[k]:.6g} s → {t[k + 1]:.6g} s): expected steps of about {step:g} s "
-            f"(the median step), at most {GAP_FACTOR:g}× that")
-
 
 # -- reference and units ----------------------------------------------------------------------
 
@@ -468,7 +113,7 @@ def reference_signal(scenario: Scenario, signal: str, t: ArrayLike) -> FloatArra
     scenario : Scenario
         Supplies the reference profile and the sheave radius r (thesis: 0.2 m).
     signal : str
-        One of :data:`LOG_SIGNALS`.
+        One of :data:`~hoisttwin.io.measured.LOG_SIGNALS`.
     t : array_like
         Model times, s.
 
@@ -493,6 +138,7 @@ def reference_signal(scenario: Scenario, signal: str, t: ArrayLike) -> FloatArra
 
 
 def _robust(x: FloatArray) -> FloatArray:
+    """Short median prefilter (:data:`ROBUST_ORDER`), so that spikes do not count."""
     return median_filter(x, ROBUST_ORDER) if x.size > ROBUST_ORDER else x
 
 
@@ -534,7 +180,7 @@ def check_units(log: MeasuredLog, scenario: Scenario) -> None:
         ratio = found / expected
         if 1.0 / UNIT_RATIO_LIMIT <= ratio <= UNIT_RATIO_LIMIT:
             continue
-        unit = _unit(signal)
+        unit = LOG_SIGNALS[signal][0]
         what = "spans" if signal in POSITION_SIGNALS else "reaches"
         head = (f"{log.path}: column {signal!r} {what} {found:.4g}: expected about "
                 f"{expected:.4g} {unit} for this reference")
@@ -673,6 +319,10 @@ def _alignment_signal(log: MeasuredLog) -> tuple[str, FloatArray, FloatArray, st
 
 
 def _uniform(t: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Resample a log at :data:`~hoisttwin.io.measured.GRID_S` steps from its first sample.
+
+    The cross-correlation with the reference, sampled at the same step, needs equal steps.
+    """
     n = int(math.floor((t[-1] - t[0]) / GRID_S + 1e-9)) + 1
     tg = t[0] + np.arange(n) * GRID_S
     return tg, np.interp(tg, t, x)
@@ -770,12 +420,14 @@ def estimate_time_offset(log: MeasuredLog, scenario: Scenario) -> Alignment:
 
 
 def _sign_message(path: str, signal: str, corr: float) -> str:
+    """The one-line error for a signal that follows the reference with the wrong sign."""
     return (f"{path}: column {signal!r} is anti-correlated with the reference (correlation "
             f"{corr:.2f}): looks like the opposite sign; expected up positive (the first trip "
             f"goes down) — flip it or pass --scale {signal}=-1")
 
 
 def _trips_text(scenario: Scenario) -> str:
+    """The reference's trips, for messages about a log of a different run."""
     return "; ".join(f"trip {i} {tr.distance_m:+g} m from {tr.start_s:g} s"
                      for i, tr in enumerate(scenario.reference.trips, start=1)) or "no trips"
 
@@ -836,7 +488,7 @@ def phase_windows(scenario: Scenario) -> list[Window]:
     *constant speed* while the acceleration is zero at speed (segment 3), *decelerating*
     while the magnitude falls (segments 4–6, ``a·v < 0``) and *standstill* while speed and
     acceleration are zero. The boundaries are the trip's exact segment times
-    (:attr:`hoisttwin.trajectory.Trip.segment_times_s`), so no threshold is needed.
+    (:attr:`hoisttwin.plant.trajectory.Trip.segment_times_s`), so no threshold is needed.
     Zero-length phases (a trip without cruise) are left out.
 
     Parameters
@@ -871,6 +523,7 @@ def phase_windows(scenario: Scenario) -> list[Window]:
 
 
 def _window_mask(t: FloatArray, w: Window, last: bool) -> NDArray[np.bool_]:
+    """Samples of ``t`` in window ``w``; the last window includes its end."""
     return (t >= w.start_s) & ((t <= w.end_s) if last else (t < w.end_s))
 
 
@@ -878,7 +531,9 @@ def _window_mask(t: FloatArray, w: Window, last: bool) -> NDArray[np.bool_]:
 
 @dataclass
 class Comparison:
-    """Everything :func:`compare_logs` found; :func:`write_comparison` only writes it out.
+    """Everything :func:`compare_logs` found.
+
+    :func:`hoisttwin.viz.compare_report.write_comparison` only writes it out.
 
     Attributes
     ----------
@@ -891,7 +546,7 @@ class Comparison:
     alignments : list of Alignment
         Time offset of each file.
     time_s : ndarray
-        Comparison grid (model time), s, multiples of :data:`GRID_S`.
+        Comparison grid (model time), s, multiples of :data:`~hoisttwin.io.measured.GRID_S`.
     measured : dict[str, ndarray]
         Averaged measured signals on the grid; speeds median filtered; positions with the
         zero offsets removed when ``zero="start"``.
@@ -969,7 +624,7 @@ class Comparison:
             "tool": f"hoisttwin {__version__}",
             "created_utc": self.created,
             "synthetic": self.synthetic,
-            "note": ("SYNTHETIC input: made by hoisttwin.synthetic from a simulation, not "
+            "note": ("SYNTHETIC input: made by hoisttwin.io.synthetic from a simulation, not "
                      "measured" if self.synthetic else "measured input"),
             "model": self.result.model,
             "scenario": self.scenario.describe(),
@@ -1009,7 +664,7 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
         Log files of repeated runs of the same reference (format: docs/measured_data.md).
     scenario : Scenario
         The case to simulate (load, parameters, start); its reference is what the runs
-        followed. Its sample interval must be :data:`GRID_S`.
+        followed. Its sample interval must be :data:`~hoisttwin.io.measured.GRID_S`.
     model : {"analytic", "mujoco"}
         Backend.
     median_order : int
@@ -1040,7 +695,7 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
         On any bad input (one line naming the file and row or column); raised before the
         simulation starts.
     """
-    from hoisttwin.simulate import MODELS, simulate
+    from hoisttwin.plant.simulate import MODELS, simulate
 
     if model not in MODELS:
         raise ParameterError(f"model = {model!r}: expected one of {', '.join(MODELS)}")
@@ -1053,19 +708,9 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
     if abs(scenario.sample_interval_s - GRID_S) > 1e-12:
         raise ParameterError(f"sample_interval_s = {scenario.sample_interval_s!r}: compare needs "
                              f"the {GRID_S:g} s grid")
-    if not paths:
-        raise ParameterError("no log files given: expected one or more CSV files")
-    seen: dict[str, str] = {}
-    for p in paths:
-        key = os.path.realpath(p)
-        if key in seen:
-            raise ParameterError(f"{p}: given twice (also as {seen[key]}): expected each run once")
-        seen[key] = str(p)
-    column_map = check_column_map(column_map)
-    scales = check_scales(scales)
-    logs = [read_log(p, column_map, scales) for p in paths]
-    _check_map_used(column_map, logs, paths)
-    _check_same_columns(logs)
+    logs = read_logs(paths, column_map, scales)
+    # read_logs has validated both; normalised again (the checks are pure) for the options.
+    column_map, scales = check_column_map(column_map), check_scales(scales)
     for log in logs:
         check_units(log, scenario)
 
@@ -1125,6 +770,7 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
 
 
 def _check_align(align: str | float) -> str | float:
+    """``"auto"``, ``"none"`` or the offset as a float (``--align`` gives a string)."""
     if isinstance(align, str):
         if align in ("auto", "none"):
             return align
@@ -1138,28 +784,8 @@ def _check_align(align: str | float) -> str | float:
     return float(align)
 
 
-def _check_map_used(column_map: dict[str, str], logs: list[MeasuredLog],
-                    paths: Sequence[str | Path]) -> None:
-    for src, dst in column_map.items():
-        if not any(src in log.renamed for log in logs) and dst != DROP:
-            raise ParameterError(f"--map {src}={dst}: no file has a column {src!r} (columns "
-                                 f"of {paths[0]}: {', '.join(logs[0].signals)}, …)")
-
-
-def _check_same_columns(logs: list[MeasuredLog]) -> None:
-    first = logs[0]
-    for log in logs[1:]:
-        if log.signals != first.signals:
-            missing = [s for s in first.signals if s not in log.signals]
-            extra = [s for s in log.signals if s not in first.signals]
-            other, cols = (log, missing) if missing else (first, extra)
-            ref = first if missing else log
-            raise ParameterError(
-                f"{other.path}: no column {cols[0]!r}, which {ref.path} has: expected the "
-                f"same columns in every run (drop it with --map {cols[0]}=-)")
-
-
 def _check_overlap(logs: list[MeasuredLog], alignments: list[Alignment]) -> tuple[float, float]:
+    """Common span (model time) of the aligned logs; it must cover most of every log."""
     starts = [log.time_s[0] - a.offset_s for log, a in zip(logs, alignments, strict=True)]
     ends = [log.time_s[-1] - a.offset_s for log, a in zip(logs, alignments, strict=True)]
     lo, hi = max(starts), min(ends)
@@ -1181,6 +807,7 @@ def _check_overlap(logs: list[MeasuredLog], alignments: list[Alignment]) -> tupl
 
 def _zero_offsets(path: str, scenario: Scenario, t: FloatArray, measured: dict[str, FloatArray],
                   reference: dict[str, FloatArray], zero: str) -> dict[str, dict[str, Any]]:
+    """Estimate (and with ``zero="start"`` remove, in place) the position zero offsets."""
     trips = scenario.reference.trips
     first = trips[0].start_s if trips else scenario.duration_s
     mask = t < first
@@ -1206,6 +833,7 @@ def _zero_offsets(path: str, scenario: Scenario, t: FloatArray, measured: dict[s
 
 
 def _noise(logs: list[MeasuredLog], signal: str) -> dict[str, Any]:
+    """Noise σ and spike count of one signal in every file."""
     sig = [noise_level(log.columns[signal]) for log in logs]
     spikes = [count_spikes(log.columns[signal], s) for log, s in zip(logs, sig, strict=True)]
     return {"unit": LOG_SIGNALS[signal][0], "sigma_per_file": sig,
@@ -1215,6 +843,7 @@ def _noise(logs: list[MeasuredLog], signal: str) -> dict[str, Any]:
 
 
 def _steady(t: FloatArray, y: FloatArray, mask: NDArray[np.bool_]) -> float:
+    """Median of ``y`` over the last :data:`STEADY_FRACTION` of the window ``mask``."""
     tt = t[mask]
     if tt.size == 0:
         return float("nan")
@@ -1223,6 +852,7 @@ def _steady(t: FloatArray, y: FloatArray, mask: NDArray[np.bool_]) -> float:
 
 
 def _metrics(comp: Comparison) -> list[dict[str, Any]]:
+    """One row per signal, source and window (:attr:`Comparison.metrics`)."""
     t = comp.time_s
     rows = []
     n_windows = len(comp.windows)
@@ -1253,6 +883,7 @@ def _metrics(comp: Comparison) -> list[dict[str, Any]]:
 
 
 def _slip(comp: Comparison) -> dict[str, Any]:
+    """Car position − r · rotor angle at each stop (:attr:`Comparison.slip`)."""
     if not all(s in comp.measured for s in POSITION_SIGNALS):
         return {}
     r = comp.scenario.params.machine.sheave_radius_m
@@ -1275,335 +906,3 @@ def _slip(comp: Comparison) -> dict[str, Any]:
     return out
 
 
-# -- output -----------------------------------------------------------------------------------
-
-_TITLES = {"rotor_angle_rad": "Rotor angle", "rotor_speed_rad_s": "Rotor speed",
-           "car_position_m": "Car position", "car_speed_m_s": "Car speed"}
-_PHASE_SHADE = {"accelerating": "#dde8f5", "decelerating": "#f7e3d5"}
-
-
-def plot_signal(comp: Comparison, signal: str) -> Any:
-    """Figure like the thesis' Figs. 9–12 for one signal.
-
-    Top: measured (averaged; speeds median filtered), simulated and reference against time.
-    Middle: measured − reference. Bottom: simulated − reference. Accelerating and
-    decelerating phases are shaded.
-
-    Parameters
-    ----------
-    comp : Comparison
-        The comparison to draw.
-    signal : str
-        One of ``comp.signals``.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        Not attached to pyplot (no global state).
-    """
-    from matplotlib.figure import Figure
-
-    unit = LOG_SIGNALS[signal][0]
-    t = comp.time_s
-    fig = Figure(figsize=(9.0, 8.5), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    n = len(comp.logs)
-    filt = (f", median filter {comp.options['median_order']}" if signal in SPEED_SIGNALS
-            and comp.options["median_order"] > 1 else "")
-    meas_label = f"measured (mean of {n} run{'s' if n > 1 else ''}{filt})"
-    if comp.synthetic:
-        meas_label = "SYNTHETIC " + meas_label
-    axes[0].plot(t, comp.reference[signal], color="k", lw=1.0, ls="--", label="reference")
-    axes[0].plot(t, comp.measured[signal], color="C0", lw=1.0, label=meas_label)
-    axes[0].plot(t, comp.simulated[signal], color="C3", lw=1.0,
-                 label=f"simulated ({comp.result.model})")
-    axes[0].legend(loc="best", fontsize="small")
-    axes[0].set_ylabel(f"{_TITLES[signal].lower()} [{unit}]")
-    axes[1].plot(t, comp.error(signal, "measured"), color="C0", lw=0.8)
-    axes[1].set_ylabel(f"measured − reference [{unit}]")
-    axes[2].plot(t, comp.error(signal, "simulated"), color="C3", lw=0.8)
-    axes[2].set_ylabel(f"simulated − reference [{unit}]")
-    axes[2].set_xlabel("time [s]")
-    for ax, tag in zip(axes, "abc", strict=True):
-        for w in comp.windows:
-            if w.phase in _PHASE_SHADE:
-                ax.axvspan(w.start_s, w.end_s, color=_PHASE_SHADE[w.phase], lw=0, zorder=0)
-        ax.axhline(0.0, color="0.6", lw=0.5, zorder=1)
-        ax.grid(True, lw=0.3)
-        ax.text(0.005, 0.97, f"{tag})", transform=ax.transAxes, va="top", fontsize="small")
-    banner = "SYNTHETIC DATA (not measured) — " if comp.synthetic else ""
-    fig.suptitle(f"{banner}{_TITLES[signal]}, {comp.scenario.label}: measured and simulated "
-                 f"vs reference\n(shaded: accelerating blue, decelerating orange)",
-                 fontsize="medium")
-    return fig
-
-
-def _png_bytes(fig: Any) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()
-
-
-def _fmt(x: Any) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return ""
-    if isinstance(x, float):
-        return f"{x:.6g}"
-    return str(x)
-
-
-def _metrics_csv(comp: Comparison) -> str:
-    cols = ["signal", "unit", "source", "window", "phase", "trip", "start_s", "end_s",
-            "samples", "rms", "extreme", "t_extreme_s", "steady_state"]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for row in comp.metrics:
-        w.writerow([_fmt(row[c]) for c in cols])
-    return buf.getvalue()
-
-
-def _metrics_md(comp: Comparison) -> str:
-    s = comp.summary()
-    lines = []
-    if comp.synthetic:
-        lines += ["> **SYNTHETIC DATA — not measured.** The input logs were made by "
-                  "`hoisttwin.synthetic` from a simulation with injected effects.", ""]
-    al = s["alignment"]
-    lines += [f"# Measured vs simulated, {comp.scenario.label}", "",
-              f"- model: {comp.result.model}; start: {comp.scenario.start}; balance-torque "
-              f"error {comp.scenario.balance_torque_error_N_m:g} N·m",
-              f"- inputs: {len(comp.logs)} file(s): "
-              + ", ".join(f"`{log.path}`" for log in comp.logs),
-              f"- grid: {s['grid']['start_s']:g} … {s['grid']['end_s']:g} s at {GRID_S:g} s "
-              f"({s['grid']['samples']} samples); speeds median filtered, order "
-              f"{comp.options['median_order']} ({comp.options['median_window_s']:g} s)",
-              f"- time offset (t_log = t_model + offset, {comp.options['align']}): mean "
-              f"{al['mean_time_offset_s']:.4f} s, spread {al['spread_time_offset_s']:.4f} s; "
-              "per file " + ", ".join(f"{a['time_offset_s']:.4f}" for a in al["per_file"]) + " s"]
-    for sig, z in comp.zero_offsets.items():
-        lines.append(f"- zero offset of {sig}: {z['offset']:.4g} {z['unit']} "
-                     f"({'removed' if z['removed'] else 'kept'})")
-    for sig, nz in comp.noise.items():
-        lines.append(f"- noise σ of {sig}: {nz['sigma_mean']:.3g} {nz['unit']} (mean over "
-                     f"files); spikes per file {nz['spikes_per_file']}")
-    if comp.slip:
-        last = comp.slip["stops"][-1]
-        lines.append(f"- car − r·rotor at the last stop, relative to the start: measured "
-                     f"{1e3 * last['measured_m']:.2f} mm, simulated {1e3 * last['simulated_m']:.2f}"
-                     f" mm (rope slip/creep the model lacks: "
-                     f"{1e3 * last['measured_minus_simulated_m']:.2f} mm)")
-    lines.append("")
-    lines.append("Errors are value − reference. RMS and extreme (largest |error|, signed) over "
-                 "each window; steady state: median over the last half of each standstill. "
-                 "Measured speeds leave out the median filter's edge samples.")
-    by = {(r["signal"], r["source"], r["window"]): r for r in comp.metrics}
-    for sig in comp.signals:
-        unit = LOG_SIGNALS[sig][0]
-        lines += ["", f"## {_TITLES[sig]} error [{unit}]", "",
-                  "| window | t [s] | meas. RMS | meas. extreme | meas. steady | sim. RMS "
-                  "| sim. extreme | sim. steady |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for w in comp.windows:
-            m, q = by.get((sig, "measured", w.label)), by.get((sig, "simulated", w.label))
-            if m is None or q is None:
-                continue
-            lines.append(
-                f"| {w.label} | {m['start_s']:.2f}–{m['end_s']:.2f} | {m['rms']:.4g} | "
-                f"{m['extreme']:+.4g} | {_fmt(m['steady_state'])} | {q['rms']:.4g} | "
-                f"{q['extreme']:+.4g} | {_fmt(q['steady_state'])} |")
-    return "\n".join(lines) + "\n"
-
-
-def _timeseries_csv(comp: Comparison, fh: Any) -> None:
-    names = ["time_s"]
-    cols = [comp.time_s]
-    for s in comp.signals:
-        names += [f"{s}_measured", f"{s}_simulated", f"{s}_reference"]
-        cols += [comp.measured[s], comp.simulated[s], comp.reference[s]]
-        if s in comp.measured_unfiltered:
-            names.append(f"{s}_measured_unfiltered")
-            cols.append(comp.measured_unfiltered[s])
-    if comp.synthetic:
-        fh.write("# SYNTHETIC input logs (hoisttwin.synthetic), not measured data\n")
-    fh.write(",".join(names) + "\n")
-    np.savetxt(fh, np.column_stack(cols), delimiter=",", fmt="%.10g")
-
-
-def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:
-    """Write plots and tables into ``out_dir`` (each file atomically).
-
-    Files: ``<signal>.png`` per signal (:func:`plot_signal`), ``metrics.csv``,
-    ``metrics.md``, ``comparison.csv`` (the averaged, filtered measured, simulated and
-    reference signals on the grid) and ``summary.json``. The figures are rendered before
-    the folder is created, so a rendering failure leaves nothing behind.
-
-    Parameters
-    ----------
-    comp : Comparison
-        From :func:`compare_logs`.
-    out_dir : str or Path
-        Output folder (created if missing, with parents).
-
-    Returns
-    -------
-    dict[str, Path]
-        Written files by role.
-    """
-    from hoisttwin.results import jsonable
-
-    pngs = {s: _png_bytes(plot_signal(comp, s)) for s in comp.signals}
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files: dict[str, Path] = {}
-    for s, data in pngs.items():
-        files[f"plot_{s}"] = out / f"{s}.png"
-        write_atomic(files[f"plot_{s}"], data, binary=True)
-    files["metrics_csv"] = out / "metrics.csv"
-    write_atomic(files["metrics_csv"], lambda fh: fh.write(_metrics_csv(comp)))
-    files["metrics_md"] = out / "metrics.md"
-    write_atomic(files["metrics_md"], lambda fh: fh.write(_metrics_md(comp)))
-    files["timeseries"] = out / "comparison.csv"
-    write_atomic(files["timeseries"], lambda fh: _timeseries_csv(comp, fh))
-    files["summary"] = out / "summary.json"
-    summary = comp.summary()
-    summary["files"] = {k: p.name for k, p in files.items()}
-    write_atomic(files["summary"], lambda fh: json.dump(jsonable(summary), fh, indent=2))
-    return files
-
-
-# -- command line -----------------------------------------------------------------------------
-
-def _pair(option: str, expected: str) -> Callable[[str], tuple[str, str]]:
-    """argparse type splitting ``KEY=VALUE`` (errors name the option)."""
-
-    def conv(text: str) -> tuple[str, str]:
-        key, sep, value = text.partition("=")
-        if not sep or not key.strip() or not value.strip():
-            raise argparse.ArgumentTypeError(f"{option} {text!r}: expected {expected}")
-        return key.strip(), value.strip()
-    conv.__name__ = option
-    return conv
-
-
-def _scale_pair(text: str) -> tuple[str, float]:
-    key, value = _pair("--scale", "COLUMN=FACTOR")(text)
-    try:
-        return key, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--scale {text!r}: expected a number after '='") \
-            from None
-
-
-def _order(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--median-order {text!r}: expected a whole number ≥ 1 "
-                                         f"(samples of {GRID_S:g} s)")
-    return value
-
-
-def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``hoisttwin compare`` on the CLI's subparsers.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        From ``parser.add_subparsers(...)`` in :func:`hoisttwin.cli.build_parser`.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The ``compare`` parser; its default ``func`` is :func:`cmd_compare`.
-    """
-    from hoisttwin.cli import _float, add_machine_options
-
-    p = subparsers.add_parser(
-        "compare", help="compare measured encoder logs with the model (plots + metrics)",
-        description="Average repeated encoder logs, median filter the speeds, align them with "
-                    "the reference and compare measured and simulated errors per trip phase. "
-                    "Log format: docs/measured_data.md.")
-    p.add_argument("files", nargs="+", metavar="MEASURED.csv",
-                   help="log files of repeated runs (time_s plus rotor/car signals)")
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--load", type=_float("--load", "kg"), metavar="KG", help="load in the car, kg")
-    g.add_argument("--case", metavar="NAME", help="named load case (see 'hoisttwin cases')")
-    p.add_argument("--model", choices=("analytic", "mujoco"), default="analytic",
-                   help="backend (default: analytic)")
-    p.add_argument("--median-order", type=_order, default=THESIS_MEDIAN_ORDER, metavar="N",
-                   help=f"median filter order on the averaged speeds, samples of {GRID_S:g} s "
-                        f"(default {THESIS_MEDIAN_ORDER} = 0.5 s as in the thesis; 1 = off)")
-    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
-                   default=[], metavar="NAME=CANONICAL",
-                   help="use a column under another name, e.g. --map t=time_s; '=-' drops it")
-    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
-                   metavar="COLUMN=FACTOR",
-                   help="multiply a column to reach SI units, e.g. car_position_m=0.001 for mm")
-    p.add_argument("--align", default="auto", metavar="auto|none|SECONDS",
-                   help="time offset t_log = t_model + offset: estimate per file (default), "
-                        "0, or this value")
-    p.add_argument("--zero", choices=("start", "none"), default="start",
-                   help="remove the position zero offsets seen before the first trip "
-                        "(default start)")
-    p.add_argument("--duration", type=_float("--duration", "s"), default=THESIS_DURATION_S,
-                   metavar="S", help="simulated time, s (default 50)")
-    add_machine_options(p)
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    p.set_defaults(func=cmd_compare)
-    return p
-
-
-def _pairs_to_dict(option: str, pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise ParameterError(f"{option} {key}=…: given twice: expected each name once")
-        out[key] = value
-    return out
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    """Run ``hoisttwin compare``: everything is checked before ``--out`` is created.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        Parsed options of :func:`add_compare_parser`.
-
-    Returns
-    -------
-    int
-        0 on success (user errors raise :class:`~hoisttwin.params.ParameterError`, which
-        the CLI prints as one line with exit code 2).
-    """
-    from hoisttwin.scenario import build_case
-
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {args.out!r}: exists and is not a folder")
-    scenario = build_case(load_kg=args.load, case=args.case, params=args.params,
-                          overrides=dict(args.set), start=args.start, duration_s=args.duration,
-                          balance_torque_error_N_m=args.balance_torque_error,
-                          sample_interval_s=GRID_S)
-    comp = compare_logs(args.files, scenario, model=args.model, median_order=args.median_order,
-                        column_map=_pairs_to_dict("--map", args.map),
-                        scales=_pairs_to_dict("--scale", args.scale), align=args.align,
-                        zero=args.zero, progress=not args.quiet)
-    files = write_comparison(comp, out)
-    s = comp.summary()
-    al = s["alignment"]
-    tag = "SYNTHETIC " if comp.synthetic else ""
-    msg = (f"compare {tag}{len(comp.logs)} log(s) vs {comp.result.model} {scenario.label}: "
-           f"time offset {al['mean_time_offset_s']:+.4f} s (spread "
-           f"{al['spread_time_offset_s']:.4f} s)")
-    if "car_position_m" in comp.measured:
-        e = comp.error("car_position_m", "measured")
-        msg += f"; measured car position error {e.min():+.4f} … {e.max():+.4f} m"
-    print(f"{msg} -> {files['summary'].parent}")
-    if not args.quiet:
-        print(f"[compare] wrote {', '.join(p.name for p in files.values())}", file=sys.stderr)
-    return 0

@@ -2,8 +2,8 @@
 
 ``hoisttwin report RUN_DIR... --out DIR`` (or :func:`build_report`) writes into DIR:
 
-* one PNG per figure (:mod:`hoisttwin.figures`), each exactly
-  :data:`~hoisttwin.figures.FIGURE_SIZE_PX` pixels;
+* one PNG per figure (:mod:`hoisttwin.viz.figures`), each exactly
+  :data:`~hoisttwin.viz.figures.FIGURE_SIZE_PX` pixels;
 * ``report.html``, self-contained: the PNGs are embedded as base64 data URIs, the style is
   inline, nothing is fetched from anywhere;
 * ``report.md``, the same text and tables, linking the PNGs next to it;
@@ -14,7 +14,7 @@ Runs of the ``static`` profile are drawn as thesis Fig. 8; every other run gets 
 all of them together Fig. 21. Fig. 8 needs a static run: when none of the given runs is one
 and none is passed as ``static_result`` / ``--static``, the report simulates it itself —
 analytic model, zero start, static profile, the thesis' balance-torque error
-−r·g·ρ·A·L_tot (MODEL.md §6), the machine and load of the first run, as long as the longest
+−r·g·ρ·A·L_tot (docs/model.md §6), the machine and load of the first run, as long as the longest
 run — and says so. ``--no-static`` skips Fig. 8.
 
 Every file is written atomically (temporary file + rename); run folders are validated before
@@ -23,7 +23,6 @@ any work starts (:class:`~hoisttwin.params.ParameterError` naming the folder).
 
 from __future__ import annotations
 
-import argparse
 import base64
 import html
 import json
@@ -38,45 +37,26 @@ from typing import Any
 
 import numpy as np
 
-from hoisttwin import __version__, figures, sensors
-from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.results import RunResult, key_figures, load_run, write_atomic
-from hoisttwin.scenario import Scenario, build_case
-from hoisttwin.sensors import TractionAssumptions
+from hoisttwin.analysis import sensors
+from hoisttwin.analysis.sensors import TractionAssumptions
+from hoisttwin.files import write_atomic
+from hoisttwin.params import ParameterError
+from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
+from hoisttwin.plant.result import RunResult, key_figures
+from hoisttwin.plant.scenario import Scenario, build_case
+from hoisttwin.version import __version__
+from hoisttwin.viz import figures
 
 __all__ = [
     "build_report",
     "key_numbers",
-    "thesis_balance_torque_error_N_m",
     "static_scenario_for",
-    "add_report_parser",
-    "cmd_report",
     "REPORT_FILES",
 ]
 
 #: Text files of a report (besides the PNGs).
 REPORT_FILES = ("report.html", "report.md", "report.json")
 
-
-
-def thesis_balance_torque_error_N_m(params: HoistParams) -> float:
-    """The balance-torque error that reproduces the thesis' results, N·m.
-
-    −r·g·ρ·A·L_tot: the weight torque of the rope-mass imbalance with the car at the top
-    landing (−1194.73 N·m for the thesis machine; MODEL.md §6).
-
-    Parameters
-    ----------
-    params : HoistParams
-        Machine parameters.
-
-    Returns
-    -------
-    float
-        The error to pass as ``balance_torque_error_N_m``, N·m.
-    """
-    return -(params.machine.sheave_radius_m * params.environment.gravity_m_s2
-             * params.rope.mass_per_length_kg_m * params.rope.travel_m)
 
 
 def static_scenario_for(result: RunResult, duration_s: float | None = None) -> Scenario:
@@ -96,7 +76,7 @@ def static_scenario_for(result: RunResult, duration_s: float | None = None) -> S
     Returns
     -------
     Scenario
-        Ready for :func:`hoisttwin.simulate`.
+        Ready for :func:`hoisttwin.plant.simulate`.
     """
     sc = result.scenario
     case = sc.case_name if sc.case_name in sc.params.cases else None
@@ -132,10 +112,10 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
     -------
     dict
         ``run`` (what was run), ``trips`` (per trip: error extremes from
-        :func:`hoisttwin.results.key_figures` and ride quality from
-        :func:`hoisttwin.sensors.ride_quality`), ``ranges`` (min/max of torques, stator
+        :func:`hoisttwin.plant.result.key_figures` and ride quality from
+        :func:`hoisttwin.analysis.sensors.ride_quality`), ``ranges`` (min/max of torques, stator
         motion, rope stiffness and stretch, frame load, car jerk; ``*_average`` are the 1 Hz
-        low-passed curves), ``traction`` (:func:`hoisttwin.sensors.traction_summary`, whole
+        low-passed curves), ``traction`` (:func:`hoisttwin.analysis.sensors.traction_summary`, whole
         run and per trip) and, for static-profile runs, ``static`` (final rotor angle, mean
         rotor speed over the last 70 % of the run).
     """
@@ -306,7 +286,7 @@ def _tables(cases: list[tuple[str, dict[str, Any]]], statics: list[tuple[str, di
             "constant-speed window"], rows,
             "From the simulated car acceleration (T_car/m2 − g) of each complete trip window "
             "(0.5 s before to 1.5 s after the reference trip), via "
-            "hoisttwin.ridequality.trip_ride_quality with its defaults."))
+            "hoisttwin.analysis.ridequality.trip_ride_quality with its defaults."))
     if landings:
         rows = []
         for name, chk in landings:
@@ -401,7 +381,8 @@ def _unique(names: list[str]) -> list[str]:
     return out
 
 
-def _stderr(enabled: bool) -> Callable[[str], None]:
+def stderr_printer(enabled: bool) -> Callable[[str], None]:
+    """A progress printer for stderr (time since creation + message); silent if not enabled."""
     start = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -467,7 +448,7 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
         If there is nothing to report, ``static_result`` is not a static-profile run, or
         ``names`` does not match ``results``.
     """
-    say = _stderr(progress)
+    say = stderr_printer(progress)
     a = assumptions or TractionAssumptions()
     results = list(results)
     if not results and static_result is None:
@@ -488,7 +469,7 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
     if static_result is not None:
         statics.append((_unique([*all_names, "static"])[-1], static_result))
     elif not statics and simulate_static and results:
-        from hoisttwin.simulate import simulate
+        from hoisttwin.plant.simulate import simulate
 
         duration = max(r.scenario.duration_s for r in results)
         sc = static_scenario_for(results[0], duration)
@@ -622,129 +603,3 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
     say(f"done: {len(written)} figures -> {out}")
     return {"report_html": html_path, "report_md": md_path, "report_json": json_path,
             **written}
-
-
-# --------------------------------------------------------------------------------------------
-# CLI
-# --------------------------------------------------------------------------------------------
-def _number(name: str, unit: str) -> Callable[[str], float]:
-    def conv(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} = {text!r}: expected a number in {unit}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a finite number")
-        return value
-    conv.__name__ = name
-    return conv
-
-
-def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``hoisttwin report`` on the CLI's sub-parsers (``parser.add_subparsers()``).
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        The object returned by ``add_subparsers`` in :func:`hoisttwin.cli.build_parser`.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The ``report`` parser (its ``func`` default is :func:`cmd_report`).
-    """
-    p = subparsers.add_parser(
-        "report", help="figures (PNG) + self-contained report.html + report.md from run folders",
-        description="Write the thesis' figures, virtual sensors, traction margin and ride "
-                    "quality of saved runs ('hoisttwin run --out DIR') as PNGs, a "
-                    "self-contained report.html and a report.md.")
-    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR",
-                   help="run folders (timeseries.csv + summary.json)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--static", metavar="RUN_DIR",
-                   help="static-profile run for Fig. 8 (default: a static RUN_DIR, else one "
-                        "is simulated: analytic, zero start, thesis balance-torque error)")
-    g.add_argument("--no-static", action="store_true",
-                   help="no Fig. 8 (do not simulate a static run)")
-    p.add_argument("--friction-coefficient", type=_number("--friction-coefficient", "–"),
-                   default=0.1, metavar="MU",
-                   help="rope–groove friction coefficient μ (default 0.1, EN 81-50 loading)")
-    p.add_argument("--groove", choices=("semicircular", "v"), default="semicircular",
-                   help="groove shape (default semicircular, with undercut)")
-    p.add_argument("--undercut-angle", type=_number("--undercut-angle", "degrees"),
-                   default=90.0, metavar="DEG", help="undercut angle β, degrees (default 90)")
-    p.add_argument("--groove-angle", type=_number("--groove-angle", "degrees"), default=30.0,
-                   metavar="DEG", help="groove angle γ, degrees (default 30)")
-    p.add_argument("--wrap-angle", type=_number("--wrap-angle", "degrees"), default=180.0,
-                   metavar="DEG", help="rope wrap angle α on the sheave, degrees (default 180)")
-    p.add_argument("--friction-factor", type=_number("--friction-factor", "–"), default=None,
-                   metavar="F", help="groove friction factor f itself (overrides μ and groove)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    p.set_defaults(func=cmd_report)
-    return p
-
-
-def _check_run_dir(text: str, option: str = "RUN_DIR") -> Path:
-    d = Path(text)
-    if not d.is_dir():
-        what = "does not exist" if not d.exists() else "is not a folder"
-        raise ParameterError(f"{option} {text!r}: {what} (expected the output folder of "
-                             "'hoisttwin run')")
-    for name in ("timeseries.csv", "summary.json"):
-        if not (d / name).is_file():
-            raise ParameterError(f"{option} {text!r}: missing {name} (expected the output "
-                                 "folder of 'hoisttwin run')")
-    return d
-
-
-def cmd_report(args: argparse.Namespace) -> int:
-    """Run ``hoisttwin report`` (see :func:`add_report_parser`).
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        Parsed arguments of the ``report`` sub-command.
-
-    Returns
-    -------
-    int
-        Exit code, 0 on success.
-
-    Raises
-    ------
-    ParameterError
-        For a bad run folder, ``--out`` that is a file, a ``--static`` run of another
-        profile, or invalid traction assumptions — the CLI turns it into one line, exit 2.
-    """
-    dirs = [_check_run_dir(d) for d in args.run_dirs]
-    static_dir = _check_run_dir(args.static, "--static") if args.static else None
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {args.out!r}: exists and is not a folder")
-    assumptions = TractionAssumptions(
-        friction_coefficient=args.friction_coefficient, groove=args.groove,
-        undercut_angle_rad=math.radians(args.undercut_angle),
-        groove_angle_rad=math.radians(args.groove_angle),
-        wrap_angle_rad=math.radians(args.wrap_angle), friction_factor=args.friction_factor)
-    say = _stderr(not args.quiet)
-    results = []
-    for d in dirs:
-        say(f"reading {d}")
-        results.append(load_run(d))
-    static = None
-    if static_dir is not None:
-        say(f"reading {static_dir} (static run)")
-        static = load_run(static_dir)
-        if static.scenario.profile_name != "static":
-            raise ParameterError(f"--static {args.static!r}: is a {static.scenario.profile_name!r}"
-                                 "-profile run; expected one of the 'static' profile "
-                                 "(hoisttwin run --profile static)")
-    names = [d.resolve().name for d in dirs]
-    files = build_report(results, out, static, names=names, assumptions=assumptions,
-                         simulate_static=not args.no_static, progress=not args.quiet)
-    n_png = sum(1 for p in files.values() if p.suffix == ".png")
-    print(f"report of {len(results)} run(s): {n_png} figures, report.html, report.md, "
-          f"report.json -> {files['report_html'].parent}")
-    return 0

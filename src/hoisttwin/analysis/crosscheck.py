@@ -6,14 +6,14 @@ from typing import Any
 
 import numpy as np
 
-from hoisttwin.scenario import Scenario
-from hoisttwin.simulate import simulate
+from hoisttwin.plant.scenario import Scenario
+from hoisttwin.plant.simulate import simulate
 
 __all__ = ["TOLERANCES", "crosscheck", "format_table"]
 
 #: Largest allowed difference per column (unit of the column). Car position and rotor angle
 #: are the acceptance criteria of the MuJoCo twin (20 µm, 1e-4 rad); the others are set at
-#: ~10x the differences measured on the thesis cases (docs/mujoco.md), so a regression shows.
+#: ~10x the differences measured on the thesis cases (tests/test_mujoco.py), so a regression shows.
 TOLERANCES: dict[str, float] = {
     "car_position_m": 20e-6,
     "rotor_angle_rad": 1e-4,

@@ -1,14 +1,13 @@
 """Thesis replication report: every numeric claim about the thesis' simulation, side by side.
 
 ``hoisttwin replicate --out DIR`` runs the thesis set-up (zero start, balance-torque error
-−r·g·ρ·A·L_tot, MODEL.md §6 and docs/model.md) and the consistent model (equilibrium start, no
+−r·g·ρ·A·L_tot, docs/model.md §6 and docs/model.md) and the consistent model (equilibrium start, no
 error), and writes ``replication.md``, ``replication.json`` and comparison figures. ``make run``
 also copies the Markdown to ``docs/replication.md``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -19,23 +18,15 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
+from hoisttwin.files import write_atomic
 from hoisttwin.params import HoistParams, thesis_params
-from hoisttwin.results import RunResult, write_atomic
-from hoisttwin.ropes import RopeModel
-from hoisttwin.scenario import build_case
-from hoisttwin.simulate import simulate
+from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
+from hoisttwin.plant.result import RunResult
+from hoisttwin.plant.ropes import RopeModel
+from hoisttwin.plant.scenario import build_case
+from hoisttwin.plant.simulate import simulate
 
-__all__ = ["thesis_balance_torque_error", "Claim", "replicate", "add_replicate_parser"]
-
-
-def thesis_balance_torque_error(params: HoistParams) -> float:
-    """The balance-torque error that explains the thesis' drift, N·m (−1194.7 for Table 1).
-
-    The weight torque of the rope-mass difference at the start, −r·g·ρ·A·L_tot
-    (= −r·g·(m_rcw − m_rc)); derivation in docs/model.md.
-    """
-    return -(params.machine.sheave_radius_m * params.environment.gravity_m_s2
-             * params.rope.mass_per_length_kg_m * params.rope.travel_m)
+__all__ = ["Claim", "replicate"]
 
 
 @dataclass
@@ -253,7 +244,7 @@ def replicate(out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
         ``claims`` (list of dicts), ``files`` (paths written).
     """
     params = thesis_params()
-    err = thesis_balance_torque_error(params)
+    err = thesis_balance_torque_error_N_m(params)
     specs = {
         "fig8_thesis": dict(case="case1", start="zero", profile="static",
                             balance_torque_error_N_m=err),
@@ -308,25 +299,3 @@ def replicate(out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
         {"balance_torque_error_N_m": err, "claims": data}, fh, indent=2))
     return {"claims": data, "files": [out / "replication.md", out / "replication.json",
                                       *[out / n for n in figs]]}
-
-
-def add_replicate_parser(sub: Any) -> None:
-    """Register ``hoisttwin replicate`` on the CLI's subparsers."""
-    p = sub.add_parser("replicate", help="thesis replication report (numbers side by side)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    p.set_defaults(func=cmd_replicate)
-
-
-def cmd_replicate(args: argparse.Namespace) -> int:
-    """CLI handler of ``hoisttwin replicate``."""
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        from hoisttwin.params import ParameterError
-
-        raise ParameterError(f"--out {args.out!r}: exists and is not a folder")
-    res = replicate(out, progress=not args.quiet)
-    over = sum(1 for c in res["claims"] if c["deviation"] > 0.10)
-    print(f"replication: {len(res['claims'])} claims, {over} deviate by more than 10 % "
-          f"(explained in the report) -> {out / 'replication.md'}")
-    return 0

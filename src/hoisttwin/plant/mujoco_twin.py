@@ -3,7 +3,7 @@
 Structure (see ``models/README.md``):
 
 * :func:`build_spec` loads the MJCF, sets every physical number from the parameters and lets the
-  rope–sheave coupling (:class:`~hoisttwin.ropes.NoSlipCoupling`) install its tendons.
+  rope–sheave coupling (:class:`~hoisttwin.plant.ropes.NoSlipCoupling`) install its tendons.
 * :class:`MujocoTwin` holds the compiled model, reads and writes the state *by name* in the
   thesis coordinates q1..q5, and provides the per-step callback: the speed-loop command
   ``ctrl = Km·(ω_ref − ω)`` (the actuator's filter state is the torque M of eq. 13), the balance
@@ -22,29 +22,26 @@ integrators up to O(h²·a) (≈ 1e-8 m of rope length at h = 1e-4 s). Doing it 
 from __future__ import annotations
 
 import math
-import os
 import time
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from hoisttwin.controller import SpeedLoop
+from hoisttwin.assets import MECHANISM_FILE, SCENE_FILE, model_file
+from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.results import ENERGY_KEYS, RunResult, make_result
-from hoisttwin.ropes import NoSlipCoupling, RopeModel
-from hoisttwin.scenario import Scenario
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel
+from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
+from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel
+from hoisttwin.plant.sampling import sample_times, stderr_progress
+from hoisttwin.plant.scenario import Scenario
 
-__all__ = ["MODELS_DIR", "JOINTS", "build_spec", "MujocoTwin", "simulate_mujoco",
+__all__ = ["JOINTS", "build_spec", "MujocoTwin", "simulate_mujoco",
            "speed_loop_step_limit",
            "DEFAULT_TIMESTEP_S", "DEFAULT_INTEGRATOR", "MujocoDivergenceError"]
 
-#: Folder of hoist.xml and scene.xml (override with HOISTTWIN_MODELS).
-MODELS_DIR = Path(os.environ.get("HOISTTWIN_MODELS",
-                                 Path(__file__).resolve().parents[2] / "models"))
-#: MuJoCo joint of each thesis coordinate q1..q5.
-JOINTS = ("frame_z", "frame_tilt", "sheave", "car_z", "cw_z")
 #: Chosen by the convergence study (docs/convergence.md): with Euler the error against a tight
 #: analytic solution is ~2e-8 m at any step up to the stability limit of the speed loop
 #: (≈ 1.55e-4 s for the thesis drive); 1.25e-4 s keeps 20 % margin and divides 5 ms.
@@ -101,7 +98,7 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
     integrator : {"Euler", "implicitfast", "RK4"}
         MuJoCo integrator.
     """
-    spec = mujoco.MjSpec.from_file(str(MODELS_DIR / ("scene.xml" if scene else "hoist.xml")))
+    spec = mujoco.MjSpec.from_file(str(model_file(SCENE_FILE if scene else MECHANISM_FILE)))
     m, r = params.machine, params.machine.sheave_radius_m
     L0, Ltot = params.rope.length_beyond_travel_m, params.rope.travel_m
     spec.option.timestep = timestep_s
@@ -138,8 +135,10 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
     for name in ("sheave_spoke_a", "sheave_spoke_b"):
         g = spec.geom(name)
         g.size = [min(g.size[0], 0.95 * r), g.size[1], min(g.size[2], 0.95 * r)]
-    if scene:
-        _place_scene(spec, L0, Ltot)
+    if scene:  # every parameter-dependent height of the shaft has its one home there
+        from hoisttwin.plant.scene import place_scene
+
+        place_scene(spec, params)
 
     (coupling or NoSlipCoupling(r)).install(spec)
     return spec
@@ -151,23 +150,6 @@ def _inertial(body: Any, mass_kg: float, inertia_kg_m2: float) -> None:
     body.ipos = [0.0, 0.0, 0.0]
     # Rotation is about y only; x/z inertias only need to satisfy the triangle inequality.
     body.inertia = [inertia_kg_m2, inertia_kg_m2, inertia_kg_m2]
-
-
-def _place_scene(spec: mujoco.MjSpec, L0: float, Ltot: float) -> None:
-    """Put landings and pit floor where the car floor is at the top and bottom landings."""
-    cabin = spec.geom("car_cabin")
-    cabin_floor = cabin.pos[2] - cabin.size[2]  # car floor relative to the rope end (< 0)
-    top = -L0 + cabin_floor
-    bottom = -(L0 + Ltot) + cabin_floor
-    for name, z in (("landing_top", top), ("landing_bottom", bottom)):
-        g = spec.geom(name)
-        g.pos = [g.pos[0], g.pos[1], z - g.size[2]]
-        mark = spec.geom(name + "_mark")
-        mark.pos = [mark.pos[0], mark.pos[1], z + mark.size[2]]
-    spec.geom("pit_floor").pos = [0.0, 0.0, bottom - 0.2]
-    wall = spec.geom("back_wall")
-    wall.pos = [wall.pos[0], wall.pos[1], 0.5 * bottom]
-    wall.size = [wall.size[0], wall.size[1], 0.5 * abs(bottom) + 1.0]
 
 
 class MujocoTwin:
@@ -236,19 +218,22 @@ class MujocoTwin:
         d.qvel[self.dadr] = v
         d.act[self.act_adr] = M
         d.time = time_s
-        self.set_ropes(float(q[3]))
+        self.set_ropes(float(q[3]), self.coupling.elongations(np.asarray(q, dtype=float)))
 
-    def set_ropes(self, q4: float) -> tuple[float, float]:
+    def set_ropes(self, q4: float, elongations: tuple[float, float] = (1.0, 1.0)
+                  ) -> tuple[float, float]:
         """Set tendon stiffness/damping and body masses for car position ``q4`` (m).
 
-        Returns the side masses (m2, m3) in kg.
+        ``elongations`` (car, cw side, m) switch each rope's damping off while it is slack
+        (tension-only ropes; the spring's dead band handles the stiffness). Returns the side
+        masses (m2, m3) in kg.
         """
         kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
         mdl = self.model
         mdl.tendon_stiffness[self.tendon_car] = kc
         mdl.tendon_stiffness[self.tendon_cw] = kw
-        mdl.tendon_damping[self.tendon_car] = cc
-        mdl.tendon_damping[self.tendon_cw] = cw
+        mdl.tendon_damping[self.tendon_car] = cc if elongations[0] > 0.0 else 0.0
+        mdl.tendon_damping[self.tendon_cw] = cw if elongations[1] > 0.0 else 0.0
         mdl.body_mass[self.body_car] = m2
         mdl.body_mass[self.body_cw] = m3
         return m2, m3
@@ -280,7 +265,7 @@ class MujocoTwin:
 
         It runs once per step (four times under RK4), so it works on memoryviews of MuJoCo's
         arrays (indexing one yields a Python float, ~3x cheaper than a numpy scalar) and
-        inlines :meth:`RopeModel.at <hoisttwin.ropes.RopeModel.at>`; ``tests`` check both
+        inlines :meth:`RopeModel.at <hoisttwin.plant.ropes.RopeModel.at>`; ``tests`` check both
         against the reference implementations.
         """
         d, mdl = self.data, self.model
@@ -341,7 +326,7 @@ class MujocoTwin:
                              + tdamp[tw] * ewd * ewd)
                 W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ec * ec
                                         - EA / L_cw**2 * ew * ew)
-                W[4] += h * abs(p_motor)
+                W[5] += h * abs(p_motor)  # W[4] is W_friction: 0 without slip
             # Rope properties for the next evaluation, at the predicted car position
             # (RopeModel.at inlined: k = EA/L, c = d·k, rope mass ρA·L).
             qn = q4 + h * v4
@@ -351,8 +336,11 @@ class MujocoTwin:
             kw = EA / L_cw
             tstiff[tc] = kc
             tstiff[tw] = kw
-            tdamp[tc] = dps * kc
-            tdamp[tw] = dps * kw
+            # Tension-only ropes: the spring has a dead band below zero elongation
+            # (NoSlipCoupling.install); the damping acts only while the rope is taut.
+            q1, q3 = qpos[i1], qpos[i3]
+            tdamp[tc] = dps * kc if q1 + r * q3 - q4 > 0.0 else 0.0
+            tdamp[tw] = dps * kw if q1 - r * q3 + qpos[i5] > 0.0 else 0.0
             bmass[bc] = m2_fix + rhoA * L_car
             bmass[bw] = m3_fix + rhoA * L_cw
 
@@ -438,9 +426,6 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     the callback (for the energy balance in the summary); it costs ~50 % more wall time, so it
     is off by default and the summary's energy balance is then null.
     """
-    from hoisttwin.analytic import STATE_INDEX, AnalyticModel, stderr_progress
-    from hoisttwin.simulate import sample_times
-
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
                       check_timestep=check_timestep)
     twin.track_energy = track_energy

@@ -40,10 +40,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hoisttwin.params import MotionLimits
+
 __all__ = [
     "DEFAULT_LIMITS",
     "SEGMENTS_PER_TRIP",
-    "THESIS_RUN_DURATION_S",
     "THESIS_TRIPS",
     "MotionLimits",
     "Profile",
@@ -64,48 +65,9 @@ _UP_JERK_PATTERN = (1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0)
 # Index of the first deceleration segment (the speed starts to fall at its start).
 _DECEL_SEGMENT = 4
 
-#: Length of the simulated thesis run, s (Sokka 2018).
-THESIS_RUN_DURATION_S = 50.0
-
 #: Thesis trips as (start_s, distance_m): the car travels the whole 49.7 m shaft down,
 #: waits, and comes back up.
 THESIS_TRIPS: tuple[tuple[float, float], ...] = ((1.75, -49.7), (23.75, 49.7))
-
-
-@dataclass(frozen=True)
-class MotionLimits:
-    """Bounds of the reference motion (magnitudes, symmetric in both directions).
-
-    Parameters
-    ----------
-    jerk_max_m_s3 : float
-        Largest jerk magnitude, m/s^3. Default 1.84 (Sokka 2018, Table 2).
-    accel_max_m_s2 : float
-        Largest acceleration magnitude, m/s^2. Default 1.0 (Table 2).
-    speed_max_m_s : float
-        Largest speed magnitude (rated speed), m/s. Default 6.0 (Table 2).
-
-    Raises
-    ------
-    ValueError
-        If a limit is not finite or not strictly positive; the message names the field,
-        its value and the expected range.
-    """
-
-    jerk_max_m_s3: float = 1.84
-    accel_max_m_s2: float = 1.0
-    speed_max_m_s: float = 6.0
-
-    def __post_init__(self) -> None:
-        """Validate the limits."""
-        for name, unit in (
-            ("jerk_max_m_s3", "m/s^3"),
-            ("accel_max_m_s2", "m/s^2"),
-            ("speed_max_m_s", "m/s"),
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} = {value!r}: expected a finite value > 0 {unit}")
 
 
 #: Table 2 limits; the default of every function taking ``limits``.

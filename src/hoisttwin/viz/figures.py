@@ -1,6 +1,6 @@
 """The thesis' figures from runs: responses against the reference, virtual sensors, traction.
 
-Every function takes :class:`~hoisttwin.results.RunResult` objects and returns a
+Every function takes :class:`~hoisttwin.plant.result.RunResult` objects and returns a
 :class:`matplotlib.figure.Figure`; nothing here simulates. Figures are built on the Agg canvas
 directly (no ``pyplot``), so they work headless and leave no global state behind.
 :func:`save_png` writes one atomically.
@@ -29,8 +29,9 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from hoisttwin import sensors
-from hoisttwin.results import RunResult, write_atomic
+from hoisttwin.analysis import sensors
+from hoisttwin.files import write_atomic
+from hoisttwin.plant.result import RunResult
 
 __all__ = [
     "FIGURE_SIZE_PX",
@@ -313,7 +314,8 @@ def rope_figure(result: RunResult) -> Figure:
 
     The solid curves are the virtual sensors along this run's car positions; where the run
     does not cover the whole travel a dashed curve gives the rope model over the full travel
-    (a hand calculation from the parameters, :func:`hoisttwin.sensors.rope_position_curve`).
+    (a hand calculation from the parameters,
+    :func:`hoisttwin.analysis.sensors.rope_position_curve`).
 
     Parameters
     ----------
@@ -438,7 +440,7 @@ def traction_figure(result: RunResult,
     result : RunResult
         Any run.
     assumptions : TractionAssumptions, optional
-        Groove and wrap (defaults of :class:`~hoisttwin.sensors.TractionAssumptions`).
+        Groove and wrap (defaults of :class:`~hoisttwin.analysis.sensors.TractionAssumptions`).
 
     Returns
     -------

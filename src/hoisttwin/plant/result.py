@@ -8,10 +8,7 @@ every output column from those in one place, so both backends produce identical 
 from __future__ import annotations
 
 import json
-import math
-import os
 import platform
-import tempfile
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -19,12 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from hoisttwin import __version__
-from hoisttwin.controller import SpeedLoop
-from hoisttwin.ropes import NoSlipCoupling, RopeModel
-from hoisttwin.scenario import Scenario
+from hoisttwin.files import jsonable, write_atomic
+from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.ropes import RopeModel, make_coupling, rope_tension
+from hoisttwin.plant.scenario import Scenario
+from hoisttwin.version import __version__
 
-__all__ = ["RunResult", "make_result", "COLUMNS", "write_atomic", "energy_balance"]
+__all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS",
+           "energy_balance", "key_figures", "slack_summary", "slip_summary"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -57,13 +56,24 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "rope_stiffness_cw_N_per_m": ("N/m", "k4 = E·A/L_cw"),
     "rope_mass_car_kg": ("kg", "rope mass on the car side, ρ·A·L_car"),
     "rope_mass_cw_kg": ("kg", "rope mass on the counterweight side, ρ·A·L_cw"),
-    "rope_tension_car_N": ("N", "T_car = k3·e_car + c3·de_car/dt"),
-    "rope_tension_cw_N": ("N", "T_cw = k4·e_cw + c4·de_cw/dt"),
+    "rope_tension_car_N": ("N", "T_car = k3·e_car + c3·de_car/dt while taut, else 0"),
+    "rope_tension_cw_N": ("N", "T_cw = k4·e_cw + c4·de_cw/dt while taut, else 0"),
     "rope_elongation_car_m": ("m", "e_car = q1 + r·q3 − q4"),
-    "rope_elongation_cw_m": ("m", "e_cw = q1 − r·q3 + q5"),
+    "rope_elongation_cw_m": ("m", "e_cw = q1 − r·q3 + q5 (+ s with slip)"),
 }
+#: Columns added when the rope can slip on the sheave (``coupling = "slip"``).
+SLIP_COLUMNS: dict[str, tuple[str, str]] = {
+    "rope_slip_m": ("m", "s, rope displacement relative to the sheave surface, + when the car "
+                         "side moves down relative to the sheave"),
+    "rope_slip_speed_m_s": ("m/s", "ds/dt"),
+    "traction_ratio": ("-", "T_high/T_low, the larger over the smaller rope tension"),
+    "traction_limit_ratio": ("-", "e^(f·α) in force: static while sticking, kinetic while "
+                                  "sliding"),
+    "friction_power_W": ("W", "power dissipated by rope–groove friction, −F·ds/dt ≥ 0"),
+}
+ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS}
 
-ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric")
+ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_friction")
 
 
 @dataclass
@@ -108,7 +118,7 @@ class RunResult:
     @property
     def units(self) -> dict[str, str]:
         """Unit of every column."""
-        return {k: COLUMNS[k][0] for k in self.columns}
+        return {k: ALL_COLUMNS[k][0] for k in self.columns}
 
     def summary(self) -> dict[str, Any]:
         """Key figures, inputs, parameters and solver settings as a JSON-ready dict."""
@@ -124,7 +134,9 @@ class RunResult:
             if self.wall_time_s > 0 else None,
             "key_figures": key_figures(self),
             "energy_balance": energy_balance(self),
-            "columns": {k: {"unit": COLUMNS[k][0], "description": COLUMNS[k][1]}
+            "slack": slack_summary(self),
+            "slip": slip_summary(self),
+            "columns": {k: {"unit": ALL_COLUMNS[k][0], "description": ALL_COLUMNS[k][1]}
                         for k in self.columns},
             "platform": {"python": platform.python_version(), "machine": platform.machine()},
         }
@@ -144,51 +156,8 @@ class RunResult:
         write_atomic(csv_path, write_csv)
         summary = self.summary()
         summary["files"] = {"timeseries": csv_path.name}
-        write_atomic(json_path, lambda fh: json.dump(_jsonable(summary), fh, indent=2))
+        write_atomic(json_path, lambda fh: json.dump(jsonable(summary), fh, indent=2))
         return {"timeseries": csv_path, "summary": json_path}
-
-
-def write_atomic(path: Path, writer: Any, *, binary: bool = False) -> None:
-    """Write a file via a temporary file in the same folder and an atomic rename.
-
-    ``writer`` gets the open file (text, UTF-8, or binary with ``binary=True``); bytes may be
-    passed instead of a callable. The file gets the permissions the umask allows (mkstemp
-    alone would leave 0600).
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        mode = "wb" if binary else "w"
-        kwargs = {} if binary else {"encoding": "utf-8", "newline": "\n"}
-        with os.fdopen(fd, mode, **kwargs) as fh:
-            if isinstance(writer, (bytes, bytearray, str)):
-                fh.write(writer)
-            else:
-                writer(fh)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def jsonable(obj: Any) -> Any:
-    """Make a nested structure JSON-ready: numpy scalars to Python, non-finite floats to None."""
-    return _jsonable(obj)
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v: np.ndarray,
@@ -200,8 +169,9 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     ----------
     t : ndarray, shape (N,)
         Sample times, s.
-    q, v : ndarray, shape (N, 5)
-        Generalised coordinates q1..q5 and their rates (thesis coordinates, MODEL.md §1).
+    q, v : ndarray, shape (N, 5) or (N, 6)
+        Generalised coordinates q1..q5 (thesis coordinates, docs/model.md §1), and the rope
+        slip s as a sixth column with the slip coupling, and their rates.
     M : ndarray, shape (N,)
         Dynamic torque of eq. (13), N·m.
     energy : dict
@@ -212,14 +182,19 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     g = p.environment.gravity_m_s2
     ropes = RopeModel(p, scenario.load_kg)
     loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
-    coupling = NoSlipCoupling(r)
+    coupling = make_coupling(scenario.coupling, p)
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if q.shape[1] == 5:
+        q = np.column_stack([q, np.zeros(len(q))])
+        v = np.column_stack([v, np.zeros(len(v))])
     q4 = q[:, 3]
     props = ropes.properties(q4)
     m2, m3 = ropes.side_masses(q4)
     ec, ew = coupling.elongations(q)
     ecd, ewd = coupling.elongations(v)
-    Tc = props.stiffness_car_N_per_m * ec + props.damping_car_N_s_per_m * ecd
-    Tw = props.stiffness_cw_N_per_m * ew + props.damping_cw_N_s_per_m * ewd
+    Tc = rope_tension(props.stiffness_car_N_per_m, props.damping_car_N_s_per_m, ec, ecd)
+    Tw = rope_tension(props.stiffness_cw_N_per_m, props.damping_cw_N_s_per_m, ew, ewd)
     Mbal = loop.balance_torque(m2, m3)
     ref = scenario.reference.sample(t)
     cols = {
@@ -262,10 +237,26 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
                     + m3 * v[:, 4] ** 2
                     + m.support_stiffness_N_per_m * q[:, 0] ** 2
                     + m.support_rotational_stiffness_N_m_per_rad * q[:, 1] ** 2
-                    + props.stiffness_car_N_per_m * ec**2 + props.stiffness_cw_N_per_m * ew**2)
+                    + props.stiffness_car_N_per_m * np.maximum(ec, 0.0) ** 2
+                    + props.stiffness_cw_N_per_m * np.maximum(ew, 0.0) ** 2)
+    if coupling.has_slip:
+        s, vs = q[:, 5], v[:, 5]
+        e_mech = e_mech + 0.5 * coupling.slip_inertia_kg * vs**2
+        F = coupling.friction_force_array(vs, Tc, Tw)
+        high, low = np.maximum(Tc, Tw), np.minimum(Tc, Tw)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(low > 0.0, high / np.where(low > 0.0, low, 1.0), np.inf)
+        cols.update({
+            "rope_slip_m": s,
+            "rope_slip_speed_m_s": vs,
+            "traction_ratio": ratio,
+            "traction_limit_ratio": coupling.limit_ratio(vs),
+            "friction_power_W": -F * vs,
+        })
     energy = dict(energy)
     energy["E_mech"] = e_mech
-    assert list(cols) == list(COLUMNS), "column list out of sync with COLUMNS"
+    expected = [*COLUMNS, *(SLIP_COLUMNS if coupling.has_slip else ())]
+    assert list(cols) == expected, "column list out of sync with COLUMNS"
     return RunResult(scenario=scenario, model=model, columns=cols, energy=energy, solver=solver,
                      wall_time_s=wall_time_s)
 
@@ -273,8 +264,9 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
 def energy_balance(result: RunResult) -> dict[str, float]:
     """Energy balance over the run, in J.
 
-    ``W_motor + W_gravity = ΔE_mech + W_dissipated − W_parametric`` holds exactly for eq. (11)
-    with position-dependent masses and stiffnesses (see :mod:`hoisttwin.analytic`); the
+    ``W_motor + W_gravity = ΔE_mech + W_dissipated + W_friction − W_parametric`` holds exactly
+    for eq. (11)
+    with position-dependent masses and stiffnesses (see :mod:`hoisttwin.plant.analytic`); the
     residuals are reported relative to the gross motor work ∫|P_motor| dt.
     """
     e = result.energy
@@ -284,15 +276,17 @@ def energy_balance(result: RunResult) -> dict[str, float]:
                            "track_energy=False, or a run read back from files)"}
     W_m, W_g = float(e["W_motor"][-1]), float(e["W_gravity"][-1])
     W_d, W_p = float(e["W_dissipated"][-1]), float(e["W_parametric"][-1])
+    W_f = float(e["W_friction"][-1]) if "W_friction" in e else 0.0
     dE = float(e["E_mech"][-1] - e["E_mech"][0])
     gross = float(e["W_motor_gross"][-1]) if "W_motor_gross" in e else float("nan")
-    resid_full = W_m + W_g - dE - W_d + W_p
-    resid_thesis = W_m + W_g - dE - W_d
+    resid_full = W_m + W_g - dE - W_d - W_f + W_p
+    resid_thesis = W_m + W_g - dE - W_d - W_f
     scale = gross if gross > 0 else float("nan")
     return {
         "computed": True,
         "motor_work_J": W_m, "motor_work_gross_J": gross, "gravity_work_J": W_g,
         "delta_mechanical_energy_J": dE, "dissipated_J": W_d, "parametric_work_J": W_p,
+        "friction_work_J": W_f,
         "residual_J": resid_full, "residual_rel_gross_motor_work": resid_full / scale,
         "residual_without_parametric_J": resid_thesis,
         "residual_without_parametric_rel": resid_thesis / scale,
@@ -335,45 +329,71 @@ def key_figures(result: RunResult) -> dict[str, Any]:
     return out
 
 
-def load_run(run_dir: str | Path) -> RunResult:
-    """Read a run written by :meth:`RunResult.save` (or ``hoisttwin run``) back into a RunResult.
+def _intervals(t: np.ndarray, flag: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) times of the runs of True samples in ``flag`` (sample-resolution)."""
+    if not flag.any():
+        return []
+    edges = np.diff(np.concatenate(([0], flag.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
 
-    The scenario is rebuilt from ``summary.json`` (parameters included), so derived objects
-    such as the reference trajectory are available again.
 
-    Raises
-    ------
-    ParameterError
-        If the folder does not hold a readable run.
+def slack_summary(result: RunResult) -> dict[str, Any]:
+    """When each rope side carried no tension (slack, or limp while shortening fast).
+
+    Samples at t = 0 of a zero start (ropes unstretched by construction) are not counted.
+
+    Returns
+    -------
+    dict
+        Per side (``car``, ``counterweight``): ``slack`` (bool), ``first_s`` (s or None),
+        ``total_s`` (time with T = 0, s, at sample resolution) and ``intervals`` (count).
     """
-    from hoisttwin.params import HoistParams, ParameterError
-    from hoisttwin.scenario import build_case
+    t = result.time_s
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    out: dict[str, Any] = {}
+    for side, col in (("car", "rope_tension_car_N"), ("counterweight", "rope_tension_cw_N")):
+        flag = (np.asarray(result[col]) <= 0.0) & (t > 0.0)
+        runs = _intervals(t, flag)
+        out[side] = {"slack": bool(runs), "first_s": runs[0][0] if runs else None,
+                     "total_s": float(flag.sum() * dt), "intervals": len(runs)}
+    return out
 
-    d = Path(run_dir)
-    csv_path, json_path = d / "timeseries.csv", d / "summary.json"
-    for p in (csv_path, json_path):
-        if not p.is_file():
-            raise ParameterError(f"run folder {str(d)!r}: missing {p.name} "
-                                 f"(expected the output of 'hoisttwin run')")
-    try:
-        summary = json.loads(json_path.read_text(encoding="utf-8"))
-        sc = summary["scenario"]
-        params = HoistParams.from_dict(summary["parameters"], source=sc.get("params_source",
-                                                                           str(json_path)))
-        scenario = build_case(load_kg=sc["load_kg"] if sc.get("case") is None else None,
-                              case=sc.get("case"), params=params, profile=sc["profile"],
-                              start=sc["start"], duration_s=sc["duration_s"],
-                              balance_torque_error_N_m=sc["balance_torque_error_N_m"],
-                              sample_interval_s=sc["sample_interval_s"])
-        with open(csv_path, encoding="utf-8") as fh:
-            header = fh.readline().strip().split(",")
-        data = np.loadtxt(csv_path, delimiter=",", skiprows=1, ndmin=2)
-    except (KeyError, ValueError, json.JSONDecodeError) as exc:
-        raise ParameterError(f"run folder {str(d)!r}: unreadable ({exc})") from None
-    cols = {name: data[:, i] for i, name in enumerate(header)}
-    nan = np.full(data.shape[0], np.nan)
-    energy = {k: nan for k in (*ENERGY_KEYS, "W_motor_gross", "E_mech")}
-    return RunResult(scenario=scenario, model=summary.get("model", "unknown"), columns=cols,
-                     energy=energy, solver=summary.get("solver", {}),
-                     wall_time_s=float(summary.get("wall_time_s") or 0.0),
-                     created=summary.get("created_utc", ""))
+
+def slip_summary(result: RunResult) -> dict[str, Any] | None:
+    """Rope slip on the sheave per trip and per run (None without the slip coupling).
+
+    Sliding means |ds/dt| at or above the friction law's regularisation speed (below it the
+    friction is viscous and the ropes only creep).
+
+    Returns
+    -------
+    dict
+        ``total_slip_m`` (s at the end minus s at the start), ``slip_travel_m`` (∫|ds/dt|),
+        ``max_slip_speed_m_s``, ``friction_energy_J``, ``sliding_intervals_s`` (list of
+        [onset, end]), ``first_onset_s`` and per trip ``trips``: slip over the trip window.
+    """
+    if "rope_slip_m" not in result.columns:
+        return None
+    t = result.time_s
+    s, vs = np.asarray(result["rope_slip_m"]), np.asarray(result["rope_slip_speed_m_s"])
+    v_reg = result.scenario.params.traction.slip_regularisation_speed_m_s
+    runs = _intervals(t, np.abs(vs) >= v_reg)
+    trips = []
+    tr_list = result.scenario.reference.trips
+    for i, tr in enumerate(tr_list):
+        t_end = tr_list[i + 1].start_s if i + 1 < len(tr_list) else t[-1]
+        mask = (t >= tr.start_s) & (t <= t_end)
+        if mask.any():
+            trips.append({"index": i + 1, "slip_m": float(s[mask][-1] - s[mask][0]),
+                          "slip_travel_m": float(np.trapezoid(np.abs(vs[mask]), t[mask])),
+                          "max_slip_speed_m_s": float(np.max(np.abs(vs[mask])))})
+    return {
+        "total_slip_m": float(s[-1] - s[0]),
+        "slip_travel_m": float(np.trapezoid(np.abs(vs), t)),
+        "max_slip_speed_m_s": float(np.max(np.abs(vs))),
+        "friction_energy_J": float(np.trapezoid(result["friction_power_W"], t)),
+        "sliding_intervals_s": [list(r) for r in runs],
+        "first_onset_s": runs[0][0] if runs else None,
+        "trips": trips,
+    }

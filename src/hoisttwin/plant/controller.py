@@ -1,4 +1,4 @@
-"""The drive: speed loop (thesis eq. 13) and balance torque (Table 1, MODEL.md §3 and §6).
+"""The drive: speed loop (thesis eq. 13) and balance torque (Table 1, docs/model.md §3 and §6).
 
 Pure functions of the signals they need, shared by both backends.
 """
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from hoisttwin.params import HoistParams
 
-__all__ = ["SpeedLoop"]
+__all__ = ["SpeedLoop", "thesis_balance_torque_error_N_m"]
 
 
 @dataclass(frozen=True)
@@ -61,3 +61,25 @@ class SpeedLoop:
         """M_bal in N·m from the current side masses (kg), including the configured error."""
         return (self.sheave_radius_m * self.gravity_m_s2 * (m2_kg - m3_kg)
                 + self.balance_torque_error_N_m)
+
+
+def thesis_balance_torque_error_N_m(params: HoistParams) -> float:
+    """The balance-torque error that reproduces the thesis' results, N·m.
+
+    −r·g·ρ·A·L_tot: the weight torque of the rope-mass imbalance with the car at the top
+    landing, = −r·g·(m_rcw − m_rc) (−1194.73 N·m for the thesis machine; derivation in
+    docs/model.md §6). The thesis' controller included the rope masses in M_bal while its
+    plant's gravity did not balance them; this constant reproduces its Fig. 8 drift.
+
+    Parameters
+    ----------
+    params : HoistParams
+        Machine parameters.
+
+    Returns
+    -------
+    float
+        The error to pass as ``balance_torque_error_N_m``, N·m.
+    """
+    return -(params.machine.sheave_radius_m * params.environment.gravity_m_s2
+             * params.rope.mass_per_length_kg_m * params.rope.travel_m)

@@ -11,20 +11,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hoisttwin.constants import (
+    COUPLINGS,
+    DEFAULT_SAMPLE_INTERVAL_S,
+    PROFILES,
+    STARTS,
+    THESIS_DURATION_S,
+)
 from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_params
-from hoisttwin.trajectory import Profile, static_profile, thesis_profile
+from hoisttwin.plant.trajectory import Profile, static_profile, thesis_profile
 
 __all__ = ["Scenario", "build_case", "PROFILES", "STARTS", "THESIS_DURATION_S",
            "DEFAULT_SAMPLE_INTERVAL_S"]
 
-#: Reference profiles by name: the thesis' two trips (MODEL.md §4) or a zero reference (Fig. 8).
-PROFILES = ("thesis", "static")
-#: Initial states: static equilibrium (MODEL.md §5) or all-zero (the thesis' integrators).
-STARTS = ("equilibrium", "zero")
-#: The thesis simulates 50 s.
-THESIS_DURATION_S = 50.0
-#: The thesis' measured and simulated data are sampled at 5 ms.
-DEFAULT_SAMPLE_INTERVAL_S = 0.005
 
 
 @dataclass(frozen=True)
@@ -46,9 +45,11 @@ class Scenario:
     duration_s : float
         Simulated time, s.
     balance_torque_error_N_m : float
-        Constant error added to the controller's M_bal, N·m (MODEL.md §6).
+        Constant error added to the controller's M_bal, N·m (docs/model.md §6).
     sample_interval_s : float
         Output sample interval, s.
+    coupling : {"noslip", "slip"}
+        Rope–sheave coupling (:data:`hoisttwin.plant.ropes.COUPLINGS`).
     """
 
     params: HoistParams
@@ -59,6 +60,7 @@ class Scenario:
     duration_s: float
     balance_torque_error_N_m: float
     sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S
+    coupling: str = "noslip"
     reference: Profile = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -79,6 +81,7 @@ class Scenario:
             "start": self.start, "duration_s": self.duration_s,
             "balance_torque_error_N_m": self.balance_torque_error_N_m,
             "sample_interval_s": self.sample_interval_s, "params_source": self.params.source,
+            "coupling": self.coupling,
             "trips": [{"start_s": tr.start_s, "end_s": tr.end_s, "distance_m": tr.distance_m}
                       for tr in self.reference.trips],
         }
@@ -105,7 +108,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                profile: str = "thesis", start: str = "equilibrium",
                duration_s: float = THESIS_DURATION_S,
                balance_torque_error_N_m: float = 0.0,
-               sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S) -> Scenario:
+               sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
+               coupling: str = "noslip") -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -128,6 +132,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         Error added to the controller's M_bal in N·m.
     sample_interval_s : float
         Output sample interval in s (0 < dt ≤ 1).
+    coupling : {"noslip", "slip"}
+        Rope–sheave coupling: the thesis' no-slip ropes, or capstan friction with slip.
 
     Raises
     ------
@@ -151,10 +157,13 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         raise ParameterError(f"profile = {profile!r}: expected one of {', '.join(PROFILES)}")
     if start not in STARTS:
         raise ParameterError(f"start = {start!r}: expected one of {', '.join(STARTS)}")
+    if coupling not in COUPLINGS:
+        raise ParameterError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
     duration = _finite("duration_s", duration_s, "s", 0.0, 3600.0)
     err = _finite("balance_torque_error_N_m", balance_torque_error_N_m, "N·m")
     dt = _finite("sample_interval_s", sample_interval_s, "s", 0.0, 1.0)
     if dt > duration:
         raise ParameterError(f"sample_interval_s = {dt!r}: expected ≤ duration_s ({duration:g} s)")
     return Scenario(params=p, load_kg=load, case_name=case, profile_name=profile, start=start,
-                    duration_s=duration, balance_torque_error_N_m=err, sample_interval_s=dt)
+                    duration_s=duration, balance_torque_error_N_m=err, sample_interval_s=dt,
+                    coupling=coupling)

@@ -1,0 +1,154 @@
+"""Argument parsing shared by every command: one number parser, one option group per concept.
+
+Nothing here imports numpy, scipy, matplotlib or MuJoCo: building the parser must stay cheap
+(``hoisttwin --help`` in well under 0.3 s). Commands import what they need when they run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from typing import Any, NoReturn
+
+from hoisttwin.constants import (
+    DEFAULT_SAMPLE_INTERVAL_S,
+    PROFILES,
+    STARTS,
+    THESIS_DURATION_S,
+)
+
+__all__ = ["EXIT_USAGE", "Parser", "fail", "number", "override", "add_case_group",
+           "add_machine_options", "add_run_options", "add_out", "add_quiet",
+           "scenario_from_args"]
+
+#: Exit code of every user error (bad option, bad file, bad value).
+EXIT_USAGE = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line (no usage dump) with exit code 2."""
+
+    def error(self, message: str) -> NoReturn:  # noqa: D102
+        fail(f"{message} (see '{self.prog} --help')")
+
+
+def fail(message: str) -> NoReturn:
+    """Print ``hoisttwin: error: message`` on stderr and exit with :data:`EXIT_USAGE`."""
+    print(f"hoisttwin: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_USAGE)
+
+
+def number(name: str, unit: str) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite real number; a bad value names the option and unit."""
+    def conv(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: expected a number in {unit}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: expected a finite number in {unit}")
+        return value
+    conv.__name__ = name
+    return conv
+
+
+def override(text: str) -> tuple[str, Any]:
+    """An argparse ``type`` for ``--set section.key=value``.
+
+    The value is a number where it reads as one, else text (e.g. ``traction.groove=v``); the
+    parameter's own validation then names the field and what it expects.
+    """
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"--set {text!r}: expected section.key=value")
+    try:
+        return key.strip(), float(value)
+    except ValueError:
+        return key.strip(), value.strip()
+
+
+def add_case_group(p: argparse.ArgumentParser, *, run_dir: bool = False,
+                   simulate_verb: str = "") -> None:
+    """The required choice of what to simulate: ``--load KG`` or ``--case NAME``.
+
+    With ``run_dir=True`` a third choice, ``--run RUN_DIR`` (a saved run), is offered.
+    """
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--load", type=number("--load", "kg"), metavar="KG",
+                   help=f"{simulate_verb}load in the car, kg")
+    g.add_argument("--case", metavar="NAME",
+                   help=f"{simulate_verb}named load case (see 'hoisttwin cases')")
+    if run_dir:
+        g.add_argument("--run", metavar="RUN_DIR", help="a folder written by 'hoisttwin run'")
+
+
+def add_machine_options(p: argparse.ArgumentParser) -> None:
+    """Options every simulating command shares (run, crosscheck, compare, render).
+
+    ``--start``, ``--balance-torque-error``, ``--params`` and ``--set``; their values feed
+    :func:`hoisttwin.build_case` under the names ``start``, ``balance_torque_error``,
+    ``params`` and ``set``.
+    """
+    p.add_argument("--start", choices=STARTS, default="equilibrium",
+                   help="initial state (default: equilibrium; the thesis used zero)")
+    p.add_argument("--balance-torque-error", type=number("--balance-torque-error", "N·m"),
+                   default=0.0, metavar="NM",
+                   help="error added to the controller's M_bal, N·m (thesis: -1194.7)")
+    p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
+    p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
+                   help="override one parameter, e.g. --set rope.youngs_modulus_Pa=1.9e11")
+
+
+def add_run_options(p: argparse.ArgumentParser, *, sample_interval: bool = True) -> None:
+    """``--profile``, ``--duration`` and (optionally) ``--sample-interval``."""
+    p.add_argument("--profile", choices=PROFILES, default="thesis",
+                   help="reference: the thesis' two trips, or zero (static, Fig. 8)")
+    p.add_argument("--duration", type=number("--duration", "s"), default=THESIS_DURATION_S,
+                   metavar="S", help=f"simulated time, s (default {THESIS_DURATION_S:g})")
+    if sample_interval:
+        p.add_argument("--sample-interval", type=number("--sample-interval", "s"),
+                       default=DEFAULT_SAMPLE_INTERVAL_S, metavar="S",
+                       help=f"output sample interval, s (default {DEFAULT_SAMPLE_INTERVAL_S:g})")
+
+
+def add_model_option(p: argparse.ArgumentParser, default: str = "analytic") -> None:
+    """``--model analytic|mujoco``."""
+    p.add_argument("--model", choices=("analytic", "mujoco"), default=default,
+                   help=f"backend (default: {default})")
+
+
+def add_out(p: argparse.ArgumentParser, metavar: str = "DIR", what: str = "output folder"
+            ) -> None:
+    """The required ``--out``."""
+    p.add_argument("--out", required=True, metavar=metavar, help=what)
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    """``--quiet``: no progress lines on stderr."""
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def scenario_from_args(args: argparse.Namespace, **overrides: Any) -> Any:
+    """Build the :class:`~hoisttwin.plant.scenario.Scenario` the parsed options describe.
+
+    Options a command does not have fall back to :func:`hoisttwin.build_case`'s defaults;
+    ``overrides`` replace single keyword arguments of it.
+    """
+    from hoisttwin.plant.scenario import build_case
+
+    kwargs: dict[str, Any] = {
+        "load_kg": getattr(args, "load", None), "case": getattr(args, "case", None),
+        "params": getattr(args, "params", None), "overrides": dict(getattr(args, "set", [])),
+        "start": getattr(args, "start", "equilibrium"),
+        "balance_torque_error_N_m": getattr(args, "balance_torque_error", 0.0),
+    }
+    for opt, key in (("profile", "profile"), ("duration", "duration_s"),
+                     ("sample_interval", "sample_interval_s")):
+        if getattr(args, opt, None) is not None:
+            kwargs[key] = getattr(args, opt)
+    kwargs.update(overrides)
+    return build_case(**kwargs)

@@ -1,0 +1,365 @@
+"""Ropes and the rope–sheave coupling: the one place rope numbers are derived.
+
+Thesis Section 2.2 and docs/model.md §1–2. With the car at position q4 (m, up positive, 0 at the
+top landing), the free rope lengths are
+
+    L_car = L0 − q4,            L_cw = L0 + L_tot + q4,
+
+each side has stiffness k = E·A/L, damping c = d·k (d = 1e-4 s) and a rope mass ρ·A·L that is
+lumped on the car / counterweight. The coupling of the ropes to the sheave gives the rope
+elongations; without slip (the thesis: enough friction that the rope never slides)
+
+    e_car = q1 + r·q3 − q4,     e_cw = q1 − r·q3 + q5,
+
+and with slip (:class:`SlipCoupling`) the rope's displacement s relative to the sheave rim
+(+ when the car side moves down relative to the sheave) enters both:
+e_car = q1 + r·q3 − s − q4, e_cw = q1 − r·q3 + s + q5.
+
+The ropes are tension-only (:func:`rope_tension`): T = k·e + c·ė while taut, never a push.
+
+Both backends (analytic and MuJoCo) take every rope number from :class:`RopeModel` and the
+coupling from :data:`COUPLINGS`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Protocol
+
+import numpy as np
+
+from hoisttwin.constants import JOINTS, SLIP_JOINT
+from hoisttwin.params import HoistParams
+from hoisttwin.plant.traction import Capstan
+
+__all__ = ["RopeModel", "RopeState", "RopeProperties", "rope_tension", "Coupling",
+           "NoSlipCoupling", "SlipCoupling", "COUPLINGS", "make_coupling"]
+
+
+#: The MuJoCo body of the slip joint (installed only by :class:`SlipCoupling`).
+SLIP_BODY = "rope_arc"
+#: Lower end of the tendon springs' dead band: no rope is ever this much slack, m.
+_SLACK_LENGTH_M = 1e6
+_SLIDE = 2  # mujoco.mjtJoint.mjJNT_SLIDE; a literal keeps this module free of the mujoco import
+
+
+@dataclass(frozen=True)
+class RopeProperties:
+    """Rope quantities at one or many car positions (arrays broadcast like the input)."""
+
+    length_car_m: np.ndarray
+    length_cw_m: np.ndarray
+    stiffness_car_N_per_m: np.ndarray
+    stiffness_cw_N_per_m: np.ndarray
+    damping_car_N_s_per_m: np.ndarray
+    damping_cw_N_s_per_m: np.ndarray
+    rope_mass_car_kg: np.ndarray
+    rope_mass_cw_kg: np.ndarray
+
+
+class RopeState(NamedTuple):
+    """Rope numbers at one car position (the integrators' fast scalar path).
+
+    Attributes
+    ----------
+    stiffness_car_N_per_m, stiffness_cw_N_per_m : float
+        k3 = E·A/L_car, k4 = E·A/L_cw.
+    damping_car_N_s_per_m, damping_cw_N_s_per_m : float
+        c3 = d·k3, c4 = d·k4.
+    mass_car_side_kg, mass_cw_side_kg : float
+        m2 (car + load + car-side rope) and m3 (counterweight + its rope).
+    """
+
+    stiffness_car_N_per_m: float
+    stiffness_cw_N_per_m: float
+    damping_car_N_s_per_m: float
+    damping_cw_N_s_per_m: float
+    mass_car_side_kg: float
+    mass_cw_side_kg: float
+
+
+def rope_tension(stiffness: Any, damping: Any, elongation: Any, rate: Any) -> Any:
+    """Tension-only rope: ``k·e + c·ė`` while taut (e > 0), else 0 (N; vectorised).
+
+    A slack rope (e ≤ 0) carries nothing and its damping acts only while taut. (In the instant
+    a rope goes slack its damping term may be slightly negative: with c = 1e-4·k that needs
+    ė < −1e4·e; both backends use this same law, the MuJoCo twin through a spring dead band.)
+    """
+    e = np.asarray(elongation, dtype=float)
+    lin = stiffness * e + damping * np.asarray(rate, dtype=float)
+    return np.where(e > 0.0, lin, 0.0)
+
+
+class RopeModel:
+    """Position-dependent rope stiffness, damping and lumped masses.
+
+    Parameters
+    ----------
+    params : HoistParams
+        Machine parameters.
+    load_kg : float
+        Load in the car, kg.
+    """
+
+    def __init__(self, params: HoistParams, load_kg: float) -> None:
+        rope = params.rope
+        self.EA_N = rope.axial_stiffness_N
+        self.rho_A_kg_m = rope.mass_per_length_kg_m
+        self.damping_per_stiffness_s = rope.damping_per_stiffness_s
+        self.L0_m = rope.length_beyond_travel_m
+        self.travel_m = rope.travel_m
+        # Masses that do not depend on the car position (the rope masses are added to them).
+        self.car_side_fixed_kg = params.car.car_mass_kg + load_kg
+        self.cw_side_fixed_kg = params.car.counterweight_mass_kg
+
+    def lengths(self, q4: float) -> tuple[float, float]:
+        """Free rope lengths (car side, counterweight side) in m at car position ``q4`` m."""
+        return self.L0_m - q4, self.L0_m + self.travel_m + q4
+
+    def at(self, q4: float) -> RopeState:
+        """Fast scalar path for integrators: the :class:`RopeState` at car position q4 (m).
+
+        Unpacks as ``(k_car, k_cw, c_car, c_cw, m2, m3)``: k in N/m, c in N·s/m, m2/m3 the
+        total car-side / counterweight-side masses in kg.
+        """
+        L_car = self.L0_m - q4
+        L_cw = self.L0_m + self.travel_m + q4
+        k_car = self.EA_N / L_car
+        k_cw = self.EA_N / L_cw
+        d = self.damping_per_stiffness_s
+        return RopeState(k_car, k_cw, d * k_car, d * k_cw,
+                         self.car_side_fixed_kg + self.rho_A_kg_m * L_car,
+                         self.cw_side_fixed_kg + self.rho_A_kg_m * L_cw)
+
+    def properties(self, q4: np.ndarray | float) -> RopeProperties:
+        """All rope quantities at car position(s) ``q4`` in m (vectorised)."""
+        q4 = np.asarray(q4, dtype=float)
+        L_car, L_cw = self.lengths(q4)
+        k_car, k_cw = self.EA_N / L_car, self.EA_N / L_cw
+        d = self.damping_per_stiffness_s
+        return RopeProperties(
+            length_car_m=L_car, length_cw_m=L_cw,
+            stiffness_car_N_per_m=k_car, stiffness_cw_N_per_m=k_cw,
+            damping_car_N_s_per_m=d * k_car, damping_cw_N_s_per_m=d * k_cw,
+            rope_mass_car_kg=self.rho_A_kg_m * L_car, rope_mass_cw_kg=self.rho_A_kg_m * L_cw)
+
+    def side_masses(self, q4: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Total masses m2 (car + load + car-side rope) and m3 (counterweight + rope) in kg."""
+        L_car, L_cw = self.lengths(np.asarray(q4, dtype=float))
+        return (self.car_side_fixed_kg + self.rho_A_kg_m * L_car,
+                self.cw_side_fixed_kg + self.rho_A_kg_m * L_cw)
+
+
+class Coupling(Protocol):
+    """What a rope–sheave coupling provides (the contract both backends rely on).
+
+    A coupling maps the generalised coordinates to the two rope elongations and, in the MuJoCo
+    twin, installs the elements that realise that map. Coordinates are the thesis' q1..q5
+    plus the slip s (m; identically 0 for a coupling without slip), in this order.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``--coupling NAME``).
+    has_slip : bool
+        Whether the coupling has the slip degree of freedom s.
+    coefficients : ndarray, shape (2, 6)
+        ``e = coefficients @ (q1, q2, q3, q4, q5, s)``: car side, counterweight side.
+    tendon_names : tuple[str, str]
+        MuJoCo tendons (car side, counterweight side) whose length is the elongation.
+
+    Methods
+    -------
+    install(spec)
+        Add the tendons (and a slip joint, if any) to a ``mujoco.MjSpec`` of hoist.xml.
+    elongations(q)
+        Rope elongations (car, cw) in m for coordinates of shape (..., 6).
+    """
+
+    name: str
+    has_slip: bool
+    coefficients: np.ndarray
+    tendon_names: tuple[str, str]
+
+    def install(self, spec: Any) -> None: ...  # noqa: D102
+
+    def elongations(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...  # noqa: D102
+
+
+class NoSlipCoupling:
+    """Rope–sheave coupling without slip: the rope moves with the sheave rim.
+
+    Elongation of each rope side as a linear map of the generalised coordinates
+    (q1 stator vertical, q2 stator rotation, q3 rotor angle, q4 car, q5 counterweight, s slip):
+    ``e = coefficients @ q``. The same coefficients define the MuJoCo fixed tendons.
+    """
+
+    name = "noslip"
+    has_slip = False
+    #: Names of the MuJoCo elements this coupling installs (car side, counterweight side).
+    tendon_names = ("rope_car", "rope_cw")
+    #: Joint names of q1..q5 (and the slip joint) in models/hoist.xml.
+    joint_names = (*JOINTS, SLIP_JOINT)
+
+    def __init__(self, sheave_radius_m: float) -> None:
+        r = sheave_radius_m
+        #: Rows: car-side rope, counterweight-side rope; columns q1..q5, s.
+        self.coefficients = np.array([[1.0, 0.0, r, -1.0, 0.0, -1.0],
+                                      [1.0, 0.0, -r, 0.0, 1.0, 1.0]])
+        if not self.has_slip:
+            self.coefficients[:, 5] = 0.0
+
+    def install(self, spec: Any) -> None:
+        """Add the two rope tendons to a ``mujoco.MjSpec`` of ``models/hoist.xml``.
+
+        Each is a fixed tendon whose length is the elongation (``coefficients @ q``). Its
+        spring has a dead band below zero length (``springlength = [−∞, 0]``), so it pulls
+        with k·e when stretched and carries nothing when slack: a tension-only rope. Stiffness
+        and damping are set per step by the runner (damping 0 while slack).
+        """
+        for name, row in zip(self.tendon_names, self.coefficients, strict=True):
+            tendon = spec.add_tendon(name=name)
+            tendon.springlength = [-_SLACK_LENGTH_M, 0.0]
+            for joint, coef in zip(self.joint_names, row, strict=True):
+                if coef != 0.0:
+                    tendon.wrap_joint(joint, float(coef))
+
+    def elongations(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rope elongations (car side, counterweight side) in m; ``q`` has shape (..., 6)
+        (or (..., 5) without the slip column)."""
+        q = np.asarray(q)
+        e = q @ self.coefficients[:, :q.shape[-1]].T
+        return e[..., 0], e[..., 1]
+
+
+class SlipCoupling(NoSlipCoupling):
+    """Rope–sheave coupling with slip: the capstan (Euler–Eytelwein) law at the sheave.
+
+    One more degree of freedom, the rope's displacement s relative to the sheave rim (m; +
+    when the car side moves down relative to the sheave). Its equation of motion is
+
+        m_arc·s̈ = T_car − T_cw + F,
+
+    with m_arc = ρ·A·α·r the rope on the sheave arc and F the friction the groove exerts on
+    the rope. F is a regularised Coulomb law (:meth:`friction_force`) with the capstan limit
+    F_max = T_low·(e^(f·α) − 1): the ropes stick (up to a creep ≤ v_reg) while
+    T_high/T_low ≤ e^(f·α) and slide with F = ∓T_low·(e^(f_k·α) − 1) beyond it.
+
+    The arc's inertia acts on s only: its kinetic energy ½·m_arc·(r·q̇3 − ṡ)² is taken as
+    ½·m_arc·ṡ², exact while the sheave stands still, and the rope-on-arc inertia riding with
+    the sheave (m_arc·r² = 0.31 kg·m², 0.5 % of J2 for the thesis machine) is left out as the
+    thesis lumps all rope mass at the rope ends. docs/slip.md derives this and its sources.
+    """
+
+    name = "slip"
+    has_slip = True
+
+    def __init__(self, sheave_radius_m: float, capstan: Capstan, arc_mass_kg: float) -> None:
+        super().__init__(sheave_radius_m)
+        self.capstan = capstan
+        #: Inertia of the slip coordinate, kg (the rope on the wrap arc).
+        self.slip_inertia_kg = arc_mass_kg
+        # Hot-path constants (friction_force runs ~1e5 times per run).
+        self._static_gain = capstan.static_ratio - 1.0
+        self._kinetic_gain = capstan.kinetic_ratio - 1.0
+        self._v_reg = capstan.regularisation_speed_m_s
+
+    def install(self, spec: Any) -> None:
+        """Add the slip joint (a slide joint on a body of mass m_arc, free of gravity) and the
+        two rope tendons, which now include it."""
+        body = spec.worldbody.add_body(name=SLIP_BODY)
+        body.mass = self.slip_inertia_kg
+        body.inertia = [1.0, 1.0, 1.0]  # rotational inertia of a body that cannot rotate
+        body.explicitinertial = True
+        body.gravcomp = 1.0  # the rope on the arc is carried by the sheave, not free to fall
+        body.add_joint(name=SLIP_JOINT, type=_SLIDE, axis=[1.0, 0.0, 0.0])
+        super().install(spec)
+
+    def friction_limits(self, t_car: float, t_cw: float) -> tuple[float, float]:
+        """(static, kinetic) friction limits in N: T_low·(e^(f·α) − 1), T_low ≥ 0."""
+        low = t_car if t_car < t_cw else t_cw
+        low = low if low > 0.0 else 0.0
+        return low * self._static_gain, low * self._kinetic_gain
+
+    def friction_force(self, slip_speed: float, t_car: float, t_cw: float) -> float:
+        """Friction force on the rope along +s, N (regularised Coulomb law).
+
+        ``F = −[F_k + (F_s − F_k)·e^(−(ṡ/v_st)²)]·tanh(ṡ/v_reg)``: F_s = T_low·(e^(f·α) − 1)
+        the static capstan limit, F_k the same with the kinetic friction factor, v_reg the
+        regularisation speed and v_st = 10·v_reg the Stribeck speed of the fall from static to
+        kinetic friction. Below v_reg the law is viscous (the ropes stick up to a creep of
+        about v_reg·F/F_s), well above it Coulomb. The smooth tanh (rather than a kink at
+        v_reg) keeps the implicit solver's Newton iterations converging through stick–slip.
+        """
+        low = t_car if t_car < t_cw else t_cw
+        if low <= 0.0:
+            return 0.0
+        u = slip_speed / self._v_reg
+        gain = self._kinetic_gain
+        if self._static_gain != gain:
+            gain += (self._static_gain - gain) * math.exp(-(0.1 * u) ** 2)
+        return -low * gain * math.tanh(u)
+
+    def friction_force_gradient(self, slip_speed: float, t_car: float, t_cw: float,
+                                t_car_x: np.ndarray, t_cw_x: np.ndarray,
+                                slip_speed_x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Friction force (N) and its gradient with respect to the state, given the tension
+        gradients (for the analytic Jacobian)."""
+        if t_car < t_cw:
+            low, low_x = t_car, t_car_x
+        else:
+            low, low_x = t_cw, t_cw_x
+        if low <= 0.0:
+            return 0.0, np.zeros_like(slip_speed_x)
+        u = slip_speed / self._v_reg
+        th = math.tanh(u)
+        gain, dgain_du = self._kinetic_gain, 0.0
+        if self._static_gain != gain:
+            ex = math.exp(-(0.1 * u) ** 2)
+            gain += (self._static_gain - self._kinetic_gain) * ex
+            dgain_du = (self._static_gain - self._kinetic_gain) * ex * (-2.0 * 0.01 * u)
+        dF_du = -low * (dgain_du * th + gain * (1.0 - th * th))
+        F = -low * gain * th
+        return F, -gain * th * low_x + dF_du / self._v_reg * slip_speed_x
+
+    def friction_force_array(self, slip_speed: np.ndarray, t_car: np.ndarray,
+                             t_cw: np.ndarray) -> np.ndarray:
+        """:meth:`friction_force` on arrays (for the output columns)."""
+        low = np.maximum(np.minimum(t_car, t_cw), 0.0)
+        u = np.asarray(slip_speed, dtype=float) / self._v_reg
+        gain = self._kinetic_gain + (self._static_gain - self._kinetic_gain) * np.exp(
+            -(0.1 * u) ** 2)
+        return -low * gain * np.tanh(u)
+
+    def limit_ratio(self, slip_speed: np.ndarray) -> np.ndarray:
+        """e^(f·α) in force: static while sticking (|ṡ| < v_reg), kinetic while sliding."""
+        return np.where(np.abs(np.asarray(slip_speed)) < self._v_reg,
+                        self.capstan.static_ratio, self.capstan.kinetic_ratio)
+
+
+#: Couplings users can choose (``Scenario.coupling``). The slip coupling is not offered yet:
+#: with its regularised friction law LSODA fails to converge (stick stiffness F_max/v_reg up
+#: to 1e12 N·s/m); an event-driven stick/slip integration is the next step (docs/slip.md).
+COUPLINGS: dict[str, type[NoSlipCoupling]] = {"noslip": NoSlipCoupling}
+
+
+def make_coupling(name: str, params: HoistParams) -> NoSlipCoupling:
+    """The coupling ``name`` of :data:`COUPLINGS` for a machine.
+
+    Parameters
+    ----------
+    name : {"noslip", "slip"}
+        Registry name.
+    params : HoistParams
+        Machine parameters (sheave radius; for slip the ``[traction]`` section and the rope
+        mass per length).
+    """
+    r = params.machine.sheave_radius_m
+    if name == "noslip":
+        return NoSlipCoupling(r)
+    if name == "slip":  # not in COUPLINGS yet; reachable for development and its unit tests
+        capstan = Capstan.from_params(params.traction)
+        arc = params.rope.mass_per_length_kg_m * capstan.wrap_angle_rad * r
+        return SlipCoupling(r, capstan, arc)
+    raise ValueError(f"coupling = {name!r}: expected one of {', '.join(COUPLINGS)}")
