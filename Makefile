@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP) gl
 	$(PY) tools/run_thesis.py --out $(OUT)
 	$(VENV)/bin/hoisttwin render --run $(OUT)/case1-mujoco --exaggerate 100 --stills 4 \
-		--out $(OUT)/case1-mujoco/animation.mp4
+		--overwrite --out $(OUT)/case1-mujoco/animation.mp4
 
 test: $(STAMP) gl
 	$(PY) -m pytest -q

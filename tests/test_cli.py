@@ -110,6 +110,7 @@ def test_out_is_a_file(tmp_path):
     assert Path(f).read_text() == "x"
 
 
+@pytest.mark.slow
 def test_saved_run_reads_back(tmp_path):
     """load_run rebuilds the scenario and columns from the files (10 significant digits)."""
     import numpy as np

@@ -18,7 +18,13 @@ import hoisttwin as ht
 from hoisttwin import cli
 from hoisttwin.plant.result import COLUMNS
 from hoisttwin.viz import render
-from hoisttwin.viz.render import GLBackendError, drawn_coordinates, gl, render_video
+from hoisttwin.viz.render import (
+    GLBackendError,
+    drawn_coordinates,
+    gl,
+    render_video,
+    static_deformation,
+)
 from hoisttwin.viz.render.scene import PANEL_FRACTION
 
 #: A window in which the car moves: trip 1 starts at 1.75 s; from 3 s to 5 s the car
@@ -63,21 +69,46 @@ def test_drawn_coordinates_true_scale_is_the_run():
 
 
 def test_drawn_coordinates_scale_every_deformation_by_x():
+    # Deformations are exaggerated about their static-equilibrium value at the car position,
+    # d' = d_s + X·(d − d_s), so the picture shows the dynamics ×X and a car at rest level.
     r = moving_run()
     radius = r.scenario.params.machine.sheave_radius_m
     t = np.linspace(START_S, START_S + CLIP_S, 31)
     X = 250.0
     q1, q2, q3, q4, q5 = drawn_coordinates(r, t, X).T
+    st = static_deformation(r, t)
     e_car = np.interp(t, r.time_s, r["rope_elongation_car_m"])
     e_cw = np.interp(t, r.time_s, r["rope_elongation_cw_m"])
-    # Rope elongations of the picture are X times the run's (eq. of docs/model.md §1) ...
-    assert np.allclose(q1 + radius * q3 - q4, X * e_car, rtol=1e-9, atol=1e-9)
-    assert np.allclose(q1 - radius * q3 + q5, X * e_cw, rtol=1e-9, atol=1e-9)
-    # ... the stator moves X times as much, and the sheave turns as computed.
-    assert np.allclose(q1, X * np.interp(t, r.time_s, r["stator_vertical_m"]), atol=1e-15)
-    assert np.allclose(q2, X * np.interp(t, r.time_s, r["stator_angle_rad"]), atol=1e-15)
+    # Rope elongations of the picture (eq. of docs/model.md §1) ...
+    assert np.allclose(q1 + radius * q3 - q4, st["e_car"] + X * (e_car - st["e_car"]),
+                       rtol=1e-9, atol=1e-9)
+    assert np.allclose(q1 - radius * q3 + q5, st["e_cw"] + X * (e_cw - st["e_cw"]),
+                       rtol=1e-9, atol=1e-9)
+    # ... the stator's departure from its static position ×X, and the sheave as computed.
+    q1_run = np.interp(t, r.time_s, r["stator_vertical_m"])
+    q2_run = np.interp(t, r.time_s, r["stator_angle_rad"])
+    assert np.allclose(q1, st["q1"] + X * (q1_run - st["q1"]), atol=1e-15)
+    assert np.allclose(q2, st["q2"] + X * (q2_run - st["q2"]), atol=1e-15)
     assert np.array_equal(q3, np.interp(t, r.time_s, r["rotor_angle_rad"]))
     assert {"rope_elongation_car_m", "rope_elongation_cw_m"} <= set(COLUMNS)
+
+
+def test_exaggerated_car_at_rest_is_drawn_level():
+    # Issue: ×100 drew the empty car 0.33 m below the bottom landing (3.3 mm static stretch
+    # × 100). At rest in static equilibrium the picture is the run, whatever X: the static
+    # deformations equal the run's to 1e-6 of the 3.3 mm stretch.
+    from test_sensors import _at_rest_at
+
+    rest = _at_rest_at("case1", -ht.thesis_params().rope.travel_m)
+    t = np.linspace(0.1, 0.9, 9)
+    st = static_deformation(rest, t)
+    e_car = np.interp(t, rest.time_s, rest["rope_elongation_car_m"])
+    assert np.allclose(st["e_car"], e_car, rtol=1e-6)
+    assert st["e_car"].mean() == pytest.approx(3.287e-3, rel=1e-3)
+    q = drawn_coordinates(rest, t, 100.0)
+    q4_run = np.interp(t, rest.time_s, rest["car_position_m"])
+    assert np.abs(q[:, 3] - q4_run).max() < 1e-6    # not 100·3.3 mm = 0.33 m below
+    assert np.abs(q4_run + ht.thesis_params().rope.travel_m).max() < 1e-9
 
 
 def test_no_backend_is_one_clear_message(monkeypatch):
@@ -117,6 +148,7 @@ def test_clip_has_duration_times_fps_frames_at_the_size(clip):
     assert [p.name for p in report.stills] == ["clip_still_0.png", f"clip_still_{n - 1}.png"]
 
 
+@pytest.mark.slow
 def test_frames_are_not_blank(clip):
     _report, _meta, frames = clip
     for f in frames[[0, len(frames) // 2, -1]]:
@@ -153,6 +185,7 @@ def _car_pixels(anim: render.Animation, k: int) -> np.ndarray:
     return np.abs(with_car - without).max(axis=2) > 20
 
 
+@pytest.mark.slow
 def test_car_pixels_move_down_between_first_and_last_frame(clip):
     _report, _meta, frames = clip
     with render.Animation(moving_run(), start_s=START_S, duration_s=CLIP_S, fps=FPS,
@@ -183,6 +216,7 @@ def test_every_camera_renders(backend):
 
 # -- the command ------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_render_command_from_a_saved_run(backend, tmp_path, capsys):
     run_dir = tmp_path / "run"
     moving_run().save(run_dir)

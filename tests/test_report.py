@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import html
 import json
 import struct
 from html.parser import HTMLParser
@@ -122,9 +123,19 @@ def test_cli_report_end_to_end(run_dirs, tmp_path, capsys):
     assert st["rotor_speed_mean_late_rad_s"] == pytest.approx(-1.2e-4, rel=0.05)
     assert doc["landings_at_rest"]["0 kg"]["top"]["traction_ratio"] == pytest.approx(1.94166,
                                                                                      abs=1e-5)
-    for text in ("Traction at the sheave", "Ride quality per trip", "Hand calculation",
-                 "min margin"):
-        assert text in html_text
+    for text in ("Running traction margin", "design-criterion margin", "Ride quality per trip",
+                 "Hand calculation", "min margin", "EN 81-50 traction checks", "must slip",
+                 "μ = 0.1 (machine file [traction])", "thesis' own setting"):
+        assert html.escape(text) in html_text, text
+    assert "would slip" not in html_text
+    # EN 81-50 checks of the thesis machine: loading met; emergency braking and the stalled
+    # car (which must slip) not met (tests/test_sensors.py has the hand calculations)
+    checks = {c["name"]: c for c in doc["en81_50_checks"]["thesis default"]}
+    assert checks["car loading"]["met"] and not checks["car stalled"]["met"]
+    assert checks["car stalled"]["must"] == "slip"
+    assert not checks["emergency braking, empty car up"]["met"]
+    # Figs. 9–12 show the run beside the thesis setting (zero start + error), and say so
+    assert "thesis setting: zero start + balance-torque error -1194.7 N·m" in html_text
 
 
 @pytest.mark.slow
@@ -149,6 +160,32 @@ def test_static_scenario_is_the_thesis_setting():
 
 
 @pytest.mark.slow
+def test_traction_from_the_machine_file_and_overrides(tmp_path):
+    # --set traction.friction_coefficient=0.12 on the run: the report reads it from the run's
+    # machine file; a --friction-coefficient option still overrides it.
+    sc = ht.build_case(case="case1", duration_s=2.0,
+                       overrides={"traction.friction_coefficient": 0.12})
+    ht.simulate(sc).save(tmp_path / "mu012")
+    out = tmp_path / "rep"
+    assert cli_report(_parse_cli([str(tmp_path / "mu012"), "--no-static", "--quiet",
+                                  "--no-thesis-setting", "--out", str(out)])) == 0
+    doc = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert "μ = 0.12 (machine file [traction])" in doc["traction_assumptions"]
+    k = doc["runs"]["mu012"]
+    assert k["traction"]["friction_coefficient"] == 0.12
+    assert not list(out.glob("*fig09*thesis*"))
+    out2 = tmp_path / "rep2"
+    assert cli_report(_parse_cli([str(tmp_path / "mu012"), "--no-static", "--quiet",
+                                  "--no-thesis-setting", "--friction-coefficient", "0.1",
+                                  "--out", str(out2)])) == 0
+    doc2 = json.loads((out2 / "report.json").read_text(encoding="utf-8"))
+    assert "μ = 0.1 (machine file [traction] + overrides)" in doc2["traction_assumptions"]
+    # the EN 81-50 checks take μ from the standard, not from the file or the option
+    assert [c["friction_coefficient"] for c in doc2["en81_50_checks"].popitem()[1]] == \
+        pytest.approx([0.1, 0.0625, 0.0625, 0.2])
+
+
+@pytest.mark.slow
 def test_no_static(run_dirs, tmp_path):
     out = tmp_path / "rep"
     assert cli_report(_parse_cli([str(run_dirs / "case1-analytic"), "--no-static", "--quiet",
@@ -168,6 +205,10 @@ def test_no_static(run_dirs, tmp_path):
                    "--out", str(t / "o")], ["--static", "'static' profile"]),
     (lambda d, t: [str(d / "case1-analytic"), "--undercut-angle", "150", "--out",
                    str(t / "o")], ["undercut_angle_rad"]),
+    (lambda d, t: [str(d / "case1-analytic"), "--undercut-angle", "106", "--out",
+                   str(t / "o")], ["undercut_angle_rad", "105"]),
+    (lambda d, t: [str(d / "case1-analytic"), "--groove", "v", "--out", str(t / "o")],
+     ["groove_angle_rad", "35"]),   # the file's γ = 30° is below the V-groove bound
 ])
 def test_errors_name_the_folder_and_write_nothing(run_dirs, tmp_path, make_args, words):
     args = _parse_cli(make_args(run_dirs, tmp_path))

@@ -43,39 +43,23 @@ def test_traction_section_is_validated():
     assert p.replace({"traction.friction_coefficient": 0.12}).traction.friction_coefficient == 0.12
 
 
-def test_slip_friction_law_limits_and_gradient():
+def test_slip_friction_law():
     p = ht.thesis_params().replace({"traction.kinetic_friction_ratio": 0.8})
     sc = make_coupling("slip", p)
     cap = sc.capstan
     t_car, t_cw = 1.4e4, 2.6e4
     f_s, f_k = t_car * (cap.static_ratio - 1), t_car * (cap.kinetic_ratio - 1)
-    v_reg = cap.regularisation_speed_m_s
-    # Far above the regularisation speed: kinetic Coulomb friction opposing the slip.
-    assert sc.friction_force(1.0, t_car, t_cw) == pytest.approx(-f_k, rel=1e-12)
-    assert sc.friction_force(-1.0, t_car, t_cw) == pytest.approx(f_k, rel=1e-12)
-    # Near zero slip speed: viscous with the static limit's slope F_s/v_reg.
-    assert sc.friction_force(1e-3 * v_reg, t_car, t_cw) == pytest.approx(-f_s * 1e-3, rel=1e-6)
+    assert sc.limits(t_car, t_cw) == pytest.approx((f_s, f_k), rel=1e-15)
+    # Sliding: kinetic Coulomb friction against the slip; sticking: whatever holds the rope.
+    assert sc.friction_force(sc.SLIDE_POS, t_car, t_cw) == pytest.approx(-f_k, rel=1e-15)
+    assert sc.friction_force(sc.SLIDE_NEG, t_car, t_cw) == pytest.approx(f_k, rel=1e-15)
+    assert sc.friction_force(sc.STICK, t_car, t_cw) == t_cw - t_car
     # A slack side transmits nothing.
-    assert sc.friction_force(1.0, 0.0, t_cw) == 0.0
+    assert sc.friction_force(sc.SLIDE_POS, 0.0, t_cw) == 0.0
+    assert sc.limits(-5.0, t_cw) == (0.0, 0.0)
+    # The mode after a switch: stick within the static limit, else slide to the heavier side.
+    assert sc.mode_after(t_car, t_car * cap.static_ratio * 0.999) == sc.STICK
+    assert sc.mode_after(t_car, t_car * cap.static_ratio * 1.001) == sc.SLIDE_NEG
+    assert sc.mode_after(t_cw * cap.static_ratio * 1.001, t_cw) == sc.SLIDE_POS
     # Arc mass ρ·A·α·r.
     assert sc.slip_inertia_kg == pytest.approx(p.rope.mass_per_length_kg_m * math.pi * 0.2)
-    # Gradient against central differences in the slip speed and in T_car.
-    unit = np.eye(3)
-    for v in (0.3 * v_reg, 4 * v_reg, 30 * v_reg):
-        F, grad = sc.friction_force_gradient(v, t_car, t_cw, unit[0], unit[1], unit[2])
-        h = 1e-6 * v_reg
-        dv = (sc.friction_force(v + h, t_car, t_cw) - sc.friction_force(v - h, t_car, t_cw))
-        dT = (sc.friction_force(v, t_car + 1.0, t_cw) - sc.friction_force(v, t_car - 1.0, t_cw))
-        assert F == sc.friction_force(v, t_car, t_cw)
-        assert grad[2] == pytest.approx(dv / (2 * h), rel=1e-5)
-        assert grad[0] == pytest.approx(dT / 2.0, rel=1e-6)
-        assert grad[1] == 0.0
-    arr = sc.friction_force_array(np.array([0.3 * v_reg, 30 * v_reg]), np.full(2, t_car),
-                                  np.full(2, t_cw))
-    assert arr == pytest.approx([sc.friction_force(0.3 * v_reg, t_car, t_cw),
-                                 sc.friction_force(30 * v_reg, t_car, t_cw)], rel=1e-14)
-
-
-def test_slip_is_not_offered_yet():
-    with pytest.raises(ht.ParameterError, match="coupling = 'slip': expected one of noslip"):
-        ht.build_case(case="case1", coupling="slip")

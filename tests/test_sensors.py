@@ -136,6 +136,7 @@ def test_simulated_traction_margin_at_rest_matches_hand_calculation(landing):
                                    hand["traction_margin"], rtol=1e-5)
 
 
+@pytest.mark.slow
 def test_traction_edge_cases():
     ratio, side = sn._ratio(np.array([0.0, 0.0, 10.0, 20.0]), np.array([0.0, 5.0, 20.0, 10.0]))
     assert math.isnan(ratio[0])        # no tension at all: no demand
@@ -153,12 +154,160 @@ def test_traction_edge_cases():
     ({"friction_coefficient": 0.0}, "friction_coefficient"),
     ({"groove": "u"}, "groove"),
     ({"undercut_angle_rad": math.radians(120)}, "undercut_angle_rad"),
+    ({"undercut_angle_rad": math.radians(106)}, "undercut_angle_rad"),   # limit 105°
+    ({"groove_angle_rad": math.radians(24)}, "groove_angle_rad"),        # semicircular ≥ 25°
+    ({"groove": "v", "groove_angle_rad": math.radians(34)}, "groove_angle_rad"),  # V ≥ 35°
+    ({"groove": "v_unhardened", "groove_angle_rad": math.radians(30)}, "groove_angle_rad"),
+    ({"undercut_angle_rad": math.radians(100), "groove_angle_rad": math.radians(80)}, "grip"),
     ({"wrap_angle_rad": -1.0}, "wrap_angle_rad"),
     ({"friction_factor": -0.1}, "friction_factor"),
+    ({"emergency_deceleration_m_s2": 0.4}, "emergency_deceleration_m_s2"),
 ])
 def test_traction_assumptions_are_validated(kwargs, word):
     with pytest.raises(ht.ParameterError, match=word):
         sn.TractionAssumptions(**kwargs)
+
+
+@pytest.mark.parametrize("override, word", [
+    ({"traction.undercut_angle_deg": 106.0}, r"traction\.undercut_angle_deg = 106.0"),
+    ({"traction.groove_angle_deg": 20.0}, r"traction\.groove_angle_deg = 20.0: expected at "
+                                          r"least 25"),
+    ({"traction.groove": "v", "traction.groove_angle_deg": 30.0}, r"at least 35 deg"),
+    ({"traction.undercut_angle_deg": 100.0, "traction.groove_angle_deg": 80.0}, "no grip"),
+    ({"traction.emergency_deceleration_m_s2": 0.3}, "emergency_deceleration_m_s2"),
+])
+def test_machine_file_traction_bounds(override, word):
+    with pytest.raises(ht.ParameterError, match=word):
+        P.replace(override)
+    # the bounds themselves are accepted
+    assert P.replace({"traction.undercut_angle_deg": 105.0}).traction.undercut_angle_deg == 105
+    assert P.replace({"traction.groove": "v", "traction.groove_angle_deg": 35.0})
+
+
+def test_groove_factors_by_hand():
+    from hoisttwin.plant.traction import groove_factor
+
+    b, g = math.radians(90), math.radians(30)
+    # semicircular: 4(cos 15° − sin 45°)/(π − π/2 − π/6 − 1 + 0.5), the same for every condition
+    semi = 4 * (math.cos(g / 2) - math.sin(b / 2)) / (math.pi - b - g - math.sin(b) + math.sin(g))
+    assert groove_factor("semicircular", b, g) == pytest.approx(semi, rel=1e-15)
+    assert groove_factor("semicircular", b, g, "stalled") == pytest.approx(semi, rel=1e-15)
+    # hardened V: 1/sin(γ/2), every condition
+    g40 = math.radians(40)
+    assert groove_factor("v", b, g40) == groove_factor("v", b, g40, "stalled") \
+        == pytest.approx(1 / math.sin(g40 / 2))
+    # unhardened V: undercut formula while holding, 1/sin(γ/2) when stalled
+    hold = 4 * (1 - math.sin(b / 2)) / (math.pi - b - math.sin(b))   # 2.0526 at β = 90°
+    assert groove_factor("v_unhardened", b, g40) == pytest.approx(hold, rel=1e-15)
+    assert hold == pytest.approx(2.0526, abs=1e-4)
+    assert groove_factor("v_unhardened", b, g40, "stalled") == pytest.approx(1 / math.sin(g40 / 2))
+    # β = 0 unhardened V: 4/π
+    assert groove_factor("v_unhardened", 0.0, g40) == pytest.approx(4 / math.pi)
+    with pytest.raises(ValueError, match="condition"):
+        groove_factor("v", b, g, "running")
+
+
+def test_traction_assumptions_come_from_the_machine_file():
+    a = sn.TractionAssumptions.from_params(P)
+    assert a.friction_coefficient == P.traction.friction_coefficient == 0.1
+    assert a.groove == "semicircular" and a.source == "machine file [traction]"
+    assert math.degrees(a.undercut_angle_rad) == pytest.approx(90.0)
+    assert a.effective_friction_factor == pytest.approx(sn.TractionAssumptions().
+                                                        effective_friction_factor)
+    # None overrides (CLI options left at their default) fall back to the file
+    assert sn.TractionAssumptions.from_params(P, friction_coefficient=None) == a
+    o = sn.TractionAssumptions.from_params(P, friction_coefficient=0.12)
+    assert o.friction_coefficient == 0.12 and "overrides" in o.source
+    # --set traction.friction_coefficient=0.12 reaches the running margin: e^(0.02·1.892·π)
+    r = run("case1", profile="static", duration=1.0)
+    p12 = P.replace({"traction.friction_coefficient": 0.12})
+    m10 = sn.traction_sensors(r)["traction_margin"]
+    m12 = sn.traction_sensors(r, sn.TractionAssumptions.from_params(p12))["traction_margin"]
+    np.testing.assert_allclose(m12 / m10, math.exp(0.02 * a.groove_factor() * math.pi),
+                               rtol=1e-12)
+    assert "μ = 0.1 (machine file [traction])" in sn.traction_summary(r)["assumptions"]
+
+
+def _check(checks, name):
+    return next(c for c in checks if c["name"] == name)
+
+
+def test_en81_50_checks_thesis_machine_by_hand():
+    checks = sn.en81_50_checks(P)
+    assert [c["name"] for c in checks] == [
+        "car loading", "emergency braking, empty car up", "emergency braking, rated load down",
+        "car stalled"]
+    rho_a, q = P.rope.mass_per_length_kg_m, P.car.max_load_kg  # 12.252 kg/m, 1385 kg
+    f_semi = 0.18920 / 0.1
+    # Car loading: bottom landing, 1.25·1385 kg; μ = 0.1; must hold.
+    c = _check(checks, "car loading")
+    m2, m3 = 1350 + 1.25 * q + rho_a * 54.7, 2070 + rho_a * 5.0
+    assert c["ratio"] == pytest.approx(m2 / m3, rel=1e-9)            # 1.7602
+    assert c["available_ratio"] == pytest.approx(math.exp(0.1 * f_semi * math.pi), rel=1e-4)
+    assert c["must"] == "hold" and c["met"] and c["margin"] == pytest.approx(1.0294, abs=1e-4)
+    # Emergency braking, empty car at the top going up, a = 0.5: T1 = m3(g+a), T2 = m2(g−a);
+    # μ = 0.1/(1 + 6/10) = 0.0625.
+    c = _check(checks, "emergency braking, empty car up")
+    m2, m3 = 1350 + rho_a * 5.0, 2070 + rho_a * 54.7
+    assert c["friction_coefficient"] == pytest.approx(0.0625, rel=1e-12)
+    assert c["ratio"] == pytest.approx(m3 * (G + 0.5) / (m2 * (G - 0.5)), rel=1e-9)   # 2.150
+    assert not c["met"] and c["margin"] == pytest.approx(1.4499 / 2.1502, rel=1e-3)
+    # Car stalled: counterweight on its buffer (only its 54.7 m of rope hangs on that side),
+    # empty car at the top, μ = 0.2: the ropes must slip, T1/T2 ≥ e^(f·α) = 3.283.
+    c = _check(checks, "car stalled")
+    assert c["must"] == "slip" and "must slip" in c["requirement"]
+    assert c["ratio"] == pytest.approx((1350 + rho_a * 5.0) / (rho_a * 54.7), rel=1e-9)  # 2.106
+    assert c["available_ratio"] == pytest.approx(math.exp(0.2 * f_semi * math.pi), rel=1e-4)
+    assert not c["met"]  # 2.106 < 3.283: the machine could haul the empty car up
+    assert c["margin"] == pytest.approx(c["ratio"] / c["available_ratio"], rel=1e-12)
+
+
+def test_emergency_braking_verdict_is_the_groove_not_the_rope_mass():
+    # Docs §4: with no rope mass at all, car/counterweight 1350/2070 (1.533) decelerating at
+    # 0.5 m/s² with μ = 0.0625 on a single 180° wrap needs f/μ ≥ ln(1.533·10.31/9.31)/(π·0.0625)
+    # = 2.70, more than the best undercut U-groove EN 81-50 admits (β = 105°, γ = 25°: 2.22).
+    from hoisttwin.plant.traction import groove_factor
+
+    need = math.log(2070 / 1350 * (G + 0.5) / (G - 0.5)) / (math.pi * 0.0625)
+    assert need == pytest.approx(2.70, abs=0.005)
+    best_u = groove_factor("semicircular", math.radians(105), math.radians(25))
+    assert best_u == pytest.approx(2.222, abs=1e-3) and best_u < need
+    # the lightest rope the machine file accepts (500 kg/m³: 0.79 kg/m) is close to massless
+    light = P.replace({"rope.density_kg_m3": 500.0})
+    best = sn.TractionAssumptions.from_params(light, undercut_angle_rad=math.radians(105),
+                                              groove_angle_rad=math.radians(25))
+    c = _check(sn.en81_50_checks(light, best), "emergency braking, empty car up")
+    w = light.rope.mass_per_length_kg_m
+    m2, m3 = 1350 + w * 5.0, 2070 + w * 54.7
+    assert c["groove_factor_limit"] == pytest.approx(
+        math.log(m3 * (G + 0.5) / (m2 * (G - 0.5))) / (math.pi * 0.0625), rel=1e-9)
+    assert need < c["groove_factor_limit"] < need + 0.1 and not c["met"]  # 43 kg of rope
+    # a hardened 35° V-groove (f/μ = 3.33) meets it; a double wrap (α = 360°) halves the need
+    v35 = sn.TractionAssumptions.from_params(light, groove="v",
+                                             groove_angle_rad=math.radians(35))
+    assert _check(sn.en81_50_checks(light, v35), "emergency braking, empty car up")["met"]
+    dw = sn.TractionAssumptions.from_params(light, wrap_angle_rad=2 * math.pi)
+    assert _check(sn.en81_50_checks(light, dw), "emergency braking, empty car up")[
+        "groove_factor_limit"] == pytest.approx(c["groove_factor_limit"] / 2, rel=1e-9)
+
+
+def test_en81_50_checks_rope_corrected_machine():
+    from hoisttwin.params import load_params
+
+    p = load_params("mx_rope_corrected")
+    assert p.rope.mass_per_length_kg_m == pytest.approx(8 * 0.35, rel=1e-5)
+    assert p.rope.axial_stiffness_N == pytest.approx(8 * 80e9 * 35e-6, rel=1e-5)
+    checks = {c["name"]: c for c in sn.en81_50_checks(p)}
+    # 2.8 kg/m instead of 12.25: 153.2 kg of rope on the counterweight side with the car at
+    # the top instead of 670 kg, so the stalled car now slips (T1/T2 = 1364/153.2 = 8.91
+    # ≥ 3.28), but emergency braking still fails on this groove and wrap (needs f/μ ≥ 3.0)
+    assert checks["car stalled"]["met"]
+    assert checks["car stalled"]["ratio"] == pytest.approx((1350 + 14.0) / (2.8 * 54.7),
+                                                           rel=1e-4)
+    assert checks["car loading"]["met"]
+    assert not checks["emergency braking, empty car up"]["met"]
+    assert checks["emergency braking, empty car up"]["groove_factor_limit"] == \
+        pytest.approx(3.01, abs=0.01)
 
 
 # --------------------------------------------------------------------------------------------
@@ -196,6 +345,7 @@ def _late_average_range(result, values, after_s=5.0):
     return float(avg[late].min()), float(avg[late].max())
 
 
+@pytest.mark.slow
 def test_fig23_torque_and_stator_ranges_same_order_as_thesis():
     eq = run("case1")
     zero = run("case1", start="zero", err=THESIS_BALANCE_ERROR_N_M)
@@ -289,12 +439,39 @@ def test_ride_quality_per_trip():
     full = run("case1")
     trips = sn.ride_quality(full)
     assert [t["direction"] for t in trips] == ["down", "up"]
-    for t in trips:
+    for t, tr in zip(trips, full.scenario.reference.trips, strict=True):
         m = t["metrics"]
-        assert m is not None
+        assert m is not None and t["phase_source"] == "reference" and t["not_applicable"] == {}
         assert m["max_accel_m_s2"] == pytest.approx(1.0, rel=0.05)
         assert m["max_decel_m_s2"] == pytest.approx(1.0, rel=0.05)
         assert m["direction"] == (-1.0 if t["direction"] == "down" else 1.0)
         assert m["max_speed_m_s"] == pytest.approx(6.0, rel=1e-3)
+        # regions = the reference's jerk breakpoints: constant speed 8.29–10.03 s (trip 1)
+        seg = tr.segment_times_s
+        assert m["constant_speed_window_start_s"] == pytest.approx(seg[3], abs=0.005)
+        assert m["constant_speed_window_end_s"] == pytest.approx(seg[4], abs=0.005)
+        assert m["constant_acceleration_window_start_s"] == pytest.approx(seg[1], abs=0.005)
+        # the residual car vibration is a few 1e-2 m/s² (measured 0.022 and 0.056), not the
+        # 0.18–0.29 m/s² the old 95 %-speed window reported (the Wk high pass's response to
+        # the jerk-out); reading the phases from the simulated acceleration instead gives the
+        # same within 5 %
+        assert 0.01 < m["max_pk_pk_vibration_m_s2"] < 0.08
+        assert m["a95_pk_pk_vibration_m_s2"] <= m["max_pk_pk_vibration_m_s2"]
+        assert m["n_pk_pk"] >= 30
+    measured = sn.ride_quality(full, phases=None)
+    for t, u in zip(trips, measured, strict=True):
+        assert u["phase_source"] == "measured"
+        assert u["metrics"]["max_pk_pk_vibration_m_s2"] == pytest.approx(
+            t["metrics"]["max_pk_pk_vibration_m_s2"], rel=0.05)
     short = sn.ride_quality(run("case1", duration=3.0))
     assert short[0]["metrics"] is None and "run ends" in short[0]["reason"]
+
+
+def test_ride_quality_a95_acceleration_over_the_whole_plateau():
+    # Issue: in case 2 trip 2 the old A95 region was 19 samples around an overshoot (A95 =
+    # max). Now it is the constant-acceleration phase between the jerk phases, 5.46 s.
+    m = sn.ride_quality(run("case2"))[1]["metrics"]
+    length = m["constant_acceleration_window_end_s"] - m["constant_acceleration_window_start_s"]
+    assert length == pytest.approx(6.0 / 1.0 - 1.0 / 1.84, abs=0.01)   # v/a − a/j
+    assert m["a95_accel_m_s2"] < m["max_accel_m_s2"] - 0.005           # 1.050 against 1.064
+    assert m["a95_accel_m_s2"] == pytest.approx(1.0, abs=0.06)

@@ -3,6 +3,7 @@
 Usage::
 
     .venv/bin/python tools/bench.py [--case case1] [--repeats 3] [--out docs/benchmarks.md]
+    .venv/bin/python tools/bench.py --sweep [--sweep-cases 64] [--sweep-duration 50]
 
 Rows: hoisttwin's analytic model (default LSODA with analytic Jacobian; Radau with it), what a
 user would otherwise write on the same equations (scipy ``solve_ivp`` RK45 — the thesis'
@@ -11,6 +12,11 @@ with its Python callback. Each row: median wall time over the repeats, real-time
 the largest car-position and rotor-angle error against a tight reference (Radau, rtol 1e-10).
 The table is printed, written to ``--out`` and into README.md between the bench markers.
 All runs are single-threaded Python on one core.
+
+``--sweep`` runs only the sweep benchmark (:func:`sweep_bench`): a load sweep of
+``--sweep-cases`` analytic cases (0 … 1385 kg, thesis profile) with ``hoisttwin sweep``'s
+engine on 1 and 2 local worker processes, wall time per case; it prints a table and changes
+no file.
 """
 
 from __future__ import annotations
@@ -77,13 +83,55 @@ def cli_startup(repeats: int = 5) -> list[str]:
     return lines
 
 
+def sweep_bench(n_cases: int = 64, duration_s: float = 50.0,
+                workers: tuple[int, ...] = (1, 2)) -> list[str]:
+    """Per-case wall time of an analytic load sweep on 1 and 2 local workers (Markdown lines).
+
+    Each run writes into a fresh temporary folder (the Parquet dataset and tables included, no
+    figures), so the time is that of ``hoisttwin sweep --no-figures``.
+    """
+    import tempfile
+
+    from hoisttwin.analysis.sweep import Axis, build_sweep, run_sweep
+
+    sw = build_sweep(Axis("load_kg", 0.0, 1385.0, n_cases), duration_s=duration_s)
+    lines = [f"Sweep: {n_cases} analytic load cases (0 … 1385 kg, thesis profile, "
+             f"{duration_s:g} s each), dataset and tables written, no figures. Machine: "
+             f"{platform.machine()}, {os.cpu_count()} cores, Python "
+             f"{platform.python_version()}.", "",
+             "| workers | wall (s) | wall per case (s) | mean case time in its worker (s) "
+             "| speed-up |", "|---|---|---|---|---|"]
+    base = None
+    for w in workers:
+        with tempfile.TemporaryDirectory() as tmp:
+            print(f"[bench] sweep of {n_cases} cases on {w} worker(s) ...", file=sys.stderr,
+                  flush=True)
+            t0 = time.perf_counter()
+            summary = run_sweep(sw, Path(tmp) / "sweep", workers=w)
+            wall = time.perf_counter() - t0
+        if summary["counts"]["done"] != n_cases:
+            raise RuntimeError(f"sweep bench: {summary['counts']}")
+        base = base or wall
+        lines.append(f"| {w} | {wall:.2f} | {wall / n_cases:.3f} | "
+                     f"{summary['per_case_wall_s']['mean']:.3f} | {base / wall:.2f} |")
+    return lines
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="case1")
     ap.add_argument("--repeats", type=int, default=3, help="runs per fast row (median)")
     ap.add_argument("--out", default="docs/benchmarks.md")
     ap.add_argument("--no-readme", action="store_true", help="do not update README.md")
+    ap.add_argument("--sweep", action="store_true",
+                    help="only the sweep benchmark (1 and 2 workers); prints, writes nothing")
+    ap.add_argument("--sweep-cases", type=int, default=64, help="cases of --sweep")
+    ap.add_argument("--sweep-duration", type=float, default=50.0,
+                    help="simulated time per case of --sweep, s")
     args = ap.parse_args()
+    if args.sweep:
+        print("\n".join(sweep_bench(args.sweep_cases, args.sweep_duration)))
+        return 0
     case = ht.build_case(case=args.case)
     print("[bench] tight reference (Radau rtol 1e-10) ...", file=sys.stderr)
     ref = ht.simulate(case, settings=SolverSettings("radau", 1e-10, 0.01))

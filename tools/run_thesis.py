@@ -20,7 +20,7 @@ from pathlib import Path
 import hoisttwin as ht
 from hoisttwin.analysis.crosscheck import TOLERANCES
 from hoisttwin.analysis.replicate import replicate
-from hoisttwin.files import write_atomic
+from hoisttwin.files import StagedOutput, write_atomic
 from hoisttwin.viz.report import build_report
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -43,7 +43,10 @@ def main() -> int:
         res = {}
         for model in ("mujoco", "analytic"):
             r = ht.simulate(sc, model, progress=True)
-            r.save(out / f"{case}-{model}")
+            # Each folder is replaced as a whole (the run folder of an earlier `make run`,
+            # with its animation, included): complete, or the old one is kept.
+            with StagedOutput(out / f"{case}-{model}", overwrite=True) as folder:
+                r.save(folder)
             res[model] = r
             if model == "mujoco":
                 mujoco_runs.append(r)
@@ -56,17 +59,19 @@ def main() -> int:
             verdict = "yes" if d <= tol else "NO"
             lines.append(f"| {case} | {col} | {d:.3e} | {tol:.1e} | {verdict} |")
     write_atomic(out / "crosscheck.md", lambda fh: fh.write("\n".join(lines) + "\n"))
-    rep = replicate(out / "replication")
+    with StagedOutput(out / "replication", overwrite=True) as folder:
+        rep = replicate(folder)
     figs = DOCS / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     md = (out / "replication" / "replication.md").read_text(encoding="utf-8")
     for f in rep["files"]:
         if f.suffix == ".png":
-            shutil.copyfile(f, figs / f.name)
+            shutil.copyfile(out / "replication" / f.name, figs / f.name)
             md = md.replace(f"]({f.name})", f"](figures/{f.name})")
     write_atomic(DOCS / "replication.md", lambda fh: fh.write(md))
-    files = build_report(mujoco_runs, out / "report", progress=True)
-    print(f"[run] report -> {files['report_html']}", file=sys.stderr)
+    with StagedOutput(out / "report", overwrite=True) as folder:
+        build_report(mujoco_runs, folder, progress=True)
+    print(f"[run] report -> {out / 'report' / 'report.html'}", file=sys.stderr)
     print(f"[run] done in {time.perf_counter() - t0:.1f} s; cross-check "
           f"{'passed' if ok_all else 'FAILED'} -> {out}/crosscheck.md", file=sys.stderr)
     return 0 if ok_all else 1

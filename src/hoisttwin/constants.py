@@ -8,7 +8,7 @@ from __future__ import annotations
 
 __all__ = ["PROFILES", "STARTS", "THESIS_DURATION_S", "DEFAULT_SAMPLE_INTERVAL_S",
            "JOINTS", "COORDINATES", "THESIS_MEDIAN_ORDER",
-           "SLIP_JOINT", "COUPLINGS"]
+           "SLIP_JOINT", "COUPLINGS", "CONTROLLERS"]
 
 #: Reference profiles by name: the thesis' two trips (docs/model.md §4) or a zero reference
 #: (Fig. 8).
@@ -27,5 +27,8 @@ COORDINATES = ("q1", "q2", "q3", "q4", "q5")
 JOINTS = ("frame_z", "frame_tilt", "sheave", "car_z", "cw_z")
 #: The joint of the rope slip s relative to the sheave rim (only with ``--coupling slip``).
 SLIP_JOINT = "rope_slip"
-#: Rope–sheave couplings users can choose (hoisttwin.plant.ropes.COUPLINGS).
-COUPLINGS = ("noslip",)
+#: Rope–sheave couplings by name (``--coupling``; hoisttwin.plant.ropes.COUPLINGS).
+COUPLINGS = ("noslip", "slip")
+#: Drive controllers by name (``--controller``; hoisttwin.plant.controller, docs/control.md):
+#: the thesis' proportional speed loop, a PI speed loop, a car-position loop around it.
+CONTROLLERS = ("thesis", "pi", "cascade")

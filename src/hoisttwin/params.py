@@ -29,11 +29,16 @@ __all__ = [
     "DriveParams",
     "TractionParams",
     "GROOVES",
+    "UNDERCUT_ANGLE_MAX_DEG",
+    "GROOVE_ANGLE_MIN_DEG",
+    "check_groove",
     "HoistParams",
     "thesis_params",
     "load_params",
     "THESIS_PARAMS_FILE",
     "thesis_params_text",
+    "shipped_machines",
+    "machine_params_text",
 ]
 
 #: The shipped parameter file (thesis machine).
@@ -45,10 +50,16 @@ class ParameterError(ValueError):
 
 
 def _spec(unit: str, doc: str, low: float = 0.0, low_inclusive: bool = False,
-          high: float = math.inf, choices: tuple[str, ...] = ()) -> Any:
-    """Field metadata: unit, one-line doc and the bounds (or text choices) the validator uses."""
+          high: float = math.inf, choices: tuple[str, ...] = (),
+          plausible: tuple[float, float] | None = None) -> Any:
+    """Field metadata: unit, one-line doc and the bounds (or text choices) the validator uses.
+
+    ``low``/``high`` are what the equations need (a mass > 0); ``plausible`` is the range of
+    real elevator machines (with a wide margin), beyond which the model's assumptions and
+    the solvers' tolerances no longer hold (``docs/reliability.md`` lists every range).
+    """
     return field(metadata={"unit": unit, "doc": doc, "low": low, "low_inclusive": low_inclusive,
-                           "high": high, "choices": choices})
+                           "high": high, "choices": choices, "plausible": plausible})
 
 
 class _Validated:
@@ -66,19 +77,39 @@ class _Validated:
                                          f"{', '.join(f.metadata['choices'])}")
                 continue
             _check_number(name, value, f.metadata["unit"], f.metadata["low"],
-                          f.metadata["low_inclusive"], f.metadata["high"])
+                          f.metadata["low_inclusive"], f.metadata["high"],
+                          f.metadata["plausible"])
 
 
 def _check_number(name: str, value: Any, unit: str, low: float, low_inclusive: bool,
-                  high: float = math.inf) -> None:
+                  high: float = math.inf, plausible: tuple[float, float] | None = None) -> None:
     op = "≥" if low_inclusive else ">"
     upper = f" and ≤ {high:g}" if math.isfinite(high) else ""
     expected = f"expected a finite number {op} {low:g}{upper} {unit}".rstrip()
+    if plausible is not None:
+        low, high = max(low, plausible[0]), min(high, plausible[1])
+        low_inclusive = True
+        u = f" {unit}" if unit else ""
+        expected += f" (plausible: {plausible[0]:g} to {plausible[1]:g}{u})"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{name} = {value!r}: {expected}")
-    if not math.isfinite(value) or value < low or (value == low and not low_inclusive) \
-            or value > high:
-        raise ParameterError(f"{name} = {value!r}: {expected}")
+        raise ParameterError(f"{name} = {short_repr(value)}: {expected}")
+    try:
+        finite = math.isfinite(value)
+    except OverflowError:  # an integer too large for a float (TOML allows any length)
+        finite = False
+    if not finite or value < low or (value == low and not low_inclusive) or value > high:
+        raise ParameterError(f"{name} = {short_repr(value)}: {expected}")
+
+
+def short_repr(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (a TOML integer may have
+    thousands of digits)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 12]}…({len(text)} chars)"
+
+
+#: Plausibility bounds of the reference motion (the fastest lifts reach ~21 m/s, ~1.5 m/s²).
+_PROFILE_HIGH = {"jerk_max_m_s3": 100.0, "accel_max_m_s2": 20.0, "speed_max_m_s": 25.0}
 
 
 @dataclass(frozen=True)
@@ -96,9 +127,10 @@ class MotionLimits:
 
     Raises
     ------
-    ValueError
-        If a limit is not finite or not strictly positive; the message names the field,
-        its value and the expected range.
+    ParameterError
+        (a ValueError) If a limit is not a finite number > 0 and within its plausibility
+        bound (jerk ≤ 100 m/s³, acceleration ≤ 20 m/s², speed ≤ 25 m/s); the message names
+        the field, its value and the expected range.
     """
 
     jerk_max_m_s3: float = 1.84
@@ -113,8 +145,20 @@ class MotionLimits:
             ("speed_max_m_s", "m/s"),
         ):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} = {value!r}: expected a finite value > 0 {unit}")
+            high = _PROFILE_HIGH[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"{name} = {short_repr(value)}: expected a finite value "
+                                     f"> 0 {unit}")
+            try:
+                ok = math.isfinite(value) and value > 0.0
+            except OverflowError:
+                ok = False
+            if not ok:
+                raise ParameterError(f"{name} = {short_repr(value)}: expected a finite value "
+                                     f"> 0 {unit}")
+            if value > high:
+                raise ParameterError(f"{name} = {value!r}: expected a finite value > 0 and "
+                                     f"≤ {high:g} {unit}")
 
 
 @dataclass(frozen=True)
@@ -122,7 +166,8 @@ class EnvironmentParams(_Validated):
     """Environment."""
 
     _section = "environment"
-    gravity_m_s2: float = _spec("m/s^2", "gravitational acceleration g")
+    gravity_m_s2: float = _spec("m/s^2", "gravitational acceleration g",
+                                plausible=(0.5, 30.0))
 
 
 @dataclass(frozen=True)
@@ -130,13 +175,16 @@ class RopeParams(_Validated):
     """Hoisting ropes (1:1 roping). Stiffness k = E·A/L, damping c = d·k, mass ρ·A·L."""
 
     _section = "rope"
-    count: int = _spec("", "number of parallel ropes")
-    radius_m: float = _spec("m", "radius of one rope")
-    density_kg_m3: float = _spec("kg/m^3", "rope density ρ")
-    youngs_modulus_Pa: float = _spec("Pa", "Young's modulus E")
-    damping_per_stiffness_s: float = _spec("s", "rope damping c = d·k", 0.0, True)
-    length_beyond_travel_m: float = _spec("m", "L0: car-side rope length with the car at the top")
-    travel_m: float = _spec("m", "L_tot: total movement length of the car")
+    count: int = _spec("", "number of parallel ropes", plausible=(1, 100))
+    radius_m: float = _spec("m", "radius of one rope", plausible=(1e-3, 0.05))
+    density_kg_m3: float = _spec("kg/m^3", "rope density ρ", plausible=(500.0, 25e3))
+    youngs_modulus_Pa: float = _spec("Pa", "Young's modulus E", plausible=(1e8, 1e12))
+    damping_per_stiffness_s: float = _spec("s", "rope damping c = d·k", 0.0, True,
+                                           plausible=(0.0, 0.1))
+    length_beyond_travel_m: float = _spec(
+        "m", "L0: car-side rope length with the car at the top", plausible=(0.1, 1000.0))
+    travel_m: float = _spec("m", "L_tot: total movement length of the car",
+                                    plausible=(1.0, 1000.0))
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -164,16 +212,29 @@ class MachineParams(_Validated):
     """Hoisting machine: stator frame on rubber pads, rotor with traction sheave."""
 
     _section = "machine"
-    stator_mass_kg: float = _spec("kg", "stator/frame mass (moves with q1)")
-    rotor_mass_kg: float = _spec("kg", "rotor/sheave mass (moves with q1)")
-    stator_inertia_kg_m2: float = _spec("kg·m^2", "J1: stator/frame moment of inertia")
-    rotor_inertia_kg_m2: float = _spec("kg·m^2", "J2: rotor/sheave moment of inertia")
-    sheave_radius_m: float = _spec("m", "r: traction sheave radius")
-    support_stiffness_N_per_m: float = _spec("N/m", "k1: vertical support stiffness")
-    support_damping_N_s_per_m: float = _spec("N·s/m", "c1: vertical support damping", 0.0, True)
-    support_rotational_stiffness_N_m_per_rad: float = _spec("N·m/rad", "k2: support torsion")
+    stator_mass_kg: float = _spec("kg", "stator/frame mass (moves with q1)",
+                                  plausible=(1.0, 1e5))
+    rotor_mass_kg: float = _spec("kg", "rotor/sheave mass (moves with q1)",
+                                 plausible=(1.0, 1e5))
+    stator_inertia_kg_m2: float = _spec("kg·m^2", "J1: stator/frame moment of inertia",
+                                        plausible=(0.01, 1e5))
+    rotor_inertia_kg_m2: float = _spec("kg·m^2", "J2: rotor/sheave moment of inertia",
+                                       plausible=(0.01, 1e5))
+    sheave_radius_m: float = _spec("m", "r: traction sheave radius", plausible=(0.02, 2.0))
+    support_stiffness_N_per_m: float = _spec("N/m", "k1: vertical support stiffness",
+                                             plausible=(1e5, 1e13))
+    support_damping_N_s_per_m: float = _spec("N·s/m", "c1: vertical support damping", 0.0, True,
+                                             plausible=(0.0, 1e10))
+    support_rotational_stiffness_N_m_per_rad: float = _spec("N·m/rad", "k2: support torsion",
+                                                            plausible=(1e3, 1e12))
     support_rotational_damping_N_m_s_per_rad: float = _spec(
-        "N·m·s/rad", "c2: support torsional damping", 0.0, True)
+        "N·m·s/rad", "c2: support torsional damping", 0.0, True, plausible=(0.0, 1e10))
+    # Excitations beyond the thesis (docs/control.md §6); 0 = off.
+    imbalance_mass_kg: float = _spec("kg", "rotor imbalance: unbalanced mass m_u (0: none)",
+                                     0.0, True, plausible=(0.0, 1e4))
+    imbalance_eccentricity_m: float = _spec(
+        "m", "rotor imbalance: eccentricity e of m_u; force m_u·e·ω² on the stator", 0.0, True,
+        plausible=(0.0, 1.0))
 
     @property
     def frame_mass_kg(self) -> float:
@@ -186,9 +247,10 @@ class CarParams(_Validated):
     """Car and counterweight (rope masses excluded; they are added from the car position)."""
 
     _section = "car"
-    car_mass_kg: float = _spec("kg", "m_c: empty car mass")
-    counterweight_mass_kg: float = _spec("kg", "m_cw: counterweight mass")
-    max_load_kg: float = _spec("kg", "largest load this machine file allows", 0.0, True)
+    car_mass_kg: float = _spec("kg", "m_c: empty car mass", plausible=(10.0, 1e5))
+    counterweight_mass_kg: float = _spec("kg", "m_cw: counterweight mass", plausible=(10.0, 1e5))
+    max_load_kg: float = _spec("kg", "largest load this machine file allows", 0.0, True,
+                                plausible=(0.0, 1e5))
 
 
 @dataclass(frozen=True)
@@ -196,33 +258,107 @@ class DriveParams(_Validated):
     """Speed loop, thesis eq. (13): dM/dt = (Km·(ω_ref − ω) − M)/τ."""
 
     _section = "drive"
-    speed_gain_N_m_s: float = _spec("N·m·s", "Km: motor-specific speed gain")
-    time_constant_s: float = _spec("s", "τ: motor time constant")
+    speed_gain_N_m_s: float = _spec("N·m·s", "Km: motor-specific speed gain",
+                                    plausible=(1.0, 1e10))
+    time_constant_s: float = _spec("s", "τ: motor time constant", plausible=(1e-5, 10.0))
+    # Controller blocks beyond the thesis (hoisttwin.plant.controller, docs/control.md).
+    # 0 means "off" / "use the gains as given" for every key below.
+    speed_integral_gain_N_m_per_rad: float = _spec(
+        "N·m/rad", "Ki: speed-loop integral gain (pi, cascade)", 0.0, True,
+        plausible=(0.0, 1e12))
+    speed_bandwidth_rad_s: float = _spec(
+        "rad/s", "ωn of the speed loop: > 0 designs Kp, Ki by pole placement (0: as given)",
+        0.0, True, plausible=(0.0, 1e4))
+    speed_damping_ratio: float = _spec("", "ζ of the designed speed loop", 0.0, True,
+                                       plausible=(0.0, 10.0))
+    position_gain_1_s: float = _spec("1/s", "Kx: position-loop gain (cascade)", 0.0, True,
+                                     plausible=(0.0, 1e3))
+    position_integral_gain_1_s2: float = _spec(
+        "1/s^2", "Kxi: position-loop integral gain (cascade)", 0.0, True,
+        plausible=(0.0, 1e4))
+    torque_limit_N_m: float = _spec("N·m", "motor torque limit |M + M_bal| (0: none)", 0.0,
+                                    True, plausible=(0.0, 1e7))
+    torque_rate_limit_N_m_s: float = _spec("N·m/s", "limit of dM/dt (0: none)", 0.0, True,
+                                           plausible=(0.0, 1e10))
+    torque_ripple_amplitude_N_m: float = _spec(
+        "N·m", "torque ripple amplitude A: A·sin(n·q3) on rotor and stator (0: none)", 0.0,
+        True, plausible=(0.0, 1e6))
+    torque_ripple_order: float = _spec("", "order n of the ripple (per revolution)", 0.0, True,
+                                       plausible=(0.0, 1000.0))
 
 
-#: Groove shapes of the traction sheave (formulas in :mod:`hoisttwin.plant.traction`).
-GROOVES = ("semicircular", "v")
+#: Groove shapes of the traction sheave (formulas in :mod:`hoisttwin.plant.traction`):
+#: semicircular (with an undercut β > 0, or without, β = 0), hardened V-groove, unhardened
+#: V-groove (EN 81-50 §5.11.2.2, our reading of it).
+GROOVES = ("semicircular", "v", "v_unhardened")
+#: Largest undercut angle β EN 81-50 admits, degrees (1.83 rad; our reading of the standard).
+UNDERCUT_ANGLE_MAX_DEG = 105.0
+#: Smallest groove angle γ per groove shape, degrees (EN 81-50: 25° for semicircular grooves,
+#: 35° for V-grooves; our reading of the standard).
+GROOVE_ANGLE_MIN_DEG = {"semicircular": 25.0, "v": 35.0, "v_unhardened": 35.0}
+
+
+def check_groove(groove: str, undercut_angle_deg: float, groove_angle_deg: float,
+                 prefix: str = "traction.") -> None:
+    """Refuse a groove geometry outside EN 81-50's bounds (or without grip).
+
+    Parameters
+    ----------
+    groove : str
+        One of :data:`GROOVES`.
+    undercut_angle_deg, groove_angle_deg : float
+        β and γ in degrees.
+    prefix : str
+        Put before the field names in the message.
+
+    Raises
+    ------
+    ParameterError
+        Naming the field, its value and the bound: β above 105°, γ below 25° (semicircular)
+        or 35° (V-grooves), or a semicircular groove with β + γ ≥ 180° (no grip, f ≤ 0).
+    """
+    if groove not in GROOVES:
+        raise ParameterError(f"{prefix}groove = {groove!r}: expected one of {', '.join(GROOVES)}")
+    b, g = float(undercut_angle_deg), float(groove_angle_deg)
+    if not (math.isfinite(b) and 0.0 <= b <= UNDERCUT_ANGLE_MAX_DEG):
+        raise ParameterError(f"{prefix}undercut_angle_deg = {undercut_angle_deg!r}: expected "
+                             f"0 to {UNDERCUT_ANGLE_MAX_DEG:g} deg (EN 81-50's largest undercut "
+                             "angle, 1.83 rad)")
+    g_min = GROOVE_ANGLE_MIN_DEG[groove]
+    if not (math.isfinite(g) and g_min <= g < 180.0):
+        raise ParameterError(f"{prefix}groove_angle_deg = {groove_angle_deg!r}: expected at "
+                             f"least {g_min:g} deg (EN 81-50, {groove} groove) and below 180 deg")
+    if groove == "semicircular" and b + g >= 180.0:
+        raise ParameterError(f"{prefix}undercut_angle_deg = {undercut_angle_deg!r} with "
+                             f"{prefix}groove_angle_deg = {groove_angle_deg!r}: the groove has "
+                             "no grip (f ≤ 0); expected β + γ < 180 deg")
 
 
 @dataclass(frozen=True)
 class TractionParams(_Validated):
-    """Rope–groove friction at the traction sheave: one source for the traction sensor and the
-    slip coupling (capstan law T_high/T_low ≤ e^(f·α), f from μ and the groove shape)."""
+    """Rope–groove friction at the traction sheave: one source for the traction sensor, the
+    EN 81-50 traction checks and the slip coupling (capstan law T_high/T_low ≤ e^(f·α), f
+    from μ and the groove shape). Groove bounds: :func:`check_groove`."""
 
     _section = "traction"
-    friction_coefficient: float = _spec("", "μ: rope–groove friction coefficient", 0.0, False,
+    friction_coefficient: float = _spec("", "μ: rope–groove friction coefficient of the "
+                                        "running-margin sensor and the slip model", 0.0, False,
                                         2.0)
     groove: str = _spec("", "groove shape", choices=GROOVES)
-    undercut_angle_deg: float = _spec("deg", "β: undercut angle of a semicircular groove (0: "
-                                      "none)", 0.0, True, 106.0)
+    undercut_angle_deg: float = _spec("deg", "β: undercut angle (semicircular and unhardened "
+                                      "V-grooves; 0: none)", 0.0, True, UNDERCUT_ANGLE_MAX_DEG)
     groove_angle_deg: float = _spec("deg", "γ: groove angle", 0.0, False, 180.0)
     wrap_angle_deg: float = _spec("deg", "α: angle of wrap of the ropes on the sheave", 0.0,
                                   False, 720.0)
     kinetic_friction_ratio: float = _spec("", "μ_kinetic/μ while the ropes slide", 0.0, False,
                                           1.0)
-    slip_regularisation_speed_m_s: float = _spec(
-        "m/s", "slip speed below which friction is viscous (regularised Coulomb law)", 0.0,
-        False, 1e-2)
+    emergency_deceleration_m_s2: float = _spec(
+        "m/s^2", "car deceleration of the EN 81-50 emergency-braking check (≥ 0.5)", 0.5, True,
+        9.81)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_groove(self.groove, self.undercut_angle_deg, self.groove_angle_deg)
 
 
 _SECTIONS: dict[str, type] = {
@@ -266,16 +402,22 @@ class HoistParams:
 
     def __post_init__(self) -> None:
         for name, load in self.cases.items():
+            check_case_name(name)
             self.check_load(load, f"cases.{name}")
+        check_time_scales(self)
 
     def check_load(self, load_kg: Any, name: str = "load_kg") -> float:
         """Return ``load_kg`` as float, or raise naming the field and the allowed range."""
         hi = self.car.max_load_kg
         expected = f"expected a load from 0 to {hi:g} kg (car.max_load_kg)"
         if isinstance(load_kg, bool) or not isinstance(load_kg, (int, float)):
-            raise ParameterError(f"{name} = {load_kg!r}: {expected}")
-        if not math.isfinite(load_kg) or not 0.0 <= load_kg <= hi:
-            raise ParameterError(f"{name} = {load_kg!r}: {expected}")
+            raise ParameterError(f"{name} = {short_repr(load_kg)}: {expected}")
+        try:
+            ok = math.isfinite(load_kg) and 0.0 <= load_kg <= hi
+        except OverflowError:  # a TOML integer too large for a float
+            ok = False
+        if not ok:
+            raise ParameterError(f"{name} = {short_repr(load_kg)}: {expected}")
         return float(load_kg)
 
     def case_load(self, name: str) -> float:
@@ -328,15 +470,116 @@ class HoistParams:
             return self
         data = self.to_dict()
         for key, value in overrides.items():
-            sec, _, name = key.partition(".")
+            sec, _, name = str(key).partition(".")
+            if sec == "cases" and not name.strip():
+                raise ParameterError(f"override {key!r}: expected cases.NAME=KG (a load case "
+                                     "name after 'cases.')")
             if sec not in data or (sec != "cases" and name not in data[sec]):
                 raise ParameterError(f"override {key!r}: unknown parameter (expected section.key)")
             data[sec][name] = value
         return HoistParams.from_dict(data, source=f"{self.source} + overrides")
 
 
+#: Fastest rate (1/s) a machine's equations may have: each value in its plausible range can
+#: still combine into a mode no solver resolves in reasonable time (a light stator on stiff,
+#: heavily damped pads: c2/J1 = 7e7 1/s took LSODA minutes). The thesis machine's fastest
+#: rate is Km/J2 = 1.5e5 1/s; this allows ~70x more.
+MAX_RATE_PER_S = 1e7
+
+
+def time_scales(p: HoistParams) -> dict[str, tuple[float, str]]:
+    """Fastest rates of the equations, 1/s, with the fields that set each.
+
+    Natural frequencies sqrt(k/m) and damping rates c/m of the support (vertical, rotation),
+    of the ropes at their stiffest (free length L0, against the lighter of car and
+    counterweight and the sheave through r²/J2, rope masses left out), and of the drive
+    (Km/J2, 1/τ).
+    """
+    m, rope, car, drive = p.machine, p.rope, p.car, p.drive
+    k_rope = rope.axial_stiffness_N / rope.length_beyond_travel_m
+    inv_m = 1.0 / min(car.car_mass_kg, car.counterweight_mass_kg) \
+        + m.sheave_radius_m ** 2 / m.rotor_inertia_kg_m2
+    m1 = m.frame_mass_kg
+    return {
+        "support vertical frequency sqrt(k1/m1)": (
+            math.sqrt(m.support_stiffness_N_per_m / m1),
+            "machine.support_stiffness_N_per_m, machine.stator_mass_kg, machine.rotor_mass_kg"),
+        "support vertical damping rate c1/m1": (
+            m.support_damping_N_s_per_m / m1,
+            "machine.support_damping_N_s_per_m, machine.stator_mass_kg, machine.rotor_mass_kg"),
+        "support rotation frequency sqrt(k2/J1)": (
+            math.sqrt(m.support_rotational_stiffness_N_m_per_rad / m.stator_inertia_kg_m2),
+            "machine.support_rotational_stiffness_N_m_per_rad, machine.stator_inertia_kg_m2"),
+        "support rotation damping rate c2/J1": (
+            m.support_rotational_damping_N_m_s_per_rad / m.stator_inertia_kg_m2,
+            "machine.support_rotational_damping_N_m_s_per_rad, machine.stator_inertia_kg_m2"),
+        "rope frequency sqrt(EA/L0 · (1/m + r²/J2))": (
+            math.sqrt(k_rope * inv_m),
+            "rope.youngs_modulus_Pa, rope.count, rope.radius_m, rope.length_beyond_travel_m, "
+            "car masses, machine.rotor_inertia_kg_m2"),
+        "rope damping rate d·EA/L0 · (1/m + r²/J2)": (
+            rope.damping_per_stiffness_s * k_rope * inv_m,
+            "rope.damping_per_stiffness_s and the rope stiffness"),
+        "drive gain rate Km/J2": (drive.speed_gain_N_m_s / m.rotor_inertia_kg_m2,
+                                  "drive.speed_gain_N_m_s, machine.rotor_inertia_kg_m2"),
+    }
+
+
+def check_time_scales(p: HoistParams) -> None:
+    """Refuse a machine whose fastest rate exceeds :data:`MAX_RATE_PER_S` (see there)."""
+    rates = time_scales(p)
+    name = max(rates, key=lambda k: rates[k][0])
+    rate, fields = rates[name]
+    if rate > MAX_RATE_PER_S:
+        raise ParameterError(f"{name} = {rate:.3g} 1/s (from {fields}): expected ≤ "
+                             f"{MAX_RATE_PER_S:g} 1/s — each value is plausible, together they "
+                             "make a mode too fast to simulate (thesis machine: 1.5e5 1/s)")
+
+
+def bounds_table(skip: tuple[str, ...] = ("traction",)) -> str:
+    """The accepted range of every machine-file value as a Markdown table
+    (``docs/reliability.md`` holds a copy; a test keeps them equal). ``[traction]`` is left
+    out by default: its bounds follow EN 81-50 (:func:`check_groove`)."""
+    rows = ["| key | unit | required | plausible range |", "|---|---|---|---|"]
+    for sec, klass in _SECTIONS.items():
+        if sec in skip:
+            continue
+        for f in dataclasses.fields(klass):
+            md = f.metadata
+            if md["choices"]:
+                rows.append(f"| `{sec}.{f.name}` | | one of {', '.join(md['choices'])} | |")
+                continue
+            op = "≥" if md["low_inclusive"] else ">"
+            req = f"{op} {md['low']:g}" + (f", ≤ {md['high']:g}" if math.isfinite(md["high"])
+                                            else "")
+            pl = md["plausible"]
+            rng = f"{pl[0]:g} … {pl[1]:g}" if pl else ""
+            rows.append(f"| `{sec}.{f.name}` | {md['unit']} | {req} | {rng} |")
+    for name, high in _PROFILE_HIGH.items():
+        unit = {"jerk_max_m_s3": "m/s^3", "accel_max_m_s2": "m/s^2"}.get(name, "m/s")
+        rows.append(f"| `profile.{name}` | {unit} | > 0 | ≤ {high:g} |")
+    rows.append("| `cases.NAME` | kg | 0 … `car.max_load_kg`; NAME of letters, digits, `_-.` | |")
+    return "\n".join(rows)
+
+
+#: Largest machine file read, bytes (the shipped one has ~3.5 kB).
+MAX_PARAMS_FILE_BYTES = 1_000_000
+
+
+def check_case_name(name: Any) -> str:
+    """A load case name: letters, digits, ``_``, ``-`` and ``.`` (not empty, no blanks)."""
+    text = str(name)
+    if not text or not all(c.isalnum() or c in "_-." for c in text) or len(text) > 64:
+        raise ParameterError(f"cases.{short_repr(text)}: expected a case name of letters, "
+                             "digits, '_', '-' or '.' (1 to 64 characters)")
+    return text
+
+
 def _section_values(data: dict[str, Any], sec: str, names: list[str], source: str) -> dict:
     table = data.get(sec)
+    if sec in data and not isinstance(table, dict):
+        raise ParameterError(f"{source}: [{sec}] = {short_repr(table)}: expected a table "
+                             f"(section) of keys")
     if not isinstance(table, dict):
         raise ParameterError(f"{source}: missing section [{sec}]")
     unknown = sorted(set(table) - set(names))
@@ -349,23 +592,83 @@ def _section_values(data: dict[str, Any], sec: str, names: list[str], source: st
     return {n: table[n] for n in names}
 
 
+def shipped_machines() -> tuple[str, ...]:
+    """Names of the machine files shipped in ``hoisttwin/data`` (without ``.toml``).
+
+    ``thesis_machine`` (the thesis' Tables 1–2) and ``mx_rope_corrected`` (the same machine
+    with rope data an engineer would use, docs/virtual_sensors.md §4.5).
+    """
+    files = resources.files("hoisttwin.data").iterdir()
+    return tuple(sorted(f.name[:-5] for f in files if f.name.endswith(".toml")))
+
+
+def machine_params_text(name: str) -> str:
+    """The text of a shipped machine file by name (``thesis_machine``, ``mx_rope_corrected``).
+
+    Raises
+    ------
+    ParameterError
+        For a name that is not shipped.
+    """
+    stem = name[:-5] if name.endswith(".toml") else name
+    if stem not in shipped_machines():
+        raise ParameterError(f"machine {name!r}: not a shipped machine file; expected one of "
+                             f"{', '.join(shipped_machines())}")
+    return resources.files("hoisttwin.data").joinpath(f"{stem}.toml").read_text("utf-8")
+
+
+def _shipped_name(path: str | Path) -> str | None:
+    """``path`` as the name of a shipped machine file, if it is one and no such file exists."""
+    text = str(path)
+    p = Path(text)
+    if p.exists() or p.name != text:  # a real file, or a path with a folder: not a name
+        return None
+    stem = text[:-5] if text.endswith(".toml") else text
+    return stem if stem in shipped_machines() else None
+
+
 def load_params(path: str | Path) -> HoistParams:
     """Read a parameter file in the layout of the shipped ``thesis_machine.toml``.
+
+    ``path`` may also be the name of a shipped machine file (:func:`shipped_machines`, e.g.
+    ``"mx_rope_corrected"``, with or without ``.toml``) when no file of that name exists in
+    the current folder.
 
     Raises
     ------
     ParameterError
         If the file cannot be read or parsed, or a value is missing, unknown or out of range.
     """
+    name = _shipped_name(path)
+    if name is not None:
+        return HoistParams.from_dict(tomllib.loads(machine_params_text(name)),
+                                     source=f"shipped machine {name}")
     p = Path(path)
+    where = f"params file {str(p)!r}"
+    if p.is_dir():
+        raise ParameterError(f"{where}: is a folder: expected a TOML file (hoisttwin params "
+                             "prints one)")
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError(f"params file {str(p)!r}: cannot read ({exc.strerror})") from None
+        with open(p, "rb") as fh:  # not read_text: a device (/dev/zero) never ends
+            raw = fh.read(MAX_PARAMS_FILE_BYTES + 1)
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the name
+        raise ParameterError(f"{where}: cannot read "
+                             f"({getattr(exc, 'strerror', None) or exc}; shipped machines: "
+                             f"{', '.join(shipped_machines())})") from None
+    if len(raw) > MAX_PARAMS_FILE_BYTES:
+        raise ParameterError(f"{where}: larger than {MAX_PARAMS_FILE_BYTES // 1000} kB: "
+                             "expected a machine file in the layout of 'hoisttwin params'")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{where}: not UTF-8 text (byte {exc.start}): expected a TOML "
+                             "file in UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"params file {str(p)!r}: not valid TOML ({exc})") from None
+        raise ParameterError(f"{where}: not valid TOML ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise ParameterError(f"{where}: not valid TOML (nested too deeply)") from None
     return HoistParams.from_dict(data, source=str(p))
 
 

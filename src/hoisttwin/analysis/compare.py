@@ -89,6 +89,10 @@ UNIT_MATCH_FACTOR = 1.3
 ROBUST_ORDER = 11
 #: Aligned speed (and every signal) must correlate with the reference at least this well.
 MIN_CORRELATION = 0.8
+#: The fit with the sign flipped must beat the fit as given by this much (correlation) to be
+#: a sign error (a full thesis log: 1.000 flipped vs 0.96 as given, aligned to the wrong
+#: trip; a log of one trip: equal).
+SIGN_MARGIN = 0.01
 #: The coarse alignment search keeps lags whose overlap is ≥ this fraction of the shorter of
 #: log and simulated window.
 MIN_SEARCH_OVERLAP = 0.5
@@ -408,10 +412,14 @@ def estimate_time_offset(log: MeasuredLog, scenario: Scenario) -> Alignment:
         return tau, corr
 
     tau, corr = fit(1.0)
+    # The thesis reference goes down and back up: a log of the opposite sign fits the *other*
+    # trip well (correlation ≥ 0.8 over half the window), so the flipped fit is always tried
+    # and a clearly better one is a sign error — never a silent alignment to the wrong trip.
+    # (A log of one trip only fits both ways equally: the sign as given is taken.)
+    _, corr_flipped = fit(-1.0)
+    if corr_flipped >= MIN_CORRELATION and corr_flipped > corr + SIGN_MARGIN:
+        raise ParameterError(_sign_message(log.path, name, -corr_flipped))
     if not corr >= MIN_CORRELATION:
-        _, corr_flipped = fit(-1.0)
-        if corr_flipped >= MIN_CORRELATION:
-            raise ParameterError(_sign_message(log.path, name, -corr_flipped))
         raise ParameterError(
             f"{log.path}: column {name!r} does not follow the reference at any time offset "
             f"(best correlation {corr:.2f}, expected ≥ {MIN_CORRELATION:g}): expected a log of "
@@ -434,16 +442,15 @@ def _trips_text(scenario: Scenario) -> str:
 
 def _check_follows(log: MeasuredLog, scenario: Scenario, align: Alignment) -> None:
     """Every signal, shifted by the offset, must correlate with its reference."""
+    sel = np.flatnonzero((log.time_s >= align.offset_s)
+                         & (log.time_s <= align.offset_s + scenario.duration_s))
     for s in log.signals:
-        tm = log.time_s - align.offset_s
-        sel = (tm >= 0.0) & (tm <= scenario.duration_s)
-        if np.count_nonzero(sel) < MIN_ROWS:
+        if sel.size < MIN_ROWS:
             continue  # reported by the overlap check
-        ref = reference_signal(scenario, s, tm[sel])
         y = _robust(log.columns[s][sel])
-        if np.ptp(ref) == 0.0 or np.ptp(y) == 0.0:
+        corr = _correlation_with_reference(scenario, s, log.time_s[sel] - align.offset_s, y)
+        if corr is None:
             continue
-        corr = float(np.corrcoef(y, ref)[0, 1])
         if corr <= -MIN_CORRELATION:
             raise ParameterError(_sign_message(log.path, s, corr))
         if corr < MIN_CORRELATION:
@@ -453,6 +460,35 @@ def _check_follows(log: MeasuredLog, scenario: Scenario, align: Alignment) -> No
                 f"of {align.offset_s:g} s (correlation {corr:.2f}, expected ≥ "
                 f"{MIN_CORRELATION:g}){hint}: expected a log of the scenario's reference run "
                 f"({_trips_text(scenario)})")
+
+
+def _correlation_with_reference(scenario: Scenario, signal: str, tm: FloatArray,
+                                y: FloatArray, block: int = 1 << 18) -> float | None:
+    """Pearson correlation of ``y`` with the reference at model times ``tm``, or None if
+    either is constant. Accumulated over blocks, so that a long log never holds its whole
+    reference (the trajectory's temporaries are ~10 arrays of the log's length)."""
+    n = y.size
+    sums = np.zeros(5)  # Σx, Σy, Σx², Σy², Σxy around the first values (stable)
+    x0 = y0 = None
+    lo_x = lo_y = math.inf
+    hi_x = hi_y = -math.inf
+    for a in range(0, n, block):
+        r = reference_signal(scenario, signal, tm[a:a + block])
+        v = y[a:a + block]
+        if x0 is None:
+            x0, y0 = float(v[0]), float(r[0])
+        dx, dy = v - x0, r - y0
+        sums += (dx.sum(), dy.sum(), (dx * dx).sum(), (dy * dy).sum(), (dx * dy).sum())
+        lo_x, hi_x = min(lo_x, float(v.min())), max(hi_x, float(v.max()))
+        lo_y, hi_y = min(lo_y, float(r.min())), max(hi_y, float(r.max()))
+    if hi_x == lo_x or hi_y == lo_y:
+        return None
+    sx, sy, sxx, syy, sxy = sums
+    cov = sxy - sx * sy / n
+    var_x, var_y = sxx - sx * sx / n, syy - sy * sy / n
+    if not (var_x > 0 and var_y > 0):
+        return None
+    return float(cov / math.sqrt(var_x * var_y))
 
 
 # -- phases -----------------------------------------------------------------------------------
@@ -733,6 +769,7 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
             f"{MIN_ROWS * GRID_S:g} s: check --align and --duration")
     t = np.arange(k0, k1 + 1) * GRID_S
     signals = logs[0].signals
+    _check_median_order(median_order, t, phase_windows(scenario), signals)
     unfiltered = {s: np.mean([np.interp(t, log.time_s - a.offset_s, log.columns[s])
                               for log, a in zip(logs, alignments, strict=True)], axis=0)
                   for s in signals}
@@ -751,6 +788,7 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
     if idx[-1] >= sim_t.size or np.max(np.abs(sim_t[idx] - t)) > 1e-9:
         raise ValueError("simulation samples do not fall on the comparison grid")
     simulated = {s: result[s][idx] for s in signals}
+    _check_against_simulation(logs[0].path, scenario, t, measured, simulated)
     comp = Comparison(
         scenario=scenario, result=result, logs=logs, alignments=alignments, time_s=t,
         measured=measured, measured_unfiltered={s: unfiltered[s] for s in signals
@@ -767,6 +805,58 @@ def compare_logs(paths: Sequence[str | Path], scenario: Scenario, *, model: str 
     comp.metrics = _metrics(comp)
     comp.slip = _slip(comp)
     return comp
+
+
+def _check_median_order(order: int, t: FloatArray, windows: list[Window],
+                        signals: Sequence[str]) -> None:
+    """The median filter must leave measured speed samples in every phase window.
+
+    Its ⌊n/2⌋ samples at each end of the log are set by the zero padding and left out of the
+    metrics; an order longer than the log (or one whose edges cover a whole window) would
+    silently drop metrics — and cost memory for nothing.
+    """
+    if not any(sig in SPEED_SIGNALS for sig in signals) or order == 1:
+        return
+    n = t.size
+    if order > n:
+        raise ParameterError(f"--median-order {order}: longer than the log ({n} samples of "
+                             f"{GRID_S:g} s on the comparison grid): expected at most {n}")
+    edge = order // 2
+    valid = np.zeros(n, dtype=bool)
+    valid[edge:n - edge] = True
+    for i, w in enumerate(windows):
+        mask = _window_mask(t, w, i == len(windows) - 1)
+        if mask.any() and not (mask & valid).any():
+            # The largest order that keeps a sample of this window: its distance to the edge.
+            idx = np.flatnonzero(mask)
+            room = int(max(min(k, n - 1 - k) for k in idx))
+            raise ParameterError(
+                f"--median-order {order}: the filter's edges ({edge} samples at each end of "
+                f"the log) cover the whole window '{w.label}' ({w.start_s:g} … {w.end_s:g} s): "
+                f"expected an order ≤ {2 * room + 1}, or a log that extends beyond the window")
+
+
+def _check_against_simulation(path: str, scenario: Scenario, t: FloatArray,
+                              measured: dict[str, FloatArray],
+                              simulated: dict[str, FloatArray]) -> None:
+    """Each measured signal must follow the simulation (a sign or a swapped column shows
+    here as a negative or low correlation, even where the reference check passed)."""
+    if not scenario.reference.trips:
+        return
+    for sig, m in measured.items():
+        y = simulated[sig]
+        if np.ptp(y) == 0.0 or np.ptp(m) == 0.0:
+            continue
+        corr = float(np.corrcoef(_robust(m), y)[0, 1])
+        if corr < 0.0:
+            raise ParameterError(f"{path}: column {sig!r} is anti-correlated with the "
+                                 f"simulation (correlation {corr:.2f}): looks like the "
+                                 f"opposite sign or a swapped column; expected up positive "
+                                 f"— flip it (--scale {sig}=-1) or fix the column names")
+        if corr < MIN_CORRELATION:
+            raise ParameterError(f"{path}: column {sig!r} does not follow the simulation "
+                                 f"(correlation {corr:.2f}, expected ≥ {MIN_CORRELATION:g}): "
+                                 "is it the signal its name says, of this load case?")
 
 
 def _check_align(align: str | float) -> str | float:

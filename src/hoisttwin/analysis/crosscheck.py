@@ -9,7 +9,8 @@ import numpy as np
 from hoisttwin.plant.scenario import Scenario
 from hoisttwin.plant.simulate import simulate
 
-__all__ = ["TOLERANCES", "crosscheck", "format_table"]
+__all__ = ["TOLERANCES", "SLIP_TOLERANCES", "slip_tolerance", "tolerances_for", "crosscheck",
+           "format_table"]
 
 #: Largest allowed difference per column (unit of the column). Car position and rotor angle
 #: are the acceptance criteria of the MuJoCo twin (20 µm, 1e-4 rad); the others are set at
@@ -27,6 +28,37 @@ TOLERANCES: dict[str, float] = {
     "rope_tension_cw_N": 100.0,
 }
 
+#: With the slip coupling (columns present in both runs only): the rope slip s within
+#: max(2 % of the largest slip of the analytic run, 0.2 mm) — :func:`slip_tolerance` — and
+#: the car and counterweight positions within 50 µm (the slip adds to them the difference of
+#: where the two models detect the onset and the end of each slide, within one MuJoCo step).
+#: Measured on case1 with μ = 0.145 (13.9 mm of slip in trip 1, re-sticking): s differs by
+#: 0.6 µm, the car position by 3.4 µm.
+SLIP_TOLERANCES: dict[str, float] = {
+    "car_position_m": 50e-6,
+    "counterweight_position_m": 50e-6,
+    "rope_slip_m": 0.2e-3,
+}
+#: Relative part of the rope-slip tolerance (of the analytic run's largest |s|).
+SLIP_RELATIVE_TOLERANCE = 0.02
+
+
+def slip_tolerance(analytic_slip_m: np.ndarray) -> float:
+    """Tolerance on ``rope_slip_m``, m: max(2 % of the largest |s|, 0.2 mm)."""
+    peak = float(np.max(np.abs(analytic_slip_m))) if np.size(analytic_slip_m) else 0.0
+    return max(SLIP_RELATIVE_TOLERANCE * peak, SLIP_TOLERANCES["rope_slip_m"])
+
+
+def tolerances_for(a: Any, m: Any) -> dict[str, float]:
+    """The tolerance per column for two runs: :data:`TOLERANCES`, and with slip (a
+    ``rope_slip_m`` column in both) :data:`SLIP_TOLERANCES` over them; only columns present
+    in both runs."""
+    tol = dict(TOLERANCES)
+    if "rope_slip_m" in a.columns and "rope_slip_m" in m.columns:
+        tol.update(SLIP_TOLERANCES)
+        tol["rope_slip_m"] = slip_tolerance(a["rope_slip_m"])
+    return {k: v for k, v in tol.items() if k in a.columns and k in m.columns}
+
 
 def crosscheck(scenario: Scenario, *, progress: bool = False,
                mujoco_options: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -41,7 +73,7 @@ def crosscheck(scenario: Scenario, *, progress: bool = False,
     a = simulate(scenario, "analytic", progress=progress)
     m = simulate(scenario, "mujoco", progress=progress, **(mujoco_options or {}))
     rows = []
-    for col, tol in TOLERANCES.items():
+    for col, tol in tolerances_for(a, m).items():
         diff = np.abs(m[col] - a[col])
         i = int(np.argmax(diff))
         rows.append({"column": col, "max_abs_diff": float(diff[i]),

@@ -22,10 +22,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hoisttwin.analysis.ridequality import lowpass, trip_ride_quality
-from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.analysis.ridequality import MotionPhases, lowpass, trip_ride_quality
+from hoisttwin.params import (
+    GROOVE_ANGLE_MIN_DEG,
+    GROOVES,
+    UNDERCUT_ANGLE_MAX_DEG,
+    HoistParams,
+    ParameterError,
+    TractionParams,
+)
 from hoisttwin.plant.result import RunResult
 from hoisttwin.plant.ropes import RopeModel
+from hoisttwin.plant.traction import groove_factor
 
 __all__ = [
     "SENSORS",
@@ -41,6 +49,7 @@ __all__ = [
     "traction_sensors",
     "traction_summary",
     "static_landing_check",
+    "en81_50_checks",
     "virtual_sensors",
     "smoothed",
     "trip_windows",
@@ -104,7 +113,9 @@ SENSORS: dict[str, tuple[str, str]] = {
     "traction_ratio": ("1", "T_high/T_low, larger over smaller rope tension (inf if slack)"),
     "traction_high_side": ("1", "+1 where the counterweight side is the tighter one, −1 car"),
     "traction_available": ("1", "e^(f·α), the largest ratio the groove can hold (capstan)"),
-    "traction_margin": ("1", "e^(f·α)/(T_high/T_low); < 1 means the ropes would slip"),
+    "traction_margin": ("1", "e^(f·α)/(T_high/T_low) with the machine file's μ: a "
+                        "design-criterion margin, < 1 means the criterion with that μ is not "
+                        "met (not a slip prediction)"),
     "friction_factor_required": ("1", "ln(T_high/T_low)/α, the groove friction factor this "
                                  "instant needs (independent of the groove assumption)"),
 }
@@ -338,56 +349,55 @@ def frame_load_sensors(result: RunResult) -> dict[str, Array]:
 # Traction at the sheave
 # --------------------------------------------------------------------------------------------
 def _check_angle(name: str, value: float, low: float, high: float, *,
-                 low_inclusive: bool = True) -> float:
+                 low_inclusive: bool = True, why: str = "") -> float:
     v = float(value)
     ok = math.isfinite(v) and (v >= low if low_inclusive else v > low) and v <= high
     if not ok:
         op = "≥" if low_inclusive else ">"
         raise ParameterError(f"{name} = {value!r}: expected {op} {math.degrees(low):g}° "
-                             f"and ≤ {math.degrees(high):g}° (given in rad)")
+                             f"and ≤ {math.degrees(high):g}° (given in rad){why}")
     return v
 
 
 @dataclass(frozen=True)
 class TractionAssumptions:
-    """Groove friction and wrap angle for the traction check (Euler–Eytelwein, EN 81-50 style).
+    """Groove friction and wrap angle for the traction sensor and checks (EN 81-50 style).
 
-    The ropes hold on the sheave without slipping while
-    ``T_high/T_low ≤ e^(f·α)`` (capstan equation), f the groove friction factor and α the wrap
-    angle. EN 81-50:2014 §5.11 (formerly EN 81-1:1998 Annex M) gives f from the rope–sheave
-    friction coefficient μ and the groove shape; the formulas used here (quoted from secondary
-    sources; the standard text was not at hand):
+    The ropes hold on the sheave without slipping while ``T_high/T_low ≤ e^(f·α)`` (capstan
+    equation), f the groove friction factor and α the wrap angle. f = μ·(f/μ of the groove),
+    :func:`hoisttwin.plant.traction.groove_factor` (EN 81-50 §5.11, our reading):
+    semicircular groove with undercut β and groove angle γ, hardened V-groove, unhardened
+    V-groove. Bounds of :func:`hoisttwin.params.check_groove`: β ≤ 105°, γ ≥ 25°
+    (semicircular) or ≥ 35° (V-grooves).
 
-    * semi-circular groove with undercut angle β and groove angle γ (β = 0: no undercut)::
-
-          f = μ · 4·(cos(γ/2) − sin(β/2)) / (π − β − γ − sin β + sin γ)
-
-    * hardened V-groove of angle γ: ``f = μ / sin(γ/2)``.
-
-    EN 81-50 uses μ = 0.1 for the car-loading condition, μ = 0.1/(1 + v/10) (v in m/s, the rope
-    speed at rated speed; 0.0625 at 6 m/s) for emergency braking and μ = 0.2 for the stalled
-    car. The default here is μ = 0.1 with a semi-circular undercut groove β = 90°, γ = 30°
-    (an assumed, typical geometry — not a KONE MX value): f = 0.1892 and, with α = 180°
-    (1:1 roping, single wrap), e^(f·α) = 1.812.
+    Normally built from the machine file's ``[traction]`` section (:meth:`from_params`); the
+    defaults here are the thesis file's values. μ is the coefficient of the **running
+    margin** (:func:`traction_sensors`): a design-criterion margin, not a prediction of slip.
+    The named EN 81-50 checks (:func:`en81_50_checks`) use the groove and wrap from here and
+    the μ the standard prescribes for each condition.
 
     Attributes
     ----------
     friction_coefficient : float
         μ, rope–groove friction coefficient (–), > 0.
-    groove : {"semicircular", "v"}
+    groove : {"semicircular", "v", "v_unhardened"}
         Groove shape.
     undercut_angle_rad : float
-        β in rad, 0 … 106° (EN 81-50's upper limit), semi-circular grooves only.
+        β in rad, 0 … 105° (semicircular and unhardened V-grooves).
     groove_angle_rad : float
-        γ in rad, > 0 … 180°.
+        γ in rad: ≥ 25° (semicircular) or ≥ 35° (V-grooves), < 180°.
     wrap_angle_rad : float
         α in rad, > 0 (π for 1:1 roping with a single wrap).
     friction_factor : float or None
-        If given, f itself (–), overriding μ and the groove.
+        If given, f itself (–), overriding μ and the groove for the running margin.
     include_centrifugal : bool
         If True, subtract the centrifugal rope tension ρ·A·v² (v = r·ω, rope speed on the
         sheave) from both tensions before taking the ratio (Euler–Eytelwein with centrifugal
         load; EN 81-50 omits it). Default False.
+    source : str
+        Where the values come from, for reports (e.g. "machine file [traction]").
+    emergency_deceleration_m_s2 : float
+        Car deceleration of the emergency-braking check, m/s² (≥ 0.5).
     """
 
     friction_coefficient: float = 0.1
@@ -397,71 +407,129 @@ class TractionAssumptions:
     wrap_angle_rad: float = math.pi
     friction_factor: float | None = None
     include_centrifugal: bool = False
+    source: str = "assumed"
+    emergency_deceleration_m_s2: float = 0.5
 
     def __post_init__(self) -> None:
         mu = self.friction_coefficient
         if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not math.isfinite(mu) \
                 or mu <= 0:
             raise ParameterError(f"friction_coefficient = {mu!r}: expected a finite number > 0")
-        if self.groove not in ("semicircular", "v"):
-            raise ParameterError(f"groove = {self.groove!r}: expected 'semicircular' or 'v'")
-        _check_angle("undercut_angle_rad", self.undercut_angle_rad, 0.0, math.radians(106.0))
-        _check_angle("groove_angle_rad", self.groove_angle_rad, 0.0, math.pi,
-                     low_inclusive=False)
+        if self.groove not in GROOVES:
+            raise ParameterError(f"groove = {self.groove!r}: expected one of "
+                                 f"{', '.join(GROOVES)}")
+        _check_angle("undercut_angle_rad", self.undercut_angle_rad, 0.0,
+                     math.radians(UNDERCUT_ANGLE_MAX_DEG), why=" (EN 81-50's largest β)")
+        _check_angle("groove_angle_rad", self.groove_angle_rad,
+                     math.radians(GROOVE_ANGLE_MIN_DEG[self.groove]), math.pi,
+                     why=f" (EN 81-50, {self.groove} groove)")
         _check_angle("wrap_angle_rad", self.wrap_angle_rad, 0.0, 4.0 * math.pi,
                      low_inclusive=False)
         f = self.friction_factor
         if f is not None and (not math.isfinite(f) or f <= 0):
             raise ParameterError(f"friction_factor = {f!r}: expected a finite number > 0")
-        if self.groove_factor <= 0:
+        d = self.emergency_deceleration_m_s2
+        if not (math.isfinite(d) and 0.5 <= d <= 9.81):
+            raise ParameterError(f"emergency_deceleration_m_s2 = {d!r}: expected 0.5 to "
+                                 "9.81 m/s^2 (EN 81-50: at least 0.5)")
+        if (self.groove == "semicircular"
+                and self.undercut_angle_rad + self.groove_angle_rad >= math.pi) \
+                or self.groove_factor() <= 0:
             raise ParameterError(
                 f"undercut_angle_rad = {self.undercut_angle_rad!r} with groove_angle_rad = "
                 f"{self.groove_angle_rad!r}: the groove has no grip (f ≤ 0); expected "
                 "sin(β/2) < cos(γ/2)")
 
-    @property
-    def groove_factor(self) -> float:
-        """f/μ of the groove shape (–); 1.892 for the default undercut groove."""
-        b, g = self.undercut_angle_rad, self.groove_angle_rad
-        if self.groove == "v":
-            return 1.0 / math.sin(g / 2.0)
-        return 4.0 * (math.cos(g / 2.0) - math.sin(b / 2.0)) / (
-            math.pi - b - g - math.sin(b) + math.sin(g))
+    @classmethod
+    def from_params(cls, params: HoistParams | TractionParams, **overrides: Any
+                    ) -> TractionAssumptions:
+        """The assumptions of a machine file's ``[traction]`` section, with overrides.
+
+        Parameters
+        ----------
+        params : HoistParams or TractionParams
+            The machine (or its traction section).
+        **overrides
+            Attributes to replace (rad for angles); None values are ignored, so CLI options
+            left at their default fall back to the file.
+
+        Returns
+        -------
+        TractionAssumptions
+            ``source`` says "machine file [traction]" (plus "+ overrides" if any applied).
+        """
+        tr = params.traction if isinstance(params, HoistParams) else params
+        kw: dict[str, Any] = {
+            "friction_coefficient": tr.friction_coefficient, "groove": tr.groove,
+            "undercut_angle_rad": math.radians(tr.undercut_angle_deg),
+            "groove_angle_rad": math.radians(tr.groove_angle_deg),
+            "wrap_angle_rad": math.radians(tr.wrap_angle_deg),
+            "emergency_deceleration_m_s2": tr.emergency_deceleration_m_s2,
+            "source": "machine file [traction]",
+        }
+        given = {k: v for k, v in overrides.items() if v is not None}
+        if given:
+            kw.update(given)
+            if "source" not in given:
+                kw["source"] = "machine file [traction] + overrides"
+        return cls(**kw)
+
+    def groove_factor(self, condition: str = "holding") -> float:
+        """f/μ of the groove shape (–); 1.892 for the default undercut groove.
+
+        Parameters
+        ----------
+        condition : {"holding", "stalled"}
+            EN 81-50 condition kind (only the unhardened V-groove differs).
+        """
+        if self.friction_factor is not None:
+            return float(self.friction_factor) / self.friction_coefficient
+        return groove_factor(self.groove, self.undercut_angle_rad, self.groove_angle_rad,
+                             condition)
 
     @property
     def effective_friction_factor(self) -> float:
-        """f, the groove friction factor used (–)."""
+        """f of the running margin (–)."""
         if self.friction_factor is not None:
             return float(self.friction_factor)
-        return self.friction_coefficient * self.groove_factor
+        return self.friction_coefficient * self.groove_factor()
 
     @property
     def available_ratio(self) -> float:
-        """e^(f·α): the largest tension ratio the sheave holds without slip (–)."""
+        """e^(f·α): the largest tension ratio the sheave holds at this μ (–)."""
         return math.exp(self.effective_friction_factor * self.wrap_angle_rad)
 
+    def groove_text(self) -> str:
+        """The groove in words, e.g. ``semicircular groove, undercut β = 90°, γ = 30°``."""
+        b, g = math.degrees(self.undercut_angle_rad), math.degrees(self.groove_angle_rad)
+        if self.friction_factor is not None:
+            return "groove friction factor given directly"
+        if self.groove == "v":
+            return f"hardened V-groove γ = {g:g}°"
+        if self.groove == "v_unhardened":
+            return f"unhardened V-groove, undercut β = {b:g}°, γ = {g:g}°"
+        return f"semicircular groove, undercut β = {b:g}°, γ = {g:g}°"
+
     def describe(self) -> str:
-        """One-line description with the numbers, for reports.
+        """One-line description of the running-margin assumptions, with the numbers.
 
         Returns
         -------
         str
-            E.g. ``μ = 0.1, semi-circular groove, undercut β = 90°, γ = 30°: f = 0.1892,
-            wrap α = 180°, e^(f·α) = 1.812``.
+            E.g. ``μ = 0.1 (machine file [traction]), semicircular groove, undercut β = 90°,
+            γ = 30°: f = 0.1892, wrap α = 180°, e^(f·α) = 1.812``.
         """
         f, a = self.effective_friction_factor, self.wrap_angle_rad
-        if self.friction_factor is not None:
-            how = "friction factor given"
-        elif self.groove == "v":
-            how = (f"μ = {self.friction_coefficient:g}, hardened V-groove "
-                   f"γ = {math.degrees(self.groove_angle_rad):g}°")
-        else:
-            how = (f"μ = {self.friction_coefficient:g}, semi-circular groove, undercut "
-                   f"β = {math.degrees(self.undercut_angle_rad):g}°, "
-                   f"γ = {math.degrees(self.groove_angle_rad):g}°")
+        mu = "" if self.friction_factor is not None else \
+            f"μ = {self.friction_coefficient:g} ({self.source}), "
         cf = ", centrifugal tension included" if self.include_centrifugal else ""
-        return (f"{how}: f = {f:.4g}, wrap α = {math.degrees(a):g}°, "
+        return (f"{mu}{self.groove_text()}: f = {f:.4g}, wrap α = {math.degrees(a):g}°, "
                 f"e^(f·α) = {self.available_ratio:.4g}{cf}")
+
+
+def _assumptions(params: HoistParams, assumptions: TractionAssumptions | None
+                 ) -> TractionAssumptions:
+    return assumptions if assumptions is not None else TractionAssumptions.from_params(params)
 
 
 def _ratio(t_car: Array, t_cw: Array) -> tuple[Array, Array]:
@@ -494,17 +562,19 @@ def _traction_from_tensions(t_car: Array, t_cw: Array,
 
 def traction_sensors(result: RunResult,
                      assumptions: TractionAssumptions | None = None) -> dict[str, Array]:
-    """Traction ratio at the sheave and its margin against the available traction.
+    """Traction ratio at the sheave and its running design-criterion margin.
 
     The tension ratio is R = T_high/T_low, the larger over the smaller of T_car and T_cw at
     each sample (quasi-static capstan condition at the sheave: the rope mass on the wrap and
     the sheave's own inertia do not enter). With the available ratio e^(f·α) of
-    ``assumptions``:
+    ``assumptions`` (μ, groove and wrap of the machine file by default):
 
-    * **traction margin** = e^(f·α)/R: > 1 the rope holds, < 1 the capstan condition is
-      violated (the thesis model assumes no slip and would not show it); 1.0 is the limit;
+    * **traction margin** = e^(f·α)/R, a *design-criterion margin with the chosen μ*: ≥ 1
+      the capstan condition holds at that μ, < 1 it does not (the EN 81-50 design criterion
+      with that μ is not met). It is not a slip prediction: whether a real sheave slips
+      depends on its actual friction (the thesis model has no slip at all);
     * **required friction factor** = ln(R)/α: the f this instant needs, free of any groove
-      assumption (the margin is e^((f − f_req)·α)).
+      or μ assumption (the margin is e^((f − f_req)·α)).
 
     A slack side (T_low ≤ 0 < T_high) gives R = inf and margin 0; no tension on either side
     (the first sample of a zero start) gives NaN, ignored by :func:`traction_summary`.
@@ -514,7 +584,8 @@ def traction_sensors(result: RunResult,
     result : RunResult
         Any run.
     assumptions : TractionAssumptions, optional
-        Groove and wrap; :class:`TractionAssumptions` defaults if omitted.
+        Groove, wrap and μ; :meth:`TractionAssumptions.from_params` of the run's machine if
+        omitted.
 
     Returns
     -------
@@ -522,7 +593,7 @@ def traction_sensors(result: RunResult,
         ``traction_ratio``, ``traction_high_side``, ``traction_available``,
         ``traction_margin`` and ``friction_factor_required`` (all dimensionless).
     """
-    a = assumptions or TractionAssumptions()
+    a = _assumptions(result.scenario.params, assumptions)
     t_car, t_cw = result["rope_tension_car_N"], result["rope_tension_cw_N"]
     if a.include_centrifugal:
         p = result.scenario.params
@@ -535,14 +606,14 @@ def traction_sensors(result: RunResult,
 def traction_summary(result: RunResult, assumptions: TractionAssumptions | None = None,
                      t_from_s: float | None = None, t_to_s: float | None = None
                      ) -> dict[str, Any]:
-    """Minimum traction margin over a time window and when and where it occurs.
+    """Minimum running margin over a time window and when and where it occurs.
 
     Parameters
     ----------
     result : RunResult
         Any run.
     assumptions : TractionAssumptions, optional
-        Groove and wrap.
+        Groove, wrap and μ (the machine file's by default).
     t_from_s, t_to_s : float, optional
         Window, s (whole run by default).
 
@@ -552,10 +623,11 @@ def traction_summary(result: RunResult, assumptions: TractionAssumptions | None 
         ``min_margin`` (–), ``t_min_margin_s`` (s), ``car_position_at_min_m`` (m),
         ``high_side_at_min`` ("counterweight" or "car"), ``max_ratio`` (–),
         ``max_friction_factor_required`` (–), ``available_ratio`` (–), ``friction_factor``
-        (–), ``slips`` (bool: margin < 1 somewhere) and ``assumptions`` (text). NaN values
+        (–), ``friction_coefficient`` (–), ``criterion_met`` (bool: margin ≥ 1 throughout,
+        i.e. the design criterion with this μ holds) and ``assumptions`` (text). NaN values
         and None times if the window holds no tensioned sample.
     """
-    a = assumptions or TractionAssumptions()
+    a = _assumptions(result.scenario.params, assumptions)
     tr = traction_sensors(result, a)
     t = _stamp(result)
     mask = np.ones_like(t, dtype=bool)
@@ -566,11 +638,12 @@ def traction_summary(result: RunResult, assumptions: TractionAssumptions | None 
     margin = np.where(mask, tr["traction_margin"], np.nan)
     out: dict[str, Any] = {"available_ratio": a.available_ratio,
                            "friction_factor": a.effective_friction_factor,
+                           "friction_coefficient": a.friction_coefficient,
                            "assumptions": a.describe()}
     if not np.any(np.isfinite(margin)):
         out.update(min_margin=math.nan, t_min_margin_s=None, car_position_at_min_m=None,
                    high_side_at_min=None, max_ratio=math.nan,
-                   max_friction_factor_required=math.nan, slips=False)
+                   max_friction_factor_required=math.nan, criterion_met=None)
         return out
     i = int(np.nanargmin(margin))
     ratio = np.where(mask, tr["traction_ratio"], np.nan)
@@ -581,7 +654,7 @@ def traction_summary(result: RunResult, assumptions: TractionAssumptions | None 
         max_ratio=float(np.nanmax(ratio)),
         max_friction_factor_required=float(np.nanmax(
             np.where(mask, tr["friction_factor_required"], np.nan))),
-        slips=bool(margin[i] < 1.0),
+        criterion_met=bool(margin[i] >= 1.0),
     )
     return out
 
@@ -603,7 +676,7 @@ def static_landing_check(params: HoistParams, load_kg: float,
     load_kg : float
         Load in the car, kg.
     assumptions : TractionAssumptions, optional
-        Groove and wrap.
+        Groove, wrap and μ of the margin (the machine file's by default).
     car_positions_m : dict[str, float], optional
         Landing name -> car position in m; ``{"top": 0, "bottom": -L_tot}`` by default.
 
@@ -614,7 +687,7 @@ def static_landing_check(params: HoistParams, load_kg: float,
         ``rope_tension_car_N``, ``rope_tension_cw_N``, ``traction_ratio``,
         ``traction_margin``, ``friction_factor_required`` and ``rope_static_stretch_car_m``.
     """
-    a = assumptions or TractionAssumptions()
+    a = _assumptions(params, assumptions)
     if car_positions_m is None:
         car_positions_m = {"top": 0.0, "bottom": -params.rope.travel_m}
     g = params.environment.gravity_m_s2
@@ -633,6 +706,119 @@ def static_landing_check(params: HoistParams, load_kg: float,
             "friction_factor_required": float(tr["friction_factor_required"][0]),
             "rope_static_stretch_car_m": m2 * g / k3,
         }
+    return out
+
+
+#: μ of EN 81-50's car-loading condition (static) and of the car-stalled condition (our
+#: reading of the standard); emergency braking uses μ = 0.1/(1 + v/10).
+EN81_50_MU_LOADING = 0.1
+EN81_50_MU_STALLED = 0.2
+#: Car load of the car-loading check, as a fraction of the rated load (EN 81-20 §5.9.2.1.1).
+EN81_50_LOADING_FRACTION = 1.25
+
+
+def _en_check(name: str, condition: str, must: str, mu: float, groove_ratio: float,
+              alpha: float, t_car: float, t_cw: float, masses: tuple[float, float]
+              ) -> dict[str, Any]:
+    """One EN 81-50 traction check: ratio against e^(f·α), with the inequality of ``must``."""
+    f = mu * groove_ratio
+    avail = math.exp(f * alpha)
+    ratio = max(t_car, t_cw) / min(t_car, t_cw)
+    f_limit = math.log(ratio) / alpha
+    if must == "hold":
+        requirement = "T1/T2 ≤ e^(f·α): the ropes must hold"
+        met, margin = ratio <= avail, avail / ratio
+        limit = f"needs f/μ ≥ {f_limit / mu:.3g} (this groove: {groove_ratio:.3g})"
+    else:
+        requirement = "T1/T2 ≥ e^(f·α): the ropes must slip"
+        met, margin = ratio >= avail, ratio / avail
+        limit = f"needs f/μ ≤ {f_limit / mu:.3g} (this groove: {groove_ratio:.3g})"
+    return {
+        "name": name, "condition": condition, "must": must, "requirement": requirement,
+        "friction_coefficient": mu, "groove_factor": groove_ratio, "friction_factor": f,
+        "available_ratio": avail, "car_side_mass_kg": masses[0], "cw_side_mass_kg": masses[1],
+        "rope_tension_car_N": t_car, "rope_tension_cw_N": t_cw, "ratio": ratio,
+        "met": bool(met), "margin": margin, "groove_factor_limit": f_limit / mu,
+        "limit": limit,
+    }
+
+
+def en81_50_checks(params: HoistParams, assumptions: TractionAssumptions | None = None, *,
+                   rated_load_kg: float | None = None) -> list[dict[str, Any]]:
+    """The EN 81-50 traction checks of a machine, hand calculations (no simulation).
+
+    Each check compares the static or dynamic tension ratio T1/T2 (larger over smaller) with
+    e^(f·α), f = μ·(f/μ of the groove), with the μ and the inequality the standard sets for
+    its condition (EN 81-50 §5.11.2, EN 81-20 §5.9.2.1.1, as we read them; the standard's
+    text was not at hand):
+
+    * **car loading** — static, car at the bottom landing with 125 % of the rated load,
+      μ = 0.1: must hold (T1/T2 ≤ e^(f·α));
+    * **emergency braking** — car decelerating at a (``emergency_deceleration_m_s2``),
+      μ = 0.1/(1 + v/10) with v the rope speed at rated speed: must hold, for the empty car at
+      the top landing travelling up (T1 = m3·(g + a), T2 = m2·(g − a)) and for the car with
+      rated load at the bottom landing travelling down (T1 = m2·(g + a), T2 = m3·(g − a));
+    * **car stalled** — counterweight on its buffer, machine turning "up", empty car at the
+      top landing, μ = 0.2: the ropes **must slip** (T1/T2 ≥ e^(f·α)), so that the machine
+      cannot haul the car into the headroom. T1 = m2·g, T2 = the counterweight-side rope's
+      weight alone (the buffer carries the counterweight).
+
+    Rope masses follow the car position (no compensating ropes, no travelling cable — none in
+    the model); the sheave's inertia does not change the rope tensions. For the unhardened
+    V-groove the stalled case uses f = μ/sin(γ/2), the others the undercut formula.
+
+    Parameters
+    ----------
+    params : HoistParams
+        Machine parameters.
+    assumptions : TractionAssumptions, optional
+        Groove, wrap and deceleration (the machine file's by default); its μ is not used. If
+        it gives the friction factor f directly, the groove's f/μ is taken as f/μ_file.
+    rated_load_kg : float, optional
+        Rated load Q, kg; ``car.max_load_kg`` by default (the thesis gives none).
+
+    Returns
+    -------
+    list of dict
+        Per check: ``name``, ``condition`` (text), ``must`` ("hold"/"slip"), ``requirement``,
+        ``friction_coefficient``, ``groove_factor``, ``friction_factor``, ``available_ratio``
+        (e^(f·α)), the side masses and tensions (kg, N), ``ratio`` (T1/T2), ``met`` (bool),
+        ``margin`` (≥ 1 when met: e^(f·α)/(T1/T2) for "hold", (T1/T2)/e^(f·α) for "slip"),
+        ``groove_factor_limit`` (the f/μ at which the verdict flips) and ``limit`` (text).
+    """
+    a = _assumptions(params, assumptions)
+    q = params.car.max_load_kg if rated_load_kg is None else float(rated_load_kg)
+    g = params.environment.gravity_m_s2
+    top, bottom = 0.0, -params.rope.travel_m
+    alpha = a.wrap_angle_rad
+    hold, stalled = a.groove_factor("holding"), a.groove_factor("stalled")
+    v_rope = params.profile.speed_max_m_s  # 1:1 roping: rope speed = car speed
+    mu_eb = EN81_50_MU_LOADING / (1.0 + v_rope / 10.0)
+    dec = a.emergency_deceleration_m_s2
+    out = []
+    load = EN81_50_LOADING_FRACTION * q
+    m2, m3 = (float(m) for m in RopeModel(params, load).side_masses(bottom))
+    out.append(_en_check(
+        "car loading", f"static, car at the bottom landing with {load:.0f} kg "
+        f"(125 % of the rated load {q:g} kg), μ = {EN81_50_MU_LOADING:g}", "hold",
+        EN81_50_MU_LOADING, hold, alpha, m2 * g, m3 * g, (m2, m3)))
+    m2, m3 = (float(m) for m in RopeModel(params, 0.0).side_masses(top))
+    out.append(_en_check(
+        "emergency braking, empty car up", f"empty car at the top landing travelling up, "
+        f"decelerating at {dec:g} m/s², μ = 0.1/(1 + {v_rope:g}/10) = {mu_eb:.4g}", "hold",
+        mu_eb, hold, alpha, m2 * (g - dec), m3 * (g + dec), (m2, m3)))
+    m2, m3 = (float(m) for m in RopeModel(params, q).side_masses(bottom))
+    out.append(_en_check(
+        "emergency braking, rated load down", f"car with the rated load {q:g} kg at the "
+        f"bottom landing travelling down, decelerating at {dec:g} m/s², μ = {mu_eb:.4g}",
+        "hold", mu_eb, hold, alpha, m2 * (g + dec), m3 * (g - dec), (m2, m3)))
+    ropes = RopeModel(params, 0.0)
+    m2 = float(ropes.side_masses(top)[0])
+    rope_cw = params.rope.mass_per_length_kg_m * float(ropes.properties(top).length_cw_m)
+    out.append(_en_check(
+        "car stalled", f"counterweight on its buffer, empty car at the top landing, machine "
+        f"turning up, μ = {EN81_50_MU_STALLED:g}", "slip", EN81_50_MU_STALLED, stalled,
+        alpha, m2 * g, rope_cw * g, (m2, rope_cw)))
     return out
 
 
@@ -733,8 +919,10 @@ def ride_quality(result: RunResult, **options: Any) -> list[dict[str, Any]]:
 
     Each trip window (:func:`trip_windows`, 0.5 s before to 1.5 s after the reference trip)
     of the simulated car acceleration and speed goes to
-    :func:`hoisttwin.analysis.ridequality.trip_ride_quality` unchanged; see ``docs/ride_quality.md``
-    for the metrics and the readings of the standard they rest on.
+    :func:`hoisttwin.analysis.ridequality.trip_ride_quality` with the trip's motion phases
+    taken from the reference's jerk breakpoints and the reference acceleration as the motion
+    profile whose Wk response is removed before the vibration metrics; see
+    ``docs/ride_quality.md`` for the metrics and the readings of the standard they rest on.
 
     Parameters
     ----------
@@ -742,16 +930,20 @@ def ride_quality(result: RunResult, **options: Any) -> list[dict[str, Any]]:
         Any run.
     **options
         Keyword options of :func:`~hoisttwin.analysis.ridequality.trip_ride_quality`
-        (e.g. ``constant_speed_margin_s=2.0``).
+        (e.g. ``subtract_profile=False``, or ``phases=None`` to read the phases from the
+        simulated acceleration instead).
 
     Returns
     -------
     list of dict
         Per trip of the reference: the :func:`trip_windows` entry plus, for complete trips,
-        ``metrics`` (:meth:`~hoisttwin.analysis.ridequality.TripRideQuality.as_dict`, SI units) — or
-        ``metrics = None`` and ``reason`` for trips the run does not cover.
+        ``metrics`` (:meth:`~hoisttwin.analysis.ridequality.TripRideQuality.as_dict`, SI units,
+        None where a metric does not apply), ``not_applicable`` (metric -> reason) and
+        ``phase_source`` — or ``metrics = None`` and ``reason`` for trips the run does not
+        cover.
     """
     t = _stamp(result)
+    trips = result.scenario.reference.trips
     out = []
     for win in trip_windows(result):
         entry = dict(win)
@@ -762,13 +954,22 @@ def ride_quality(result: RunResult, **options: Any) -> list[dict[str, Any]]:
             out.append(entry)
             continue
         m = (t >= win["window_start_s"] - 1e-9) & (t <= win["window_end_s"] + 1e-9)
+        kw: dict[str, Any] = {
+            "phases": MotionPhases.from_trip(trips[win["index"] - 1]),
+            "reference_accel_m_s2": result["car_accel_ref_m_s2"][m],
+        }
+        kw.update(options)
+        if kw["phases"] is None:
+            kw.pop("reference_accel_m_s2")  # measured phases: fit the profile as well
         try:
             rq = trip_ride_quality(t[m], result["car_accel_m_s2"][m],
-                                   result["car_speed_m_s"][m], **options)
+                                   result["car_speed_m_s"][m], **kw)
         except ValueError as exc:
             entry["metrics"] = None
             entry["reason"] = str(exc)
         else:
             entry["metrics"] = rq.as_dict()
+            entry["not_applicable"] = dict(rq.not_applicable)
+            entry["phase_source"] = rq.phases.source
         out.append(entry)
     return out

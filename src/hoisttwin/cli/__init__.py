@@ -4,7 +4,9 @@ Every command lives in a module of this package and registers itself on the sub-
 building the parser imports nothing heavy (numpy, scipy, matplotlib, MuJoCo are imported by
 the command that runs), so ``hoisttwin --help``, ``cases`` and ``params`` start fast.
 
-Every user error ends in one line on stderr, ``hoisttwin: error: …``, and exit code 2.
+Every failure ends in one line on stderr and a documented exit code (2 bad input, 3 the
+simulation failed, 4 I/O, 130 interrupted, …): :mod:`hoisttwin.cli.boundary`,
+``docs/reliability.md``. ``--debug`` anywhere on the command line prints the traceback too.
 """
 
 from __future__ import annotations
@@ -12,15 +14,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoisttwin.cli import compare, render, report, run
-from hoisttwin.cli.options import EXIT_USAGE, Parser, fail
+from hoisttwin.cli import boundary, compare, modes, render, report, run, sweep
+from hoisttwin.cli.options import EXIT_USAGE, Parser
 
 __all__ = ["build_parser", "main", "EXIT_USAGE"]
 
 #: Sub-command registrations in the order ``--help`` lists them.
 REGISTRY = (run.register_run, run.register_cases, run.register_params,
             report.register_replicate, compare.register, report.register, render.register,
-            run.register_crosscheck)
+            run.register_crosscheck, sweep.register, modes.register)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,17 +36,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``hoisttwin`` console script."""
-    from hoisttwin.params import ParameterError
+    """Entry point of the ``hoisttwin`` console script.
 
-    args = build_parser().parse_args(argv)
-    try:
+    Returns the command's exit code (0, or 1 for a failed ``crosscheck``); every failure
+    prints one line on stderr and raises ``SystemExit`` with its code
+    (:mod:`hoisttwin.cli.boundary`).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = boundary.take_debug(argv)
+
+    def command() -> int:
+        args = build_parser().parse_args(argv)
         return int(args.func(args))
-    except ParameterError as exc:
-        fail(str(exc))
-    except KeyboardInterrupt:
-        print("hoisttwin: interrupted", file=sys.stderr)
-        return 130
+
+    return boundary.guard(command, debug=debug)
+
+
+# Start-up is over: Ctrl-C raises KeyboardInterrupt again until a command runs.
+boundary.end_startup()
 
 
 if __name__ == "__main__":

@@ -13,8 +13,10 @@ from hoisttwin.cli.options import (
     add_machine_options,
     add_model_option,
     add_out,
+    add_overwrite,
     add_quiet,
     number,
+    staged_out,
 )
 
 __all__ = ["register", "cmd_compare"]
@@ -100,6 +102,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    metavar="S", help="simulated time, s (default 50)")
     add_machine_options(p)
     add_out(p)
+    add_overwrite(p)
     add_quiet(p)
     p.set_defaults(func=cmd_compare)
     return p
@@ -117,7 +120,7 @@ def _pairs_to_dict(option: str, pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Run ``hoisttwin compare``: everything is checked before ``--out`` is created.
+    """Run ``hoisttwin compare``: everything is checked before anything is written.
 
     Parameters
     ----------
@@ -132,22 +135,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """
     from hoisttwin.analysis.compare import compare_logs
     from hoisttwin.io.measured import GRID_S
-    from hoisttwin.params import ParameterError
     from hoisttwin.plant.scenario import build_case
     from hoisttwin.viz.compare_report import write_comparison
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {args.out!r}: exists and is not a folder")
     scenario = build_case(load_kg=args.load, case=args.case, params=args.params,
                           overrides=dict(args.set), start=args.start, duration_s=args.duration,
                           balance_torque_error_N_m=args.balance_torque_error,
+                          coupling=args.coupling,
+                          controller=getattr(args, "controller", "thesis"),
                           sample_interval_s=GRID_S)
-    comp = compare_logs(args.files, scenario, model=args.model, median_order=args.median_order,
-                        column_map=_pairs_to_dict("--map", args.map),
-                        scales=_pairs_to_dict("--scale", args.scale), align=args.align,
-                        zero=args.zero, progress=not args.quiet)
-    files = write_comparison(comp, out)
+    column_map = _pairs_to_dict("--map", args.map)
+    scales = _pairs_to_dict("--scale", args.scale)
+    # The output is written into a hidden sibling folder, renamed to --out when complete.
+    with staged_out(args, inputs=[*args.files, args.params]) as folder:
+        comp = compare_logs(args.files, scenario, model=args.model,
+                            median_order=args.median_order, column_map=column_map,
+                            scales=scales, align=args.align, zero=args.zero,
+                            progress=not args.quiet)
+        files = write_comparison(comp, folder)
+    files = {k: Path(args.out) / p.name for k, p in files.items()}
     s = comp.summary()
     al = s["alignment"]
     tag = "SYNTHETIC " if comp.synthetic else ""

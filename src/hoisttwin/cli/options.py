@@ -13,6 +13,8 @@ from collections.abc import Callable
 from typing import Any, NoReturn
 
 from hoisttwin.constants import (
+    CONTROLLERS,
+    COUPLINGS,
     DEFAULT_SAMPLE_INTERVAL_S,
     PROFILES,
     STARTS,
@@ -21,7 +23,8 @@ from hoisttwin.constants import (
 
 __all__ = ["EXIT_USAGE", "Parser", "fail", "number", "override", "add_case_group",
            "add_machine_options", "add_run_options", "add_out", "add_quiet",
-           "scenario_from_args"]
+           "scenario_from_args", "add_force", "add_overwrite", "staged_out", "check_output_size",
+           "MAX_OUTPUT_BYTES"]
 
 #: Exit code of every user error (bad option, bad file, bad value).
 EXIT_USAGE = 2
@@ -86,12 +89,13 @@ def add_case_group(p: argparse.ArgumentParser, *, run_dir: bool = False,
         g.add_argument("--run", metavar="RUN_DIR", help="a folder written by 'hoisttwin run'")
 
 
-def add_machine_options(p: argparse.ArgumentParser) -> None:
+def add_machine_options(p: argparse.ArgumentParser, *, coupling: bool = True) -> None:
     """Options every simulating command shares (run, crosscheck, compare, render).
 
-    ``--start``, ``--balance-torque-error``, ``--params`` and ``--set``; their values feed
-    :func:`hoisttwin.build_case` under the names ``start``, ``balance_torque_error``,
-    ``params`` and ``set``.
+    ``--start``, ``--balance-torque-error``, ``--params``, ``--set``, ``--coupling`` and
+    ``--controller`` (both only with ``coupling=True``); their
+    values feed :func:`hoisttwin.build_case` under the names ``start``,
+    ``balance_torque_error``, ``params``, ``set`` and ``coupling``.
     """
     p.add_argument("--start", choices=STARTS, default="equilibrium",
                    help="initial state (default: equilibrium; the thesis used zero)")
@@ -101,12 +105,22 @@ def add_machine_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter, e.g. --set rope.youngs_modulus_Pa=1.9e11")
+    if not coupling:  # the command offers its own --coupling (e.g. a list in sweep)
+        return
+    p.add_argument("--controller", choices=CONTROLLERS, default="thesis",
+                   help="drive controller: the thesis' P speed loop (default), a PI speed "
+                        "loop, or a car-position loop around it (cascade; docs/control.md)")
+    p.add_argument("--coupling", choices=COUPLINGS, default="noslip",
+                   help="rope–sheave coupling: the thesis' no-slip ropes (default), or "
+                        "capstan friction with slip ([traction] of the machine file)")
 
 
-def add_run_options(p: argparse.ArgumentParser, *, sample_interval: bool = True) -> None:
-    """``--profile``, ``--duration`` and (optionally) ``--sample-interval``."""
-    p.add_argument("--profile", choices=PROFILES, default="thesis",
-                   help="reference: the thesis' two trips, or zero (static, Fig. 8)")
+def add_run_options(p: argparse.ArgumentParser, *, sample_interval: bool = True,
+                    profile: bool = True) -> None:
+    """``--profile`` (unless ``profile=False``), ``--duration`` and ``--sample-interval``."""
+    if profile:
+        p.add_argument("--profile", choices=PROFILES, default="thesis",
+                       help="reference: the thesis' two trips, or zero (static, Fig. 8)")
     p.add_argument("--duration", type=number("--duration", "s"), default=THESIS_DURATION_S,
                    metavar="S", help=f"simulated time, s (default {THESIS_DURATION_S:g})")
     if sample_interval:
@@ -127,6 +141,91 @@ def add_out(p: argparse.ArgumentParser, metavar: str = "DIR", what: str = "outpu
     p.add_argument("--out", required=True, metavar=metavar, help=what)
 
 
+def add_overwrite(p: argparse.ArgumentParser) -> None:
+    """``--overwrite``: replace an existing ``--out`` as a whole (:func:`staged_out`)."""
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out as a whole (default: refuse it; the "
+                        "output is written as a unit, complete or not at all)")
+
+
+def add_force(p: argparse.ArgumentParser) -> None:
+    """``--force``: run even if the output would exceed :data:`MAX_OUTPUT_BYTES`."""
+    p.add_argument("--force", action="store_true",
+                   help=f"run even if the time series would exceed "
+                        f"{MAX_OUTPUT_BYTES / 1e6:g} MB (duration / sample interval)")
+
+
+def staged_out(args: argparse.Namespace, *, kind: str = "folder", inputs: Any = (),
+               expected_bytes: float | None = None, companions: Any = ()) -> Any:
+    """The :class:`~hoisttwin.files.StagedOutput` of ``--out``/``--overwrite``.
+
+    Use it around the work and the writing (``with staged_out(args) as folder: ...``): the
+    name is checked and a hidden sibling folder created before anything is computed, and
+    the output appears under its name only when complete.
+    """
+    from hoisttwin.files import StagedOutput
+
+    return StagedOutput(args.out, kind=kind, overwrite=getattr(args, "overwrite", False),
+                        inputs=[i for i in inputs if i], option="--out",
+                        expected_bytes=expected_bytes, companions=companions)
+
+
+#: Largest time series a run writes without ``--force``: estimated ``timeseries.csv`` size.
+#: 600 MB is ≈ 0.85 million samples (1 h at the default 5 ms is 0.72 million, ≈ 510 MB).
+MAX_OUTPUT_BYTES = 600e6
+#: Estimated bytes of one value in ``timeseries.csv`` (``%.12g`` plus the separator).
+CSV_BYTES_PER_VALUE = 19
+#: Columns of ``timeseries.csv`` (more with the slip coupling).
+CSV_COLUMNS = 37
+#: Estimated peak memory per sample of a run, bytes (states, columns, temporaries).
+MEMORY_BYTES_PER_SAMPLE = 2000
+
+
+def output_estimate(scenario: Any, runs: int = 1) -> tuple[int, float]:
+    """(samples, estimated ``timeseries.csv`` bytes) of ``runs`` runs of a scenario."""
+    n = int(math.floor(scenario.duration_s / scenario.sample_interval_s + 1e-9)) + 2
+    return n, float(runs * n * CSV_COLUMNS * CSV_BYTES_PER_VALUE)
+
+
+def check_output_size(scenario: Any, force: bool, *, runs: int = 1) -> float:
+    """Refuse (exit 2) a run whose time series would exceed :data:`MAX_OUTPUT_BYTES`.
+
+    Returns the estimated size in bytes (for the free-space check of the output folder).
+    With ``force`` the size is not limited, but the memory it needs must still fit.
+    """
+    from hoisttwin.files import size_text
+    from hoisttwin.params import ParameterError
+
+    n, size = output_estimate(scenario, runs)
+    memory = runs * n * MEMORY_BYTES_PER_SAMPLE
+    dt = scenario.sample_interval_s
+    if not force and size > MAX_OUTPUT_BYTES:
+        raise ParameterError(
+            f"sample_interval_s = {dt:g} with duration_s = {scenario.duration_s:g}: {n:,} "
+            f"samples, about {size_text(size)} of time series: expected at most "
+            f"{MAX_OUTPUT_BYTES / 1e6:g} MB (raise --sample-interval, shorten --duration, "
+            f"or pass --force)")
+    avail = _available_memory()
+    if avail is not None and memory > avail:
+        raise ParameterError(
+            f"sample_interval_s = {dt:g} with duration_s = {scenario.duration_s:g}: {n:,} "
+            f"samples need about {size_text(memory)} of memory, {size_text(avail)} are "
+            f"available: raise --sample-interval or shorten --duration")
+    return size
+
+
+def _available_memory() -> float | None:
+    """Available memory in bytes (Linux /proc/meminfo), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
 def add_quiet(p: argparse.ArgumentParser) -> None:
     """``--quiet``: no progress lines on stderr."""
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
@@ -145,6 +244,8 @@ def scenario_from_args(args: argparse.Namespace, **overrides: Any) -> Any:
         "params": getattr(args, "params", None), "overrides": dict(getattr(args, "set", [])),
         "start": getattr(args, "start", "equilibrium"),
         "balance_torque_error_N_m": getattr(args, "balance_torque_error", 0.0),
+        "coupling": getattr(args, "coupling", "noslip"),
+        "controller": getattr(args, "controller", "thesis"),
     }
     for opt, key in (("profile", "profile"), ("duration", "duration_s"),
                      ("sample_interval", "sample_interval_s")):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import glob
 import time
 from pathlib import Path
 from typing import Any
@@ -12,8 +13,10 @@ from hoisttwin.cli.options import (
     add_machine_options,
     add_model_option,
     add_out,
+    add_overwrite,
     add_quiet,
     number,
+    staged_out,
 )
 from hoisttwin.constants import PROFILES
 from hoisttwin.viz.render.settings import (
@@ -29,6 +32,8 @@ from hoisttwin.viz.render.settings import (
 __all__ = ["register", "cmd_render"]
 
 HELP = "animate a run off-screen: MuJoCo scene + live traces -> MP4"
+#: Largest --exaggerate: deformations of ~1e-3 m drawn 1e5 times larger fill the shaft.
+MAX_EXAGGERATE = 1e5
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -87,6 +92,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--timing", action="store_true",
                    help="print where the time went (simulation, rendering, panel, encoding)")
     add_out(p, "FILE.mp4", "video file to write")
+    add_overwrite(p)
     add_quiet(p)
     p.set_defaults(func=cmd_render)
     return p
@@ -113,10 +119,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     # Cheap checks first: a typo must not cost a simulation.
     check_size(args.size)
     check_scalars(args.fps, args.exaggerate, args.stills)
+    if args.exaggerate > MAX_EXAGGERATE:
+        raise ParameterError(f"--exaggerate {args.exaggerate:g}: expected at most "
+                             f"{MAX_EXAGGERATE:g} (the rope stretch is ~1e-3 m; more draws "
+                             "nothing but overflow)")
     if args.start_time is not None and args.start_time < 0.0:
         raise ParameterError(f"--start-time {args.start_time:g}: expected ≥ 0 s")
     if args.duration is not None and not args.duration > 0.0:
         raise ParameterError(f"--duration {args.duration:g}: expected > 0 s")
+    # The video and its stills are written into a hidden folder next to --out and moved
+    # into place when complete; the CLI's boundary removes the folder on any failure.
+    stage = staged_out(args, kind="file", inputs=[args.run, args.params],
+                       companions=[f"{glob.escape(out.stem)}_still_*.png"])
+    stage.prepare()
     sim_s = load_s = 0.0
     if args.run is not None:
         from hoisttwin.io.runs import load_run
@@ -135,7 +150,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         scenario = build_case(load_kg=args.load, case=args.case, params=args.params,
                               overrides=dict(args.set), profile=args.profile, start=args.start,
                               duration_s=end,
-                              balance_torque_error_N_m=args.balance_torque_error)
+                              balance_torque_error_N_m=args.balance_torque_error,
+                              coupling=args.coupling,
+                              controller=getattr(args, "controller", "thesis"))
         t0 = time.perf_counter()
         gl_backend()  # before the simulation imports mujoco; and fail before spending it
         probe_s = time.perf_counter() - t0
@@ -146,7 +163,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         result = simulate(scenario, args.model, progress=not args.quiet)
         sim_s = time.perf_counter() - t0
-    report = render_video(result, out, start_s=args.start_time, duration_s=args.duration,
+    report = render_video(result, stage.file(), start_s=args.start_time,
+                          duration_s=args.duration,
                           fps=args.fps, size=args.size, camera=args.camera, inset=inset,
                           strip=args.strip, exaggerate=args.exaggerate, stills=args.stills,
                           progress=not args.quiet)
@@ -156,12 +174,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     if load_s:
         report.seconds["load"] = load_s
     report.seconds["total"] += sim_s + load_s + probe_s
+    stage.commit()
     w, h = report.size
     print(f"rendered {report.frames} frames ({report.frames / report.fps:g} s at "
           f"{report.fps:g} fps, {w}x{h}, camera {args.camera}, {report.backend}) in "
-          f"{report.seconds['total']:.1f} s -> {report.path}")
+          f"{report.seconds['total']:.1f} s -> {args.out}")
     for still in report.stills:
-        print(f"still -> {still}")
+        print(f"still -> {out.with_name(still.name)}")
     if args.timing:
         print(report.profile_table())
     return 0

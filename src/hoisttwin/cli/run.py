@@ -4,43 +4,55 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
+from hoisttwin.cli.modes import add_rope_options
 from hoisttwin.cli.options import (
     add_case_group,
+    add_force,
     add_machine_options,
     add_model_option,
     add_out,
+    add_overwrite,
     add_quiet,
     add_run_options,
-    fail,
+    check_output_size,
     scenario_from_args,
+    staged_out,
 )
 
 __all__ = ["register_run", "register_cases", "register_params", "register_crosscheck"]
 
 
-def _check_out(out: str) -> Path:
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        fail(f"--out {out!r}: exists and is not a folder")
-    return path
-
-
 def cmd_run(args: argparse.Namespace) -> int:
-    """Simulate one case and write ``timeseries.csv`` + ``summary.json``."""
+    """Simulate one case and write ``timeseries.csv`` + ``summary.json`` (as a unit).
+
+    Everything about the input and the output name is checked before the simulation; the
+    files are written into a hidden sibling folder that is renamed to ``--out`` at the end.
+    """
     from hoisttwin.plant.simulate import simulate
 
     scenario = scenario_from_args(args)
-    out = _check_out(args.out)
-    result = simulate(scenario, args.model, progress=not args.quiet)
-    files = result.save(out)
+    size = check_output_size(scenario, args.force)
+    if args.rope == "segments" and args.model != "mujoco":
+        from hoisttwin.params import ParameterError
+
+        raise ParameterError("--rope segments: the segmented ropes exist in the MuJoCo twin "
+                             "only (add --model mujoco)")
+    with staged_out(args, inputs=[args.params], expected_bytes=size) as folder:
+        if args.rope == "segments":  # docs/ropes.md
+            from hoisttwin.plant.segmented import simulate_segmented
+
+            result = simulate_segmented(scenario, segments=args.rope_segments,
+                                        progress=not args.quiet)
+        else:
+            result = simulate(scenario, args.model, progress=not args.quiet)
+        result.save(folder)
     kf = result.summary()["key_figures"]
     err = kf["car_position_error_m"]
     print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
           f"{result.wall_time_s:.2f} s; car position error {1e3 * err['min']:+.3f} … "
-          f"{1e3 * err['max']:+.3f} mm -> {files['timeseries'].parent}")
+          f"{1e3 * err['max']:+.3f} mm -> {args.out}")
     return 0
 
 
@@ -68,7 +80,9 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     """Run both backends on one case; exit 1 if any column differs beyond its tolerance."""
     from hoisttwin.analysis.crosscheck import crosscheck, format_table
 
-    report = crosscheck(scenario_from_args(args), progress=not args.quiet)
+    scenario = scenario_from_args(args)
+    check_output_size(scenario, args.force, runs=2)  # nothing is written, but memory counts
+    report = crosscheck(scenario, progress=not args.quiet)
     print(format_table(report))
     return 0 if report["pass"] else 1
 
@@ -83,8 +97,11 @@ def register_run(sub: Any) -> None:  # noqa: D103
     p = sub.add_parser("run", help=HELP["run"])
     _case_options(p)
     add_out(p)
+    add_overwrite(p)
     add_quiet(p)
     add_model_option(p)
+    add_rope_options(p)
+    add_force(p)
     p.set_defaults(func=cmd_run)
 
 
@@ -103,6 +120,7 @@ def register_crosscheck(sub: Any) -> None:  # noqa: D103
     p = sub.add_parser("crosscheck", help=HELP["crosscheck"])
     _case_options(p)
     add_quiet(p)
+    add_force(p)
     p.set_defaults(func=cmd_crosscheck)
 
 

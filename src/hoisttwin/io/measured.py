@@ -21,6 +21,7 @@ import difflib
 import hashlib
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -249,49 +250,150 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
     column_map = check_column_map(column_map)
     scales = check_scales(scales)
     name = str(path)
+    if Path(path).is_dir():
+        raise ParameterError(f"{name}: is a folder: expected a CSV log "
+                             f"(see docs/measured_data.md)")
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise ParameterError(f"{name}: not a regular file (a device or a pipe): expected a CSV "
+                             f"log file (see docs/measured_data.md)")
+    comments: list[str] = []
+    header: list[str] | None = None
+    header_line = 0
+    keep: dict[int, str] = {}
+    # One buffer, column-major, sized by the file's line count (an upper bound of the rows):
+    # each signal is a contiguous row of it, and nothing is copied after parsing.
+    capacity = _count_lines(path)
+    values = np.empty((0, 0))
+    lines = np.empty(capacity, dtype=np.int64)
+    n_rows = 0
+    pending: list[str] = []
+    pending_lines: list[int] = []
+
+    def flush() -> None:
+        nonlocal n_rows, values, lines, capacity
+        if pending:
+            block = _parse_block(name, header or [], keep, pending, pending_lines)
+            if values.shape[0] != block.shape[1]:
+                values = np.empty((block.shape[1], capacity))
+            if n_rows + len(pending) > capacity:  # mixed line ends: grow (rare)
+                capacity = 2 * (n_rows + len(pending))
+                grown = np.empty((values.shape[0], capacity))
+                grown[:, :n_rows] = values[:, :n_rows]
+                values = grown
+                grown_lines = np.empty(capacity, dtype=np.int64)
+                grown_lines[:n_rows] = lines[:n_rows]
+                lines = grown_lines
+            values[:, n_rows:n_rows + len(pending)] = block.T
+            lines[n_rows:n_rows + len(pending)] = pending_lines
+            n_rows += len(pending)
+            pending.clear()
+            pending_lines.clear()
+
     try:
-        raw = Path(path).read_bytes()
-    except OSError as exc:
-        raise ParameterError(f"{name}: cannot read ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8-sig")
+        # Streamed line by line (universal newlines, a BOM skipped), parsed in blocks of
+        # READ_BLOCK_ROWS: memory stays near the size of the numbers themselves.
+        with open(path, encoding="utf-8-sig", newline=None) as fh:
+            for lineno, line in enumerate(fh, start=1):
+                stripped = line.strip()
+                if not stripped:
+                    continue
+                if stripped.startswith("#"):
+                    if len(comments) < MAX_COMMENTS:
+                        comments.append(stripped[1:].strip())
+                    continue
+                if header is None:
+                    header = [f.strip() for f in next(csv.reader([line]))]
+                    header_line = lineno
+                    keep = _check_header(name, header, header_line, column_map)
+                    continue
+                pending.append(line)
+                pending_lines.append(lineno)
+                if len(pending) >= READ_BLOCK_ROWS:
+                    flush()
     except UnicodeDecodeError:
         raise ParameterError(f"{name}: not a UTF-8 text file: expected a CSV log "
                              f"(see docs/measured_data.md)") from None
-    comments: list[str] = []
-    records: list[tuple[int, str]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if stripped.startswith("#"):
-            comments.append(stripped[1:].strip())
-        elif stripped:
-            records.append((lineno, line))
-    # One record per line: a numeric log has no quoted line breaks.
-    parsed = list(csv.reader([line for _, line in records]))
-    header: list[str] | None = None
-    header_line = 0
-    if parsed:
-        header, header_line = [f.strip() for f in parsed[0]], records[0][0]
-    rows = parsed[1:]
-    row_lines = [lineno for lineno, _ in records[1:]]
+    except OSError as exc:
+        raise ParameterError(f"{name}: cannot read ({exc.strerror or exc})") from None
     if header is None:
         raise ParameterError(f"{name}: no header row: expected a CSV header such as "
                              f"'{TIME_COLUMN},{','.join(LOG_SIGNALS)}'")
-    keep = _check_header(name, header, header_line, column_map)
-    if not rows:
+    flush()
+    if n_rows == 0:
         raise ParameterError(f"{name}: no data rows after the header (line {header_line}): "
                              f"expected at least {MIN_ROWS} samples")
-    data = _parse_rows(name, header, keep, rows, row_lines)
+    lines = lines[:n_rows]
+    data = {col: values[j, :n_rows] for j, col in enumerate(keep.values())}
     for col, factor in scales.items():
         if col in data:
-            data[col] = data[col] * factor
-    lines = np.asarray(row_lines, dtype=np.int64)
+            data[col] *= factor
     t = data.pop(TIME_COLUMN)
     _check_time(name, t, lines)
     return MeasuredLog(path=name, time_s=t, columns=data, lines=lines, comments=tuple(comments),
-                       sha256=hashlib.sha256(raw).hexdigest(),
+                       sha256=_file_sha256(path),
                        renamed={h: column_map[h] for h in header
                                 if h in column_map and column_map[h] != DROP})
+
+
+#: Data rows parsed at a time by :func:`read_log` (bounded memory for long logs).
+READ_BLOCK_ROWS = 1 << 18
+#: Comment lines kept per file (a log of comments only would otherwise fill the memory).
+MAX_COMMENTS = 10_000
+
+
+def _count_lines(path: str | Path) -> int:
+    """Line count estimate (line breaks + 1) for the row buffer, counted in 1 MB blocks."""
+    n = r = 0
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                n += block.count(b"\n")
+                r += block.count(b"\r")
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    return max(n, r) + 1  # \n, \r\n or (old Mac) \r line ends
+
+
+def _file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    return h.hexdigest()
+
+
+def _parse_block(name: str, header: list[str], keep: dict[int, str], lines: list[str],
+                 row_lines: list[int]) -> FloatArray:
+    """Kept columns of a block of data lines as floats, shape (rows, kept columns).
+
+    The fast path is numpy's C parser; any line it cannot take (wrong field count, text,
+    quotes) sends the block through :func:`_parse_rows`, which names the first bad field.
+    """
+    idx = list(keep)
+    commas = len(header) - 1
+    fast = all(line.count(",") == commas for line in lines) and not any('"' in x for x in lines)
+    if fast:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                out = np.loadtxt(lines, delimiter=",", usecols=idx, ndmin=2, dtype=float)
+        except ValueError:
+            fast = False
+    if not fast:
+        cols = _parse_rows(name, header, keep, list(csv.reader(lines)), row_lines)
+        out = np.column_stack([cols[keep[i]] for i in idx])
+    bad = ~np.isfinite(out)
+    if bad.any():
+        r, j = np.argwhere(bad)[0]
+        i = idx[j]
+        field = next(csv.reader([lines[r]]))[i].strip()
+        raise ParameterError(
+            f"{name}: line {row_lines[r]}, column {header[i]!r}: value {field!r} is not "
+            f"finite: expected a finite number in {_unit(keep[i])} (fill or remove the row)")
+    return out
 
 
 def _check_header(name: str, header: list[str], line: int,

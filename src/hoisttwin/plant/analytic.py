@@ -13,6 +13,7 @@ q5     counterweight position (**down** +)          m
 v1-v5  time derivatives of q1..q5                   m/s, rad/s
 M      dynamic motor torque (eq. 13)                N·m
 W_*    energy integrals (see below)                 J
+xi_*   controller integrals (pi, cascade)           rad, m·s
 =====  ==========================================  =========
 
 Equations (docs/model.md §1), with T_c = k3·e_c + c3·ė_c, T_w = k4·e_w + c4·ė_w::
@@ -51,21 +52,34 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
-from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
+from hoisttwin.plant.health import (
+    SimulationError,
+    check_states,
+    limits_for,
+    solver_failed,
+    too_much_work,
+    work_budget,
+)
 from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
 from hoisttwin.plant.ropes import RopeModel, SlipCoupling, make_coupling
 from hoisttwin.plant.sampling import ProgressFn, sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
-__all__ = ["STATE_NAMES", "STATE_INDEX", "AnalyticModel", "SolverSettings", "equilibrium_state",
-           "SOLVER_METHODS"]
+__all__ = ["ShaftLimitError", "STATE_NAMES", "STATE_INDEX", "AnalyticModel", "SolverSettings",
+           "equilibrium_state", "SOLVER_METHODS"]
+
+class ShaftLimitError(SimulationError):
+    """The car left the shaft (ran into the machine or into the pit): the run failed."""
+
 
 STATE_NAMES: tuple[str, ...] = (
     "q1", "q2", "q3", "q4", "q5", "v1", "v2", "v3", "v4", "v5", "M", "s", "vs",
     "W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_motor_gross", "W_friction",
+    *CONTROLLER_STATES,
 )
 STATE_INDEX: dict[str, int] = {n: i for i, n in enumerate(STATE_NAMES)}
-N_MECH = 13  # mechanical + drive states; the rest are energy quadratures
+N_MECH = 13  # mechanical + drive states; then energy quadratures, then controller integrals
 _N = len(STATE_NAMES)
 
 #: Integration methods offered. "lsoda" (default) uses the analytic Jacobian; the others exist
@@ -108,7 +122,8 @@ class SolverSettings:
 #: the default regularisation speed, so the stick phases are resolved).
 BASE_ATOL = np.array([1e-10, 1e-9, 1e-8, 1e-8, 1e-8,
                       1e-7, 1e-6, 1e-6, 1e-7, 1e-7, 1e-1, 1e-8, 1e-7,
-                      1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+                      1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e-9, 1e-8])
+# (controller integrals: ξ_ω to 1e-9 rad = 0.2 N·m through Ki = 2e8, ξ_x to 1e-8 m·s)
 
 
 class AnalyticModel:
@@ -139,11 +154,26 @@ class AnalyticModel:
         self.Km = p.drive.speed_gain_N_m_s
         self.tau = p.drive.time_constant_s
         self.err = scenario.balance_torque_error_N_m
+        #: The controller block (docs/control.md); ``plain`` = eq. (13) exactly.
+        self.drive = DriveController.from_params(p, scenario.controller, scenario.load_kg)
+        self.plain = self.drive.plain
+        # Excitations (docs/control.md §6): imbalance m_u·e (kg·m), ripple A·sin(n·q3).
+        self.imb = m.imbalance_mass_kg * m.imbalance_eccentricity_m
+        self.rip_A = p.drive.torque_ripple_amplitude_N_m
+        self.rip_n = p.drive.torque_ripple_order
+        self._ixw, self._ixx = STATE_INDEX["xi_speed"], STATE_INDEX["xi_position"]
         # The rope–sheave coupling: None without slip; with slip the friction law and the
         # inertia of the slip coordinate (the rope on the sheave arc, SlipCoupling).
         coupling = make_coupling(scenario.coupling, p)
         self.slip: SlipCoupling | None = coupling if isinstance(coupling, SlipCoupling) else None
         self.m_slip = coupling.slip_inertia_kg if self.slip is not None else 0.0
+        # Where the car has left the shaft (plant.health: overtravel min(1 m, L0/2) beyond
+        # either landing — into the machine or into the pit; buffers are not modelled yet).
+        lim = limits_for(p)
+        self.q4_max, self.q4_min = lim.car_max_m, lim.car_min_m
+        #: Stick/slip mode of the slip coupling (SlipCoupling.STICK / SLIDE_POS / SLIDE_NEG);
+        #: set by :func:`integrate` at each switching event.
+        self.mode = 0
         # Constant pieces of the Jacobian: unit vectors and the elongation gradients
         # ∂e/∂x, ∂ė/∂x (built once; jac() then only scales them).
         u = {n: np.eye(_N)[STATE_INDEX[n]] for n in STATE_NAMES}
@@ -155,6 +185,16 @@ class AnalyticModel:
         self._ewd_x = u["v1"] - self.r * u["v3"] + u["v5"] + k * u["vs"]
         self._zero = np.zeros(_N)
 
+    def shaft_message(self, t: float, q4: float) -> str:
+        """Why a run stops when the car leaves the shaft (for :class:`ShaftLimitError`)."""
+        where = "above the top landing (into the machine)" if q4 > 0 else \
+            "below the bottom landing (into the pit)"
+        cause = (" — the ropes slipped on the sheave (see rope_slip_m)"
+                 if self.slip is not None else "")
+        return (f"the car left the shaft at t = {t:.3f} s: car position {q4:+.2f} m, "
+                f"{abs(q4) if q4 > 0 else abs(q4) - self.ropes.travel_m:.2f} m {where}"
+                f"{cause}")
+
     # -- equations -------------------------------------------------------------------------
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         """dx/dt at time ``t`` (s) for state ``x`` (layout :data:`STATE_NAMES`)."""
@@ -163,6 +203,8 @@ class AnalyticModel:
         q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
         if self.slip is None:
             s = vs = 0.0
+        if not self.q4_min < q4 < self.q4_max:
+            raise ShaftLimitError(self.shaft_message(t, q4))
         r, g = self.r, self.g
         kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
         # Rope elongations; the slip s moves the rope relative to the sheave rim (+: car side
@@ -174,26 +216,41 @@ class AnalyticModel:
         # Tension-only ropes: k·e + c·ė while taut, nothing while slack (rope_tension).
         Tc = kc * ec + cc * ecd if ec > 0.0 else 0.0
         Tw = kw * ew + cw * ewd if ew > 0.0 else 0.0
-        Mt = M + r * g * (m2 - m3) + self.err
-        wref = self.reference.speed_at(t) / r
+        if self.plain:
+            Mt = M + r * g * (m2 - m3) + self.err
+            wref = self.reference.speed_at(t) / r
+            Mdot = (self.Km * (wref - v3) - M) / self.tau
+            dxw = dxx = 0.0
+        else:
+            Mbal = r * g * (m2 - m3) + self.err
+            ref = self.reference
+            out = self.drive.evaluate(ref.position_at(t), ref.speed_at(t), q4, v3, M, Mbal,
+                                      float(x[self._ixw]), float(x[self._ixx]))
+            Mdot, Mt, dxw, dxx = out[3], out[4], out[5], out[6]
+        if self.rip_A != 0.0:
+            Mt += self.rip_A * math.sin(self.rip_n * q3)
+        # Rotor imbalance: vertical force m_u·e·ω²·sin(q3) on the stator (0 when off).
+        Fi = self.imb * v3 * v3 * math.sin(q3) if self.imb != 0.0 else 0.0
         L_car = self.ropes.L0_m - q4
         L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
         rhoA = self.ropes.rho_A_kg_m
         ecp = ec if ec > 0.0 else 0.0
         ewp = ew if ew > 0.0 else 0.0
-        if self.slip is not None:
-            F = self.slip.friction_force(vs, Tc, Tw)
+        if self.slip is not None and self.mode != 0:
+            # Sliding: kinetic friction against the slip; sticking: s and ṡ stay as they are
+            # (ṡ = 0) and the friction is whatever holds the rope (no work).
+            F = self.slip.friction_force(self.mode, Tc, Tw)
             acc_s = (Tc - Tw + F) / self.m_slip
         else:
-            F = acc_s = 0.0
+            F = acc_s = vs = 0.0
         return np.array((
             v1, v2, v3, v4, v5,
-            (-self.k1 * q1 - self.c1 * v1 - Tc - Tw) / self.m1,
+            (-self.k1 * q1 - self.c1 * v1 - Tc - Tw + Fi) / self.m1,
             (-self.k2 * q2 - self.c2 * v2 - Mt) / self.J1,
             (r * (Tw - Tc) + Mt) / self.J2,
             Tc / m2 - g,
             g - Tw / m3,
-            (self.Km * (wref - v3) - M) / self.tau,
+            Mdot,
             vs, acc_s,
             Mt * (v3 - v2),
             g * (m3 * v5 - m2 * v4),
@@ -204,10 +261,11 @@ class AnalyticModel:
                         - kw / L_cw * ewp * ewp),
             abs(Mt * (v3 - v2)),
             -F * vs,
+            dxw, dxx,
         ))
 
     def jac(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Analytic Jacobian d(rhs)/dx, shape (19, 19).
+        """Analytic Jacobian d(rhs)/dx, shape (21, 21).
 
         Built from the gradients of the elongations, tensions and friction force (chain rule
         on named index vectors); the test suite checks it against central differences of
@@ -247,20 +305,41 @@ class AnalyticModel:
         Tw_x = kw * ew_x + cw * ewd_x + (dkw * ew + d * dkw * ewd) * e4 if taut_w else zero
         dm2, dm3 = -rhoA, rhoA
         Mt = M + r * g * (m2 - m3) + self.err
-        Mt_x = unit("M") + r * g * (dm2 - dm3) * e4
+        Mbal_x = r * g * (dm2 - dm3) * e4
+        Mt_x = unit("M") + Mbal_x
+        if self.plain:
+            Mdot_x = (-self.Km * unit("v3") - unit("M")) / self.tau
+            xw_x = xx_x = None
+        else:
+            Mt, Mt_x, Mdot_x, xw_x, xx_x = self._drive_jac(t, x, q4, v3, M, Mt, Mbal_x)
+        if self.rip_A != 0.0:
+            Mt += self.rip_A * math.sin(self.rip_n * q3)
+            Mt_x = Mt_x + self.rip_A * self.rip_n * math.cos(self.rip_n * q3) * unit("q3")
 
         J = np.zeros((_N, _N))
         for k in range(1, 6):
             J[i[f"q{k}"], i[f"v{k}"]] = 1.0
         J[i["v1"]] = (-self.k1 * unit("q1") - self.c1 * unit("v1") - Tc_x - Tw_x) / self.m1
+        if self.imb != 0.0:
+            J[i["v1"]] += self.imb * (2.0 * v3 * math.sin(q3) * unit("v3")
+                                      + v3 * v3 * math.cos(q3) * unit("q3")) / self.m1
         J[i["v2"]] = (-self.k2 * unit("q2") - self.c2 * unit("v2") - Mt_x) / self.J1
         J[i["v3"]] = (r * (Tw_x - Tc_x) + Mt_x) / self.J2
         J[i["v4"]] = Tc_x / m2 - Tc * dm2 / m2**2 * e4
         J[i["v5"]] = -Tw_x / m3 + Tw * dm3 / m3**2 * e4
-        J[i["M"]] = (-self.Km * unit("v3") - unit("M")) / self.tau
-        F_x = zero
-        if slip:
-            F, F_x = self.slip.friction_force_gradient(vs, Tc, Tw, Tc_x, Tw_x, unit("vs"))
+        J[i["M"]] = Mdot_x
+        if xw_x is not None:
+            J[self._ixw] = xw_x
+            J[self._ixx] = xx_x
+        sliding = slip and self.mode != 0
+        F, F_x = 0.0, zero
+        if sliding:
+            # F = −σ·T_low·(e^(f_k·α) − 1)
+            low_x = Tc_x if Tc < Tw else Tw_x
+            low = min(Tc, Tw)
+            if low > 0.0:
+                F = -self.mode * low * self.slip.kinetic_gain
+                F_x = -self.mode * self.slip.kinetic_gain * low_x
             J[i["s"], i["vs"]] = 1.0
             J[i["vs"]] = (Tc_x - Tw_x + F_x) / self.m_slip
         # Energy quadratures: P_motor, P_gravity, P_dissipated, P_parametric, |P_motor|, P_fr.
@@ -284,9 +363,44 @@ class AnalyticModel:
                  + 2 * EA * (ecp**2 / L_car**3 + ewp**2 / L_cw**3) * e4)
         J[i["W_parametric"]] = 0.5 * par * unit("v4") + 0.5 * v4 * par_x
         J[i["W_motor_gross"]] = (1.0 if Mt * w >= 0.0 else -1.0) * p_motor
-        if slip:
+        if sliding:
             J[i["W_friction"]] = -F_x * vs - F * unit("vs")
         return J
+
+    def _drive_jac(self, t: float, x: np.ndarray, q4: float, v3: float, M: float,
+                   Mt_lin: float, Mbal_x: np.ndarray) -> tuple:
+        """Gradients of the controller block's outputs (:meth:`DriveController.evaluate`):
+        (M + M_bal limited, its gradient, ∂Ṁ/∂x, ∂ξ̇_ω/∂x, ∂ξ̇_x/∂x)."""
+        u = self._u
+        dr = self.drive
+        r = self.r
+        Mbal = Mt_lin - M
+        ref = self.reference
+        out = dr.evaluate(ref.position_at(t), ref.speed_at(t), q4, v3, M, Mbal,
+                          float(x[self._ixw]), float(x[self._ixx]))
+        _w, _u, _us, _md, Mt, _dxw, _dxx, cmd_sat, rate_lim, out_lim, _integ = out
+        ex_x = -u["q4"]
+        wcmd_x = (dr.kx * ex_x + dr.kxi * u["xi_position"]) / r
+        ew_x = wcmd_x - u["v3"]
+        usat_x = -Mbal_x if cmd_sat else dr.kp * ew_x + dr.ki * u["xi_speed"]
+        Mdot_x = self._zero if rate_lim else (usat_x - u["M"]) / dr.time_constant_s
+        Mt_x = self._zero if out_lim else u["M"] + Mbal_x
+        active = _integ and dr.kind != "thesis"
+        xw_x = ew_x if active and dr.ki != 0.0 else self._zero
+        xx_x = ex_x if active and dr.kxi != 0.0 else self._zero
+        return Mt, Mt_x, Mdot_x, xw_x, xx_x
+
+    def rope_tensions(self, x: np.ndarray) -> tuple[float, float]:
+        """(T_car, T_cw) in N at state ``x`` (tension-only, the slip included)."""
+        q1, _q2, q3, q4, q5, v1, _v2, v3, v4, v5 = x[:10].tolist()
+        s, vs = (float(x[STATE_INDEX["s"]]), float(x[STATE_INDEX["vs"]])) \
+            if self.slip is not None else (0.0, 0.0)
+        r = self.r
+        kc, kw, cc, cw, _m2, _m3 = self.ropes.at(q4)
+        ec, ew = q1 + r * q3 - q4 - s, q1 - r * q3 + q5 + s
+        Tc = kc * ec + cc * (v1 + r * v3 - v4 - vs) if ec > 0.0 else 0.0
+        Tw = kw * ew + cw * (v1 - r * v3 + v5 + vs) if ew > 0.0 else 0.0
+        return Tc, Tw
 
     # -- initial state ---------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
@@ -362,8 +476,12 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
     out[0] = x
     counts = {"nfev": 0, "njev": 0}
 
+    budget = work_budget(float(t_samples[-1]))  # stiff beyond the tolerances: stop, not hang
+
     def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
         counts["nfev"] += 1
+        if counts["nfev"] > budget:
+            raise too_much_work(model.scenario.params, t, counts["nfev"])
         return model.rhs(t, y)
 
     def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
@@ -371,6 +489,9 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         return model.jac(t, y)
 
     bounds = _chunks(t_end, model.reference.breakpoints_s, max_chunk_s=2.5)
+    if model.slip is not None:
+        return _integrate_stick_slip(model, t_samples, x, bounds, settings, atol, out,
+                                     progress)
     t0 = float(t_samples[0])
     i0 = 1
     wall0 = time.perf_counter()
@@ -383,8 +504,7 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
                                else None, rtol=settings.rtol, atol=atol, tcrit=[t1],
                                mxstep=10**7, full_output=True)
             if info["message"] != "Integration successful.":
-                raise RuntimeError(f"analytic solver failed near t = {t0:.4f} s: "
-                                   f"{info['message']}")
+                raise solver_failed(model.scenario.params, t0, info["message"], x, STATE_INDEX)
             ys = sol
         else:
             meth = {"radau": "Radau", "bdf": "BDF", "rk45": "RK45"}[settings.method]
@@ -392,10 +512,11 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
             res = solve_ivp(model.rhs, (t0, t1), x, method=meth, t_eval=tt, rtol=settings.rtol,
                             atol=atol, **kw)
             if not res.success:
-                raise RuntimeError(f"analytic solver failed near t = {t0:.4f} s: {res.message}")
+                raise solver_failed(model.scenario.params, t0, res.message, x, STATE_INDEX)
             counts["nfev"] += res.nfev
             counts["njev"] += res.njev
             ys = res.y.T
+        check_states(model.scenario.params, tt, ys, STATE_INDEX)  # diverged: SimulationError
         n_in = inner.size
         out[i0:i1] = ys[1:1 + n_in]
         x = ys[-1].copy()
@@ -404,6 +525,149 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
             progress(t1)
     info = {"nfev": counts["nfev"], "njev": counts["njev"], "chunks": len(bounds),
             "integration_wall_s": time.perf_counter() - wall0}
+    return out, info
+
+
+#: A run that switches between sticking and sliding more often than this per chunk (≤ 2.5 s)
+#: is chattering (e.g. a slack rope on the sheave), not simulating: it stops with an error.
+MAX_SWITCHES_PER_CHUNK = 10_000
+
+
+#: Grid (s) on which the stick/slip switching function is checked between events, while
+#: sticking and while sliding; a switch found there is then located exactly. An episode
+#: shorter than the grid could be missed: sliding episodes can be as short as ~1 ms (about
+#: half a period of the rope-on-arc mode, m_arc on the two rope springs: ~2 ms) when the
+#: kinetic friction is below the static one, so the grid is finer while sliding.
+SWITCH_CHECK_INTERVAL_S = 1e-3
+SWITCH_CHECK_INTERVAL_SLIDING_S = 1e-4
+
+
+def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
+                          bounds: list[float], settings: SolverSettings, atol: np.ndarray,
+                          out: np.ndarray, progress: ProgressFn | None
+                          ) -> tuple[np.ndarray, dict]:
+    """:func:`integrate` for the slip coupling: a hybrid (stick/slide) system.
+
+    Within a mode the equations are smooth; the switches are events: while sticking,
+    ``|T_cw − T_car| − F_s`` crossing zero upwards (the needed friction exceeds the static
+    capstan limit); while sliding in direction σ, ``σ·ṡ`` reaching zero. Each mode is
+    integrated with odeint (LSODA, analytic Jacobian) on a grid of at most
+    :data:`SWITCH_CHECK_INTERVAL_S` (plus the output samples); where the switching function
+    turns positive, the last grid interval is integrated again with ``solve_ivp`` events,
+    which locate the zero crossing on the dense output. At a switch the new mode is
+    :meth:`SlipCoupling.mode_after` (stick, or slide towards the heavier side), ṡ is set to
+    exactly 0 on sticking, and the integration restarts there. (odeint's Fortran loop is ~3x
+    cheaper per step than stepping scipy's LSODA class from Python, so the grid check wins.)
+    """
+    slip = model.slip
+    assert slip is not None
+    i_vs = STATE_INDEX["vs"]
+    counts = {"nfev": 0, "njev": 0, "switches": 0}
+
+    def switching(y: np.ndarray) -> float:
+        """> 0 where the current mode must end (the event sits on the zero crossing)."""
+        if model.mode == slip.STICK:
+            Tc, Tw = model.rope_tensions(y)
+            return abs(Tw - Tc) - slip.limits(Tc, Tw)[0]
+        return -model.mode * y[i_vs]
+
+    def event(t: float, y: np.ndarray) -> float:
+        return switching(y)
+
+    event.terminal = True  # type: ignore[attr-defined]
+    event.direction = 1.0  # type: ignore[attr-defined]
+
+    # Stop, not hang, if the equations are stiff beyond the tolerances. Sliding is costlier
+    # than the smooth no-slip run (the rope-on-arc mode, ~500 Hz, and a restart per switch:
+    # measured ~0.4 million evaluations per simulated second for a car sliding with kinetic
+    # friction 0.7·static), hence 20 times the no-slip budget.
+    budget = 20 * work_budget(float(t_samples[-1]))
+    evals = [0]
+
+    def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        evals[0] += 1
+        if evals[0] > budget:
+            raise too_much_work(model.scenario.params, t, evals[0])
+        return model.rhs(t, y)
+
+    def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        return model.jac(t, y)
+
+    model.mode = slip.mode_after(*model.rope_tensions(x))
+    t0, k = float(t_samples[0]), 1   # k: the next output sample to fill
+    n_samples = t_samples.size
+    wall0 = time.perf_counter()
+    for t1 in bounds:
+        switches = 0
+        while t0 < t1:
+            dt_check = SWITCH_CHECK_INTERVAL_S if model.mode == slip.STICK \
+                else SWITCH_CHECK_INTERVAL_SLIDING_S
+            n_grid = max(1, math.ceil((t1 - t0) / dt_check - 1e-9))
+            k1 = int(np.searchsorted(t_samples, t1, side="right"))
+            grid = np.union1d(np.linspace(t0, t1, n_grid + 1), t_samples[k:k1])
+            grid = grid[grid >= t0]
+            ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol, atol=atol,
+                              tcrit=[t1], mxstep=10**7, full_output=True)
+            counts["nfev"] += int(info["nfe"][-1])
+            counts["njev"] += int(info["nje"][-1])
+            if info["message"] != "Integration successful.":
+                raise solver_failed(model.scenario.params, t0, info["message"], x, STATE_INDEX)
+            check_states(model.scenario.params, grid, ys, STATE_INDEX)
+            g = [switching(y) for y in ys]
+            hit = next((j for j in range(1, len(grid)) if g[j] > 0.0), None)
+            t_keep = t1 if hit is None else grid[hit - 1]
+            # Output samples up to the last grid point before the switch.
+            while k < n_samples and t_samples[k] <= t_keep:
+                out[k] = ys[int(np.searchsorted(grid, t_samples[k]))]
+                k += 1
+            if hit is None:
+                x, t0 = ys[-1].copy(), t1
+                continue
+            # Locate the switch inside (grid[hit-1], grid[hit]].
+            ta, tb = float(grid[hit - 1]), float(grid[hit])
+            inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
+            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA", jac=model.jac,
+                            rtol=settings.rtol, atol=atol, t_eval=inner, events=event)
+            if not res.success:
+                raise solver_failed(model.scenario.params, ta, res.message, ys[hit - 1],
+                                    STATE_INDEX)
+            counts["nfev"] += res.nfev
+            counts["njev"] += res.njev
+            n = len(res.t)
+            if n:
+                out[k:k + n] = np.asarray(res.y).T
+            k += n
+            if res.status == 1:
+                t_sw, x = float(res.t_events[0][0]), res.y_events[0][0].copy()
+            else:  # crossed at the grid point itself
+                t_sw, x = tb, ys[hit].copy()
+                while k < n_samples and t_samples[k] <= tb:
+                    out[k] = x
+                    k += 1
+            if model.mode != slip.STICK:
+                x[i_vs] = 0.0
+            new = slip.mode_after(*model.rope_tensions(x))
+            if new == model.mode:
+                # At the boundary both branches agree to round-off; the law asks to stay, so
+                # take the other branch to make progress.
+                Tc, Tw = model.rope_tensions(x)
+                new = (slip.SLIDE_POS if Tc > Tw else slip.SLIDE_NEG) \
+                    if model.mode == slip.STICK else slip.STICK
+            if new == slip.STICK:
+                x[i_vs] = 0.0
+            model.mode = new
+            t0 = t_sw
+            switches += 1
+            counts["switches"] += 1
+            if switches > MAX_SWITCHES_PER_CHUNK:
+                raise SimulationError(
+                    f"analytic solver: rope stick/slip chattering near t = {t0:.4f} s "
+                    f"({switches} switches in one interval; a slack rope on the sheave?)")
+        if progress is not None:
+            progress(t1)
+    info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,
+            "stick_slip": f"switching checked every {SWITCH_CHECK_INTERVAL_S:g} s, located "
+                          "by solve_ivp events"}
     return out, info
 
 
@@ -431,5 +695,6 @@ def simulate_analytic(scenario: Scenario, *, progress: bool = False,
     vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
     energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
     solver = {"backend": "analytic (thesis eq. 11 + 13, scipy)", **settings.describe(), **info}
+    drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
     return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
-                       energy, solver, wall)
+                       energy, solver, wall, drive_states=drive)

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 from hoisttwin.params import HoistParams
 
-__all__ = ["SpeedLoop", "thesis_balance_torque_error_N_m"]
+__all__ = ["SpeedLoop", "thesis_balance_torque_error_N_m", "DriveController", "CONTROLLER_STATES",
+           "design_pi", "rigid_body_inertia_kg_m2", "DRIVE_OUTPUT_FIELDS"]
 
 
 @dataclass(frozen=True)
@@ -83,3 +84,167 @@ def thesis_balance_torque_error_N_m(params: HoistParams) -> float:
     """
     return -(params.machine.sheave_radius_m * params.environment.gravity_m_s2
              * params.rope.mass_per_length_kg_m * params.rope.travel_m)
+
+
+#: Internal states of the controller blocks (appended to the analytic state vector and
+#: integrated by the MuJoCo callback): the speed-loop integral ∫(ω_cmd − ω) dt in rad and the
+#: position-loop integral ∫(x_ref − x_car) dt in m·s.
+CONTROLLER_STATES = ("xi_speed", "xi_position")
+
+
+def rigid_body_inertia_kg_m2(params: HoistParams, load_kg: float) -> float:
+    """J_eq = J2 + r²·(m2 + m3) in kg·m²: the rotor, car and counterweight as one rigid body.
+
+    m2 + m3 does not depend on the car position (the rope mass only moves from one side to the
+    other): m_c + m_L + m_cw + ρ·A·(2·L0 + L_tot).
+    """
+    m, car, rope = params.machine, params.car, params.rope
+    total = (car.car_mass_kg + load_kg + car.counterweight_mass_kg
+             + rope.mass_per_length_kg_m * (2.0 * rope.length_beyond_travel_m + rope.travel_m))
+    return m.rotor_inertia_kg_m2 + m.sheave_radius_m**2 * total
+
+
+def design_pi(inertia_kg_m2: float, bandwidth_rad_s: float,
+              damping_ratio: float) -> tuple[float, float]:
+    """PI gains by pole placement on the rigid-body model ``J·ω̇ = u``, ``u = Kp·e + Ki·∫e``.
+
+    The closed loop's characteristic polynomial ``J·s² + Kp·s + Ki`` equals
+    ``J·(s² + 2ζωn·s + ωn²)`` for ``Kp = 2ζωn·J`` and ``Ki = ωn²·J``.
+
+    Returns
+    -------
+    (Kp in N·m·s, Ki in N·m/rad)
+    """
+    return (2.0 * damping_ratio * bandwidth_rad_s * inertia_kg_m2,
+            bandwidth_rad_s**2 * inertia_kg_m2)
+
+
+#: The layout of what :meth:`DriveController.evaluate` returns (a plain tuple, for speed).
+DRIVE_OUTPUT_FIELDS = ("speed_cmd_rad_s", "torque_cmd_N_m", "torque_cmd_sat_N_m",
+                       "torque_rate_N_m_s", "torque_N_m", "xi_speed_rate", "xi_position_rate",
+                       "cmd_saturated", "rate_limited", "torque_limited", "integrating")
+
+
+@dataclass(frozen=True)
+class DriveController:
+    """A controller block: reference and measurements in, torque command out (docs/control.md).
+
+    Contract, shared by both backends. Inputs: car-position and car-speed reference (m, m/s),
+    measured car position x_car = q4 (m, a shaft encoder), rotor speed ω = q̇3 (rad/s), the
+    filter state M of eq. (13) (N·m), the balance torque M_bal (N·m) and the two internal
+    states (:data:`CONTROLLER_STATES`). Outputs: the speed command, the torque command u into
+    the first-order motor filter ``τ·Ṁ = u_sat − M``, dM/dt, the torque acting on the rotor
+    ``M + M_bal`` (limited) and the rates of the internal states::
+
+        e_x   = x_ref − x_car                                  (cascade only, else 0)
+        ω_cmd = v_ref/r + (Kx·e_x + Kxi·ξ_x)/r                 (cascade only, else v_ref/r)
+        e_ω   = ω_cmd − ω
+        u     = Kp·e_ω + Ki·ξ_ω                                (thesis: Ki = 0, Kp = Km)
+        u_sat = clip(u, −T_max − M_bal, T_max − M_bal)         (T_max = 0: no limit)
+        Ṁ     = clip((u_sat − M)/τ, −Ṁ_max, Ṁ_max)             (Ṁ_max = 0: no limit)
+        torque on the rotor = clip(M + M_bal, −T_max, T_max)
+        ξ̇_ω = e_ω, ξ̇_x = e_x, but 0 while u is clipped and the error drives it further into
+        the limit (anti-windup by conditional integration)
+
+    Attributes
+    ----------
+    kind : str
+        ``thesis``, ``pi`` or ``cascade`` (:data:`hoisttwin.constants.CONTROLLERS`).
+    kp, ki : float
+        Speed-loop gains, N·m·s and N·m/rad.
+    kx, kxi : float
+        Position-loop gains, 1/s and 1/s².
+    torque_limit_N_m, torque_rate_limit_N_m_s : float
+        0 = no limit.
+    """
+
+    kind: str
+    kp: float
+    ki: float
+    kx: float
+    kxi: float
+    torque_limit_N_m: float
+    torque_rate_limit_N_m_s: float
+    time_constant_s: float
+    sheave_radius_m: float
+
+    @classmethod
+    def from_params(cls, params: HoistParams, kind: str = "thesis",
+                    load_kg: float = 0.0) -> DriveController:
+        """The block ``kind`` with the gains of the machine file's ``[drive]``.
+
+        ``pi`` and ``cascade`` take Kp = ``speed_gain_N_m_s`` and Ki =
+        ``speed_integral_gain_N_m_per_rad``, or, with ``speed_bandwidth_rad_s`` > 0, both from
+        :func:`design_pi` on the rigid-body inertia at this load.
+        """
+        from hoisttwin.constants import CONTROLLERS
+        if kind not in CONTROLLERS:
+            raise ValueError(f"controller = {kind!r}: expected one of {', '.join(CONTROLLERS)}")
+        d = params.drive
+        kp, ki = d.speed_gain_N_m_s, 0.0
+        if kind != "thesis":
+            ki = d.speed_integral_gain_N_m_per_rad
+            if d.speed_bandwidth_rad_s > 0.0:
+                kp, ki = design_pi(rigid_body_inertia_kg_m2(params, load_kg),
+                                   d.speed_bandwidth_rad_s, d.speed_damping_ratio)
+        kx, kxi = (d.position_gain_1_s, d.position_integral_gain_1_s2) if kind == "cascade" \
+            else (0.0, 0.0)
+        return cls(kind, float(kp), float(ki), float(kx), float(kxi), d.torque_limit_N_m,
+                   d.torque_rate_limit_N_m_s, d.time_constant_s, params.machine.sheave_radius_m)
+
+    @property
+    def plain(self) -> bool:
+        """True for the thesis' loop without limits (eq. 13 exactly, no internal states)."""
+        return (self.kind == "thesis" and self.torque_limit_N_m == 0.0
+                and self.torque_rate_limit_N_m_s == 0.0)
+
+    def describe(self) -> dict:
+        """JSON-ready description for summaries."""
+        return {"controller": self.kind, "Kp_N_m_s": self.kp, "Ki_N_m_per_rad": self.ki,
+                "Kx_1_s": self.kx, "Kxi_1_s2": self.kxi,
+                "torque_limit_N_m": self.torque_limit_N_m or None,
+                "torque_rate_limit_N_m_s": self.torque_rate_limit_N_m_s or None}
+
+    def evaluate(self, x_ref: float, v_ref: float, x_car: float, omega: float, M: float,
+                 Mbal: float, xi_speed: float, xi_position: float) -> tuple:
+        """One evaluation of the block (see the class docstring): a
+        tuple of Python floats and bools in the order :data:`DRIVE_OUTPUT_FIELDS`."""
+        r = self.sheave_radius_m
+        if self.kx != 0.0 or self.kxi != 0.0:
+            e_x = x_ref - x_car
+            w_cmd = v_ref / r + (self.kx * e_x + self.kxi * xi_position) / r
+        else:
+            e_x = 0.0
+            w_cmd = v_ref / r
+        e_w = w_cmd - omega
+        u = self.kp * e_w + self.ki * xi_speed
+        u_sat = u
+        T = self.torque_limit_N_m
+        if T > 0.0:
+            if u > T - Mbal:
+                u_sat = T - Mbal
+            elif u < -T - Mbal:
+                u_sat = -T - Mbal
+        cmd_sat = u_sat != u
+        Mdot = (u_sat - M) / self.time_constant_s
+        R = self.torque_rate_limit_N_m_s
+        rate_lim = False
+        if R > 0.0:
+            if Mdot > R:
+                Mdot, rate_lim = R, True
+            elif Mdot < -R:
+                Mdot, rate_lim = -R, True
+        Mt = M + Mbal
+        out_lim = False
+        if T > 0.0:
+            if Mt > T:
+                Mt, out_lim = T, True
+            elif Mt < -T:
+                Mt, out_lim = -T, True
+        integrating = (not cmd_sat) or e_w * (u - u_sat) < 0.0
+        if self.kind == "thesis" or not integrating:
+            dxw = dxx = 0.0
+        else:
+            dxw = e_w if self.ki != 0.0 else 0.0
+            dxx = e_x if self.kxi != 0.0 else 0.0
+        return (w_cmd, u, u_sat, Mdot, Mt, dxw, dxx, cmd_sat, rate_lim, out_lim, integrating)

@@ -8,7 +8,9 @@ Structure (see ``models/README.md``):
   thesis coordinates q1..q5, and provides the per-step callback: the speed-loop command
   ``ctrl = Km·(ω_ref − ω)`` (the actuator's filter state is the torque M of eq. 13), the balance
   torque from the current masses, and the rope update (stiffness E·A/L, damping 1e-4·E·A/L,
-  lumped rope masses ρ·A·L on the car and counterweight bodies).
+  lumped rope masses ρ·A·L on the car and counterweight bodies). With the slip coupling
+  (:class:`~hoisttwin.plant.ropes.SlipCoupling`: joint ``rope_slip``) the callback also runs
+  the stick/slide friction law on the slip joint (:meth:`MujocoTwin.make_slip_callback`).
 * :func:`simulate_mujoco` runs a scenario and returns the common RunResult.
 
 Why the rope update happens inside the control callback: MuJoCo evaluates spring forces and
@@ -29,12 +31,13 @@ import mujoco
 import numpy as np
 
 from hoisttwin.assets import MECHANISM_FILE, SCENE_FILE, model_file
-from hoisttwin.constants import JOINTS
+from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel
-from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, ShaftLimitError
+from hoisttwin.plant.controller import DriveController, SpeedLoop
+from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
 from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
-from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel
+from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel, SlipCoupling, make_coupling
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
@@ -73,7 +76,7 @@ def speed_loop_step_limit(params: HoistParams, integrator: str = DEFAULT_INTEGRA
     return lo
 
 
-class MujocoDivergenceError(RuntimeError):
+class MujocoDivergenceError(SimulationError):
     """The MuJoCo simulation became non-finite or raised a warning."""
 
 
@@ -183,7 +186,16 @@ class MujocoTwin:
                 f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {h_max:.3g} s (stability "
                 f"limit of the speed loop with {integrator} for Km, τ and J2 of this machine)")
         self.params = p
-        self.coupling = NoSlipCoupling(p.machine.sheave_radius_m)
+        self.coupling = make_coupling(scenario.coupling, p)
+        #: The slip coupling, or None (no slip degree of freedom).
+        self.slip: SlipCoupling | None = (self.coupling if isinstance(self.coupling, SlipCoupling)
+                                          else None)
+        if self.slip is not None and integrator != "Euler":
+            # The stick phase holds ṡ at exactly 0 by cancelling the slip joint's force in
+            # the callback, which MuJoCo calls once per step only with Euler (four times per
+            # step with RK4; implicitfast couples the dofs through the implicit damping).
+            raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
+                                 "Euler only")
         self.spec = build_spec(p, scenario.load_kg, scene=scene, coupling=self.coupling,
                                timestep_s=timestep_s, integrator=integrator)
         self.model = self.spec.compile()
@@ -192,6 +204,10 @@ class MujocoTwin:
         self.integrator = integrator
         self.ropes = RopeModel(p, scenario.load_kg)
         self.loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
+        #: The controller block (docs/control.md) and its integrals ξ_ω, ξ_x (a list: indexing
+        #: it in the callback yields Python floats).
+        self.drive = DriveController.from_params(p, scenario.controller, scenario.load_kg)
+        self.xi = [0.0, 0.0]
         mdl = self.model
         self.qadr = [int(mdl.joint(j).qposadr[0]) for j in JOINTS]
         self.dadr = [int(mdl.joint(j).dofadr[0]) for j in JOINTS]
@@ -204,21 +220,44 @@ class MujocoTwin:
         self.act_adr = int(mdl.actuator_actadr[self.act_motor])
         self.energy = np.zeros(len(ENERGY_KEYS) + 1)  # + gross motor work
         self.track_energy = False
+        # Where the car has left the shaft, and the message, as in the analytic model.
+        self._analytic = AnalyticModel(scenario)
+        #: Slip joint addresses (None without slip), stick/slip mode, mode switches of a run.
+        self.slip_qadr = self.slip_dadr = None
+        if self.slip is not None:
+            self.slip_qadr = int(mdl.joint(SLIP_JOINT).qposadr[0])
+            self.slip_dadr = int(mdl.joint(SLIP_JOINT).dofadr[0])
+        self.mode = SlipCoupling.STICK
+        self.switches = 0
 
     # -- state by name (thesis coordinates) -------------------------------------------------
     def get_state(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(q1..q5, their rates, M) from the MuJoCo state."""
+        """(q1..q5, their rates, M) from the MuJoCo state; with slip q and v have the slip s
+        (joint ``rope_slip``) and ṡ as a sixth entry."""
         d = self.data
-        return d.qpos[self.qadr].copy(), d.qvel[self.dadr].copy(), float(d.act[self.act_adr])
+        q, v = d.qpos[self.qadr], d.qvel[self.dadr]
+        if self.slip is not None:
+            q = np.append(q, d.qpos[self.slip_qadr])
+            v = np.append(v, d.qvel[self.slip_dadr])
+        return q.copy(), v.copy(), float(d.act[self.act_adr])
 
     def set_state(self, q: np.ndarray, v: np.ndarray, M: float, time_s: float = 0.0) -> None:
-        """Write thesis coordinates into MuJoCo and set rope properties for this state."""
+        """Write thesis coordinates into MuJoCo and set rope properties for this state.
+
+        ``q``, ``v``: q1..q5 and their rates, with slip optionally s and ṡ as a sixth entry
+        (0 if left out).
+        """
         d = self.data
-        d.qpos[self.qadr] = q
-        d.qvel[self.dadr] = v
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        d.qpos[self.qadr] = q[:5]
+        d.qvel[self.dadr] = v[:5]
+        if self.slip is not None:
+            d.qpos[self.slip_qadr] = q[5] if q.size > 5 else 0.0
+            d.qvel[self.slip_dadr] = v[5] if v.size > 5 else 0.0
         d.act[self.act_adr] = M
         d.time = time_s
-        self.set_ropes(float(q[3]), self.coupling.elongations(np.asarray(q, dtype=float)))
+        self.set_ropes(float(q[3]), self.coupling.elongations(q))
 
     def set_ropes(self, q4: float, elongations: tuple[float, float] = (1.0, 1.0)
                   ) -> tuple[float, float]:
@@ -239,8 +278,14 @@ class MujocoTwin:
         return m2, m3
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, M: float,
-                      time_s: float = 0.0) -> tuple[np.ndarray, float]:
-        """MuJoCo's q̈ (thesis coordinates) and dM/dt at a state — the derivative-level check."""
+                      time_s: float = 0.0, mode: int | None = None) -> tuple[np.ndarray, float]:
+        """MuJoCo's q̈ (thesis coordinates) and dM/dt at a state — the derivative-level check.
+
+        With slip, ``q`` and ``v`` carry s and ṡ as a sixth entry, q̈ has s̈ as its sixth, and
+        the friction on the slip joint is the one the callback applies in ``mode``
+        (:attr:`SlipCoupling.STICK <hoisttwin.plant.ropes.SlipCoupling.STICK>` by default:
+        whatever holds the rope, so s̈ = 0).
+        """
         self.set_state(q, v, M, time_s)
         m2, m3 = self.ropes.side_masses(float(q[3]))
         d = self.data
@@ -254,20 +299,113 @@ class MujocoTwin:
         early = int(self.model.actuator_actearly[self.act_motor])
         self.model.actuator_actearly[self.act_motor] = 0
         try:
+            d.qfrc_applied[:] = 0.0
             mujoco.mj_forward(self.model, d)
+            if self.slip is not None:
+                # The friction of ``mode`` from the tendon forces of this evaluation, as the
+                # callback applies it; then evaluate again with it.
+                d.qfrc_applied[self.slip_dadr] = self._slip_force(
+                    self.slip.STICK if mode is None else mode)
+                mujoco.mj_forward(self.model, d)
         finally:
             self.model.actuator_actearly[self.act_motor] = early
-        return d.qacc[self.dadr].copy(), float(d.act_dot[self.act_adr])
+        dadr = self.dadr if self.slip is None else [*self.dadr, self.slip_dadr]
+        return d.qacc[dadr].copy(), float(d.act_dot[self.act_adr])
+
+    def rope_tensions(self) -> tuple[float, float]:
+        """(T_car, T_cw) in N as MuJoCo applies them at the current evaluation.
+
+        From the tendon state and the stiffness/damping in force: k·max(e, 0) + c·ė (the
+        spring's dead band below zero elongation; c is 0 while the rope is slack).
+        """
+        mdl, d = self.model, self.data
+        out = []
+        for t in (self.tendon_car, self.tendon_cw):
+            e = float(d.ten_length[t])
+            out.append(float(mdl.tendon_stiffness[t]) * (e if e > 0.0 else 0.0)
+                       + float(mdl.tendon_damping[t]) * float(d.ten_velocity[t]))
+        return out[0], out[1]
+
+    def _slip_force(self, mode: int) -> float:
+        """The force on the slip joint in ``mode`` at the current evaluation, N (the callback's
+        law, for the checks): stick: −(passive force), so s̈ = 0; slide σ: −σ·F_k."""
+        assert self.slip is not None
+        if mode == self.slip.STICK:
+            return -float(self.data.qfrc_passive[self.slip_dadr])
+        return self.slip.friction_force(mode, *self.rope_tensions())
 
     # -- the per-step callback ------------------------------------------------------------
+    def _excitations(self) -> tuple[float, float, float]:
+        """(m_u·e in kg·m, ripple amplitude A in N·m, ripple order n) — docs/control.md §6.
+
+        The callbacks apply the imbalance force m_u·e·ω²·sin(q3) to the stator's vertical
+        joint (``qfrc_applied``) and add the ripple A·sin(n·q3) to the balance actuator (same
+        transmission as the motor: on the rotor, reversed on the stator)."""
+        m, dr = self.params.machine, self.params.drive
+        return (m.imbalance_mass_kg * m.imbalance_eccentricity_m,
+                dr.torque_ripple_amplitude_N_m, dr.torque_ripple_order)
+
+    def _drive_step(self, t_shift: float) -> Any:
+        """The controller block for the callbacks (not used by the plain thesis loop).
+
+        Returns ``step(t, q4, v3, m2, m3, M) -> (M + M_bal applied, M_bal)``, which writes both
+        actuators' ctrl and integrates ξ_ω, ξ_x (explicit Euler, step h). The motor actuator is
+        ``filterexact`` with ``actearly``: this step's force uses
+        M' = M + (ctrl − M)·(1 − e^(−h/τ)), so the torque-rate limit clips that increment to
+        ±Ṁ_max·h and ctrl is chosen to produce it; the torque limit clips M' + M_bal through the
+        balance actuator's ctrl (= clip(M' + M_bal) − M').
+        """
+        d = self.data
+        ctrl = memoryview(d.ctrl)
+        am, ab = self.act_motor, self.act_balance
+        ref = self.scenario.reference
+        speed_at, position_at = ref.speed_at, ref.position_at
+        loop, drive, xi = self.loop, self.drive, self.xi
+        rg = loop.sheave_radius_m * loop.gravity_m_s2
+        err = loop.balance_torque_error_N_m
+        h = self.timestep_s
+        filt = 1.0 - math.exp(-h / loop.time_constant_s)
+        evaluate = drive.evaluate
+        Rh = drive.torque_rate_limit_N_m_s * h
+        T = drive.torque_limit_N_m
+
+        def step(t: float, q4: float, v3: float, m2: float, m3: float, M: float
+                 ) -> tuple[float, float]:
+            Mbal = rg * (m2 - m3) + err
+            out = evaluate(position_at(t), speed_at(t - t_shift), q4, v3, M, Mbal,
+                           xi[0], xi[1])
+            dM = (out[2] - M) * filt
+            if Rh > 0.0:
+                if dM > Rh:
+                    dM = Rh
+                elif dM < -Rh:
+                    dM = -Rh
+            Mn = M + dM
+            ctrl[am] = M + dM / filt
+            Mt = Mn + Mbal
+            if T > 0.0:
+                if Mt > T:
+                    Mt = T
+                elif Mt < -T:
+                    Mt = -T
+            ctrl[ab] = Mt - Mn
+            xi[0] += h * out[5]
+            xi[1] += h * out[6]
+            return Mt, Mbal
+
+        return step
+
     def make_callback(self) -> Any:
         """The ``mjcb_control`` function: speed loop, balance torque, rope update, energy.
 
         It runs once per step (four times under RK4), so it works on memoryviews of MuJoCo's
         arrays (indexing one yields a Python float, ~3x cheaper than a numpy scalar) and
         inlines :meth:`RopeModel.at <hoisttwin.plant.ropes.RopeModel.at>`; ``tests`` check both
-        against the reference implementations.
+        against the reference implementations. With the slip coupling it is
+        :meth:`make_slip_callback` (decided once here, so a slip-free run pays nothing).
         """
+        if self.slip is not None:
+            return self.make_slip_callback()
         d, mdl = self.data, self.model
         qpos, qvel = memoryview(d.qpos), memoryview(d.qvel)
         ctrl, act = memoryview(d.ctrl), memoryview(d.act)
@@ -298,6 +436,12 @@ class MujocoTwin:
         # midpoint rule instead of a right Riemann sum, removing an O(h) lag of h/2·ω
         # (1.5e-3 rad at 30 rad/s, h = 1e-4 s). RK4 has no such staggering.
         t_shift = 0.0 if self.integrator == "RK4" else 0.5 * h
+        plain = self.drive.plain
+        drive_step = None if plain else self._drive_step(t_shift)
+        imb, ripA, ripn = self._excitations()
+        excite = imb != 0.0 or ripA != 0.0
+        applied = memoryview(d.qfrc_applied)
+        sin = math.sin
 
         def callback(_m: Any, _d: Any) -> None:
             v3 = qvel[j3]
@@ -305,10 +449,20 @@ class MujocoTwin:
             v4 = qvel[j4]
             # Masses in force during this evaluation (set at the previous one).
             m2, m3 = bmass[bc], bmass[bw]
-            u = Km * (speed_at(d.time - t_shift) / r - v3)
-            ctrl[am] = u
-            Mbal = rg * (m2 - m3) + err
-            ctrl[ab] = Mbal
+            if plain:
+                u = Km * (speed_at(d.time - t_shift) / r - v3)
+                ctrl[am] = u
+                Mbal = rg * (m2 - m3) + err
+                ctrl[ab] = Mbal
+            else:  # the controller block (docs/control.md)
+                Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
+            rip = 0.0
+            if excite:  # docs/control.md §6
+                q3e = qpos[i3]
+                if ripA != 0.0:
+                    rip = ripA * sin(ripn * q3e)
+                    ctrl[ab] += rip
+                applied[j1] = imb * v3 * v3 * sin(q3e)
             if track:
                 v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
                 ecd = v1 + r * v3 - v4
@@ -319,7 +473,7 @@ class MujocoTwin:
                 L_car, L_cw = L0 - q4, L0 + Ltot + q4
                 M = act[aa]
                 # actearly: the force this step uses is the updated filter state.
-                p_motor = (M + (u - M) * filt + Mbal) * (v3 - v2)
+                p_motor = (((M + (u - M) * filt + Mbal) if plain else Mt) + rip) * (v3 - v2)
                 W[0] += h * p_motor
                 W[1] += h * g * (m3 * v5 - m2 * v4)
                 W[2] += h * (c1 * v1 * v1 + c2 * v2 * v2 + tdamp[tc] * ecd * ecd
@@ -346,35 +500,205 @@ class MujocoTwin:
 
         return callback
 
+    def make_slip_callback(self) -> Any:
+        """The ``mjcb_control`` function with the slip coupling: :meth:`make_callback`'s work
+        plus the hybrid stick/slide law of :class:`~hoisttwin.plant.ropes.SlipCoupling` on the
+        slip joint ``rope_slip``, in the mode :attr:`mode` (updated as the run switches).
+
+        MuJoCo has computed the passive forces (the rope tendons' spring and damper, with the
+        stiffness and damping set by the previous call) when it calls this, and adds
+        ``qfrc_applied`` in the acceleration stage. The slip joint's mass is diagonal (a body
+        of its own on the world) and nothing else acts on it, so:
+
+        * **stick**: ``qfrc_applied = −qfrc_passive`` on the slip dof gives s̈ = 0 exactly;
+          ṡ stays exactly 0. The friction is −qfrc_passive = T_cw − T_car. The rope starts
+          to slide when |T_cw − T_car| > F_s = T_low·(e^(f·α) − 1): then this same step
+          applies the kinetic force, towards the heavier side (``mode_after``).
+        * **slide** σ: ``qfrc_applied = −σ·F_k``, F_k = T_low·(e^(f_k·α) − 1). When a step
+          finds σ·ṡ ≤ 0 the slide has stopped: ṡ is set to 0, the velocity-dependent forces
+          are evaluated again (``mj_fwdVelocity``) and the law continues from ṡ = 0 as from
+          a stick (stick if F_s holds, else slide towards the heavier side) — the analytic
+          model's ``mode_after``.
+
+        T_car, T_cw are MuJoCo's own tendon forces of this evaluation, k·max(e, 0) + c·ė with
+        the stiffness and damping in force, so the switching sees the forces MuJoCo applies.
+        Energy (``track_energy``): W_friction += h·(−F·ṡ).
+        """
+        assert self.slip is not None
+        d, mdl = self.data, self.model
+        qpos, qvel = memoryview(d.qpos), memoryview(d.qvel)
+        ctrl, act = memoryview(d.ctrl), memoryview(d.act)
+        tstiff, tdamp = memoryview(mdl.tendon_stiffness), memoryview(mdl.tendon_damping)
+        tlen, tvel = memoryview(d.ten_length), memoryview(d.ten_velocity)
+        passive, applied = memoryview(d.qfrc_passive), memoryview(d.qfrc_applied)
+        bmass = memoryview(mdl.body_mass)
+        i4 = self.qadr[3]
+        j1, j2, j3, j4, j5 = self.dadr
+        js = self.slip_dadr
+        tc, tw, bc, bw = self.tendon_car, self.tendon_cw, self.body_car, self.body_cw
+        am, ab, aa = self.act_motor, self.act_balance, self.act_adr
+        speed_at = self.scenario.reference.speed_at
+        loop = self.loop
+        Km, r, g = loop.gain_N_m_s, loop.sheave_radius_m, loop.gravity_m_s2
+        rg = r * g
+        err = loop.balance_torque_error_N_m
+        h = self.timestep_s
+        c1 = self.params.machine.support_damping_N_s_per_m
+        c2 = self.params.machine.support_rotational_damping_N_m_s_per_rad
+        ro = self.ropes
+        rhoA, EA, dps = ro.rho_A_kg_m, ro.EA_N, ro.damping_per_stiffness_s
+        L0, Ltot = ro.L0_m, ro.travel_m
+        m2_fix, m3_fix = ro.car_side_fixed_kg, ro.cw_side_fixed_kg
+        filt = 1.0 - math.exp(-h / loop.time_constant_s)
+        W = self.energy
+        track = self.track_energy
+        t_shift = 0.5 * h  # semi-implicit Euler (the only integrator with slip)
+        plain = self.drive.plain
+        drive_step = None if plain else self._drive_step(t_shift)
+        imb, ripA, ripn = self._excitations()
+        excite = imb != 0.0 or ripA != 0.0
+        i3 = self.qadr[2]
+        sin = math.sin
+        gain_s, gain_k = self.slip.static_gain, self.slip.kinetic_gain
+        fwd_velocity = mujoco.mj_fwdVelocity
+        twin = self
+        mode = self.mode
+
+        def callback(_m: Any, _d: Any) -> None:
+            nonlocal mode
+            # -- rope slip (SlipCoupling's hybrid law) ---------------------------------------
+            before = mode
+            vs = qvel[js]
+            if mode != 0 and mode * vs <= 0.0:
+                # The slide stopped within the last step: ṡ = 0 and the tendon velocities and
+                # passive forces again for it; then the law as from a stick, below.
+                qvel[js] = 0.0
+                vs = 0.0
+                fwd_velocity(mdl, d)
+                mode = 0
+            ec, ew = tlen[tc], tlen[tw]
+            ecd, ewd = tvel[tc], tvel[tw]
+            Tc = (tstiff[tc] * ec if ec > 0.0 else 0.0) + tdamp[tc] * ecd
+            Tw = (tstiff[tw] * ew if ew > 0.0 else 0.0) + tdamp[tw] * ewd
+            low = Tc if Tc < Tw else Tw
+            if low < 0.0:
+                low = 0.0
+            if mode == 0:
+                F = -passive[js]  # T_cw − T_car: what holds the rope
+                if F > low * gain_s or -F > low * gain_s:
+                    mode = 1 if F < 0.0 else -1  # slide towards the heavier side
+                    F = -mode * low * gain_k
+            else:
+                F = -mode * low * gain_k
+            applied[js] = F
+            if mode != before:
+                twin.mode = mode
+                twin.switches += 1
+            # -- speed loop, balance torque (as make_callback) -------------------------------
+            v3 = qvel[j3]
+            q4 = qpos[i4]
+            v4 = qvel[j4]
+            m2, m3 = bmass[bc], bmass[bw]
+            if plain:
+                u = Km * (speed_at(d.time - t_shift) / r - v3)
+                ctrl[am] = u
+                Mbal = rg * (m2 - m3) + err
+                ctrl[ab] = Mbal
+            else:  # the controller block (docs/control.md)
+                Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
+            rip = 0.0
+            if excite:  # docs/control.md §6
+                q3e = qpos[i3]
+                if ripA != 0.0:
+                    rip = ripA * sin(ripn * q3e)
+                    ctrl[ab] += rip
+                applied[j1] = imb * v3 * v3 * sin(q3e)
+            if track:
+                v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
+                L_car, L_cw = L0 - q4, L0 + Ltot + q4
+                ecp = ec if ec > 0.0 else 0.0
+                ewp = ew if ew > 0.0 else 0.0
+                M = act[aa]
+                p_motor = (((M + (u - M) * filt + Mbal) if plain else Mt) + rip) * (v3 - v2)
+                W[0] += h * p_motor
+                W[1] += h * g * (m3 * v5 - m2 * v4)
+                W[2] += h * (c1 * v1 * v1 + c2 * v2 * v2 + tdamp[tc] * ecd * ecd
+                             + tdamp[tw] * ewd * ewd)
+                W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ecp * ecp
+                                        - EA / L_cw**2 * ewp * ewp)
+                W[4] -= h * F * vs
+                W[5] += h * abs(p_motor)
+            # -- rope properties for the next evaluation (as make_callback; the elongations
+            # are the tendon lengths, slip included) --------------------------------------
+            qn = q4 + h * v4
+            L_car = L0 - qn
+            L_cw = L0 + Ltot + qn
+            kc = EA / L_car
+            kw = EA / L_cw
+            tstiff[tc] = kc
+            tstiff[tw] = kw
+            tdamp[tc] = dps * kc if ec > 0.0 else 0.0
+            tdamp[tw] = dps * kw if ew > 0.0 else 0.0
+            bmass[bc] = m2_fix + rhoA * L_car
+            bmass[bw] = m3_fix + rhoA * L_cw
+
+        return callback
+
     def run(self, t_samples: np.ndarray, x0: tuple[np.ndarray, np.ndarray, float],
             progress: Any = None) -> dict[str, np.ndarray]:
         """Step from ``x0`` and record the thesis coordinates at ``t_samples`` (s).
+
+        With slip, ``x0``'s q and v carry s and ṡ as a sixth entry and so do the recorded
+        ``q``, ``v``; the run starts in the mode :meth:`SlipCoupling.mode_after
+        <hoisttwin.plant.ropes.SlipCoupling.mode_after>` gives at ``x0`` and counts its mode
+        switches (``switches``).
 
         Raises
         ------
         MujocoDivergenceError
             On a non-finite state or a MuJoCo warning, naming the time and the likely cause.
+        ShaftLimitError
+            When the car has left the shaft (checked at every sample), as the analytic model.
         """
         h = self.timestep_s
         dts = np.diff(t_samples)
         n_steps = np.rint(dts / h).astype(int)
-        if np.any(np.abs(n_steps * h - dts) > 1e-9 * np.maximum(dts, 1.0)) or np.any(n_steps < 1):
-            raise ParameterError(f"sample_interval_s = {float(dts[0]):g}: expected a whole "
-                                 f"multiple of the MuJoCo time step ({h:g} s), e.g. 0.005 s")
+        off = (np.abs(n_steps * h - dts) > 1e-9 * np.maximum(dts, 1.0)) | (n_steps < 1)
+        if off.any():
+            # Only the last interval off: the duration is not on the sample grid.
+            field, value = (("duration_s", float(t_samples[-1])) if dts.size > 1
+                            and not off[:-1].any() else ("sample_interval_s", float(dts[0])))
+            raise ParameterError(f"{field} = {value:g}: expected a whole multiple of the MuJoCo "
+                                 f"time step ({h:g} s), e.g. 0.005 s")
         q0, v0, M0 = x0
         mujoco.mj_resetData(self.model, self.data)
         self.set_state(q0, v0, M0, float(t_samples[0]))
         self.energy[:] = 0.0
+        self.xi[:] = [0.0, 0.0]
+        self.switches = 0
+        if self.slip is not None:
+            mujoco.mj_forward(self.model, self.data)  # tendon state of x0 (no callback yet)
+            self.mode = self.slip.mode_after(*self.rope_tensions())
         n = t_samples.size
-        Q, V = np.empty((n, 5)), np.empty((n, 5))
+        ncol = 5 if self.slip is None else 6
+        Q, V = np.empty((n, ncol)), np.empty((n, ncol))
         Ms, E = np.empty(n), np.empty((n, self.energy.size))
+        Xi = np.zeros((n, 2))  # controller integrals ξ_ω, ξ_x
         d, mdl = self.data, self.model
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
         cb = self.make_callback()
+        self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
+        warn_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self._mj_log.append)
         mujoco.set_mjcb_control(cb)
+        cause = step_cause(self.params, self.scenario.load_kg, h, self.integrator,
+                           speed_loop_step_limit(self.params, self.integrator))
         try:
             qadr, dadr, aa = self.qadr, self.dadr, self.act_adr
+            if self.slip is not None:
+                qadr, dadr = [*qadr, self.slip_qadr], [*dadr, self.slip_dadr]
+            q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
             step_count = 0
             for i in range(1, n):
                 k = int(n_steps[i - 1])
@@ -390,30 +714,56 @@ class MujocoTwin:
                     warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
                               if w.number]
                 if warned or not np.isfinite(qp).all() or abs(d.time - t_samples[i]) > 0.5 * h:
-                    raise MujocoDivergenceError(self._divergence_message(t_samples[i - 1],
-                                                                         warned))
+                    raise MujocoDivergenceError(self._divergence_message(
+                        t_samples[i - 1], warned, (t_samples[:i], Q[:i], V[:i], Ms[:i]), cause))
+                if not q4_min < qp[3] < q4_max:
+                    raise ShaftLimitError(self._analytic.shaft_message(float(d.time),
+                                                                       float(qp[3])))
                 Q[i] = qp
                 V[i] = d.qvel[dadr]
                 Ms[i] = d.act[aa]
                 E[i] = self.energy
+                Xi[i] = self.xi
+                if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
+                    check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
+                                   cause=cause)
                 if progress is not None and i % 200 == 0:
                     progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
             mujoco.set_mjcb_control(None)
-        out = {"q": Q, "v": V, "M": Ms, "steps": step_count}
+            mujoco.set_mju_user_warning(warn_handler)
+        out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
+               "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1]}
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
             out[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
         return out
 
-    def _divergence_message(self, t_last_ok: float, warned: list[str]) -> str:
+    def _divergence_message(self, t_last_ok: float, warned: list[str],
+                            recorded: tuple | None = None, cause: str | None = None) -> str:
+        """One line: when, what MuJoCo said, and the likely cause (plant.health): a time step
+        too large for a subsystem, else the quantity nearest its bound before the blow-up."""
         what = f"MuJoCo warning {', '.join(warned)}" if warned else "non-finite state"
+        log = getattr(self, "_mj_log", [])
+        if log:
+            what += f": {' '.join(log[-1].split())}"
+        if cause is None and recorded is not None and len(recorded[0]):
+            t, Q, V, Ms = recorded
+            q, v = np.asarray(Q), np.asarray(V)
+            # The last recorded rows, with a NaN row appended: the health check then reads
+            # the cause from the last finite state.
+            nan = np.full((1, q.shape[1]), np.nan)
+            msg = check_trajectory(self.params, np.append(t[-50:], t_last_ok), np.vstack(
+                [q[-50:, :5], nan[:, :5]]), np.vstack([v[-50:, :5], nan[:, :5]]),
+                np.append(Ms[-50:], np.nan))
+            if msg is not None:
+                cause = msg.split("most likely cause: ", 1)[-1]
+        cause = cause or (f"the time step {self.timestep_s:g} s (speed loop stable below "
+                          f"{speed_loop_step_limit(self.params, self.integrator):.3g} s with "
+                          f"{self.integrator}) or parameters far outside the thesis machine")
         return (f"MuJoCo simulation diverged between t = {t_last_ok:.4f} s and the next sample "
-                f"({what}). Likely cause: the time step {self.timestep_s:g} s is too large for "
-                f"the speed loop (stable below "
-                f"{speed_loop_step_limit(self.params, self.integrator):.3g} s with "
-                f"{self.integrator}), or parameters far outside the thesis machine.")
+                f"({what}); most likely cause: {cause}")
 
 
 def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
@@ -429,9 +779,11 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
                       check_timestep=check_timestep)
     twin.track_energy = track_energy
-    x = AnalyticModel(scenario).initial_state()  # same initial state as the analytic model
-    q0 = x[[STATE_INDEX[f"q{i}"] for i in range(1, 6)]]
-    v0 = x[[STATE_INDEX[f"v{i}"] for i in range(1, 6)]]
+    x = twin._analytic.initial_state()  # same initial state as the analytic model
+    q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
+    v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if twin.slip is not None else [])
+    q0 = x[[STATE_INDEX[n] for n in q_names]]  # s = 0, ṡ = 0 with slip
+    v0 = x[[STATE_INDEX[n] for n in v_names]]
     t = sample_times(scenario)
     cb = stderr_progress(scenario.duration_s, f"mujoco {scenario.label}") if progress else None
     wall0 = time.perf_counter()
@@ -442,4 +794,10 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
               "method": integrator, "timestep_s": timestep_s, "steps": out["steps"],
               "rope_update": "every step, in mjcb_control, at the predicted next car position",
               "energy_integration": "rectangle rule per step" if track_energy else "off"}
-    return make_result(scenario, "mujoco", t, out["q"], out["v"], out["M"], energy, solver, wall)
+    if twin.slip is not None:
+        solver["switches"] = out["switches"]
+        solver["stick_slip"] = ("per step in mjcb_control: stick cancels the slip joint's "
+                                "force (ṡ = 0 exactly), slide applies the kinetic capstan force")
+    drive = {"xi_speed": out["xi_speed"], "xi_position": out["xi_position"]}
+    return make_result(scenario, "mujoco", t, out["q"], out["v"], out["M"], energy, solver, wall,
+                       drive_states=drive)

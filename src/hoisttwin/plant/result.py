@@ -17,13 +17,14 @@ from typing import Any
 import numpy as np
 
 from hoisttwin.files import jsonable, write_atomic
-from hoisttwin.plant.controller import SpeedLoop
+from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
 from hoisttwin.plant.ropes import RopeModel, make_coupling, rope_tension
 from hoisttwin.plant.scenario import Scenario
 from hoisttwin.version import __version__
 
-__all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS",
-           "energy_balance", "key_figures", "slack_summary", "slip_summary"]
+__all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
+           "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
+           "key_figures", "slack_summary", "slip_summary"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -71,7 +72,22 @@ SLIP_COLUMNS: dict[str, tuple[str, str]] = {
                                   "sliding"),
     "friction_power_W": ("W", "power dissipated by rope–groove friction, −F·ds/dt ≥ 0"),
 }
-ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS}
+#: Columns added with a controller block other than the plain thesis loop (``controller`` pi
+#: or cascade, or a torque limit; docs/control.md).
+DRIVE_COLUMNS: dict[str, tuple[str, str]] = {
+    "speed_command_rad_s": ("rad/s", "ω_cmd, speed command (v_ref/r plus the position loop's "
+                                     "correction)"),
+    "torque_command_Nm": ("N·m", "u, torque command into the motor filter, before the limit"),
+    "speed_integral_rad": ("rad", "ξ_ω = ∫(ω_cmd − ω) dt, speed-loop integrator"),
+    "position_integral_m_s": ("m·s", "ξ_x = ∫(x_ref − x_car) dt, position-loop integrator"),
+    "torque_at_limit": ("-", "1 while the torque limit clips the command or M + M_bal, else 0"),
+}
+#: Columns added when an excitation is on (rotor imbalance or torque ripple; docs/control.md §6).
+EXCITATION_COLUMNS: dict[str, tuple[str, str]] = {
+    "imbalance_force_N": ("N", "m_u·e·ω²·sin(q3), rotor-imbalance force on the stator, up +"),
+    "torque_ripple_Nm": ("N·m", "A·sin(n·q3), torque ripple (included in motor_torque_Nm)"),
+}
+ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS}
 
 ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_friction")
 
@@ -136,33 +152,56 @@ class RunResult:
             "energy_balance": energy_balance(self),
             "slack": slack_summary(self),
             "slip": slip_summary(self),
+            "drive": drive_summary(self),
             "columns": {k: {"unit": ALL_COLUMNS[k][0], "description": ALL_COLUMNS[k][1]}
                         for k in self.columns},
             "platform": {"python": platform.python_version(), "machine": platform.machine()},
         }
 
     def save(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir`` (atomically each)."""
+        """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir`` (atomically each).
+
+        ``summary.json`` records the SHA-256 and the shape (rows, columns) of the CSV it
+        belongs to, so that :func:`hoisttwin.io.runs.load_run` can refuse a time series that
+        was changed, cut short or swapped for another run's.
+        """
+        import hashlib
+
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         names = list(self.columns)
         data = np.column_stack([self.columns[n] for n in names])
         csv_path, json_path = out / "timeseries.csv", out / "summary.json"
+        digest = hashlib.sha256()
+
+        class _Hashing:  # the bytes written are the UTF-8 of the text (newline="\n")
+            def __init__(self, fh: Any) -> None:
+                self.fh = fh
+
+            def write(self, text: str) -> None:
+                digest.update(text.encode("utf-8"))
+                self.fh.write(text)
 
         def write_csv(fh: Any) -> None:
-            fh.write(",".join(names) + "\n")
-            np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+            w = _Hashing(fh)
+            w.write(",".join(names) + "\n")
+            # 12 significant digits: car positions (≤ 55 m) to 1e-10 m, so a run read back
+            # equals the simulation within 1e-9 m (sweeps are checked against saved runs).
+            np.savetxt(w, data, delimiter=",", fmt="%.12g")
 
         write_atomic(csv_path, write_csv)
         summary = self.summary()
-        summary["files"] = {"timeseries": csv_path.name}
+        summary["files"] = {"timeseries": csv_path.name,
+                            "timeseries_sha256": digest.hexdigest(),
+                            "timeseries_shape": [int(data.shape[0]), len(names)]}
         write_atomic(json_path, lambda fh: json.dump(jsonable(summary), fh, indent=2))
         return {"timeseries": csv_path, "summary": json_path}
 
 
 def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v: np.ndarray,
                 M: np.ndarray, energy: dict[str, np.ndarray], solver: dict[str, Any],
-                wall_time_s: float) -> RunResult:
+                wall_time_s: float,
+                drive_states: dict[str, np.ndarray] | None = None) -> RunResult:
     """Derive every output column from the coordinates (shared by all backends).
 
     Parameters
@@ -176,6 +215,9 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         Dynamic torque of eq. (13), N·m.
     energy : dict
         Energy integrals at the samples, J (keys :data:`ENERGY_KEYS`).
+    drive_states : dict, optional
+        The controller's integrals at the samples (keys
+        :data:`~hoisttwin.plant.controller.CONTROLLER_STATES`; zeros if not given).
     """
     p = scenario.params
     r = p.machine.sheave_radius_m
@@ -197,6 +239,34 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     Tw = rope_tension(props.stiffness_cw_N_per_m, props.damping_cw_N_s_per_m, ew, ewd)
     Mbal = loop.balance_torque(m2, m3)
     ref = scenario.reference.sample(t)
+    drive = DriveController.from_params(p, scenario.controller, scenario.load_kg)
+    torque = M + Mbal
+    drive_cols: dict[str, np.ndarray] = {}
+    if not drive.plain:
+        n = len(t)
+        xs = {k: np.asarray(drive_states[k], dtype=float) if drive_states is not None
+              else np.zeros(n) for k in CONTROLLER_STATES}
+        outs = [drive.evaluate(float(ref["position_m"][i]), float(ref["speed_m_s"][i]),
+                               float(q4[i]), float(v[i, 2]), float(M[i]), float(Mbal[i]),
+                               float(xs["xi_speed"][i]), float(xs["xi_position"][i]))
+                for i in range(n)]
+        torque = np.array([o[4] for o in outs])
+        drive_cols = {
+            "speed_command_rad_s": np.array([o[0] for o in outs]),
+            "torque_command_Nm": np.array([o[1] for o in outs]),
+            "speed_integral_rad": xs["xi_speed"],
+            "position_integral_m_s": xs["xi_position"],
+            "torque_at_limit": np.array([1.0 if (o[7] or o[9]) else 0.0 for o in outs]),
+        }
+    mach = p.machine
+    imb = mach.imbalance_mass_kg * mach.imbalance_eccentricity_m
+    rip_a, rip_n = p.drive.torque_ripple_amplitude_N_m, p.drive.torque_ripple_order
+    exc_cols: dict[str, np.ndarray] = {}
+    if imb != 0.0 or rip_a != 0.0:
+        ripple = rip_a * np.sin(rip_n * q[:, 2])
+        torque = torque + ripple
+        exc_cols = {"imbalance_force_N": imb * v[:, 2] ** 2 * np.sin(q[:, 2]),
+                    "torque_ripple_Nm": ripple}
     cols = {
         "time_s": t,
         "car_position_m": q4,
@@ -213,7 +283,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         "rotor_speed_rad_s": v[:, 2],
         "rotor_speed_ref_rad_s": ref["speed_m_s"] / r,
         "rotor_speed_error_rad_s": v[:, 2] - ref["speed_m_s"] / r,
-        "motor_torque_Nm": M + Mbal,
+        "motor_torque_Nm": torque,
         "dynamic_torque_Nm": M,
         "balance_torque_Nm": Mbal,
         "stator_vertical_m": q[:, 0],
@@ -242,7 +312,8 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     if coupling.has_slip:
         s, vs = q[:, 5], v[:, 5]
         e_mech = e_mech + 0.5 * coupling.slip_inertia_kg * vs**2
-        F = coupling.friction_force_array(vs, Tc, Tw)
+        sliding = vs != 0.0  # both backends hold ds/dt at exactly 0 while sticking
+        F = coupling.friction_array(vs, Tc, Tw, sliding)
         high, low = np.maximum(Tc, Tw), np.minimum(Tc, Tw)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(low > 0.0, high / np.where(low > 0.0, low, 1.0), np.inf)
@@ -250,12 +321,16 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
             "rope_slip_m": s,
             "rope_slip_speed_m_s": vs,
             "traction_ratio": ratio,
-            "traction_limit_ratio": coupling.limit_ratio(vs),
+            "traction_limit_ratio": coupling.limit_ratio(sliding),
             "friction_power_W": -F * vs,
         })
+    cols.update(drive_cols)
+    cols.update(exc_cols)
     energy = dict(energy)
     energy["E_mech"] = e_mech
-    expected = [*COLUMNS, *(SLIP_COLUMNS if coupling.has_slip else ())]
+    expected = [*COLUMNS, *(SLIP_COLUMNS if coupling.has_slip else ()),
+                *(DRIVE_COLUMNS if drive_cols else ()),
+                *(EXCITATION_COLUMNS if exc_cols else ())]
     assert list(cols) == expected, "column list out of sync with COLUMNS"
     return RunResult(scenario=scenario, model=model, columns=cols, energy=energy, solver=solver,
                      wall_time_s=wall_time_s)
@@ -329,6 +404,44 @@ def key_figures(result: RunResult) -> dict[str, Any]:
     return out
 
 
+#: The levelling error is read this long after the end of each trip, s.
+LEVELLING_DELAY_S = 1.0
+
+
+def drive_summary(result: RunResult) -> dict[str, Any]:
+    """The controller block, its peak torque, time at the torque limit and the levelling error.
+
+    The levelling error of a stop is the car-position error :data:`LEVELLING_DELAY_S` after the
+    end of the trip (or at the last sample, if the run ends earlier).
+    """
+    sc = result.scenario
+    drive = DriveController.from_params(sc.params, sc.controller, sc.load_kg)
+    t = result.time_s
+    torque = np.asarray(result["motor_torque_Nm"])
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    at_limit = np.asarray(result.columns["torque_at_limit"]) > 0.5 \
+        if "torque_at_limit" in result.columns else np.zeros(t.size, dtype=bool)
+    err = np.asarray(result["car_position_error_m"])
+    stops = []
+    for i, tr in enumerate(sc.reference.trips):
+        if tr.start_s >= t[-1]:
+            continue  # the run ends before this trip starts
+        t_read = min(tr.end_s + LEVELLING_DELAY_S, float(t[-1]))
+        k = min(int(np.searchsorted(t, t_read - 1e-12)), t.size - 1)
+        stops.append({"index": i + 1, "t_s": float(t[k]), "levelling_error_m": float(err[k])})
+    out: dict[str, Any] = {
+        **drive.describe(),
+        "peak_torque_N_m": float(np.max(np.abs(torque))) if torque.size else 0.0,
+        "stops": stops,
+    }
+    if drive.torque_limit_N_m > 0.0:
+        runs = _intervals(t, at_limit)
+        out["torque_limit_active"] = bool(runs)
+        out["time_at_torque_limit_s"] = float(at_limit.sum() * dt)
+        out["torque_limit_intervals_s"] = [list(r) for r in runs]
+    return out
+
+
 def _intervals(t: np.ndarray, flag: np.ndarray) -> list[tuple[float, float]]:
     """(start, end) times of the runs of True samples in ``flag`` (sample-resolution)."""
     if not flag.any():
@@ -363,8 +476,7 @@ def slack_summary(result: RunResult) -> dict[str, Any]:
 def slip_summary(result: RunResult) -> dict[str, Any] | None:
     """Rope slip on the sheave per trip and per run (None without the slip coupling).
 
-    Sliding means |ds/dt| at or above the friction law's regularisation speed (below it the
-    friction is viscous and the ropes only creep).
+    Sliding means ds/dt ≠ 0: both backends hold ds/dt at exactly 0 while the ropes stick.
 
     Returns
     -------
@@ -377,8 +489,7 @@ def slip_summary(result: RunResult) -> dict[str, Any] | None:
         return None
     t = result.time_s
     s, vs = np.asarray(result["rope_slip_m"]), np.asarray(result["rope_slip_speed_m_s"])
-    v_reg = result.scenario.params.traction.slip_regularisation_speed_m_s
-    runs = _intervals(t, np.abs(vs) >= v_reg)
+    runs = _intervals(t, vs != 0.0)
     trips = []
     tr_list = result.scenario.reference.trips
     for i, tr in enumerate(tr_list):

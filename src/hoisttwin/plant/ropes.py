@@ -23,7 +23,6 @@ coupling from :data:`COUPLINGS`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
@@ -242,9 +241,18 @@ class SlipCoupling(NoSlipCoupling):
         m_arc·s̈ = T_car − T_cw + F,
 
     with m_arc = ρ·A·α·r the rope on the sheave arc and F the friction the groove exerts on
-    the rope. F is a regularised Coulomb law (:meth:`friction_force`) with the capstan limit
-    F_max = T_low·(e^(f·α) − 1): the ropes stick (up to a creep ≤ v_reg) while
-    T_high/T_low ≤ e^(f·α) and slide with F = ∓T_low·(e^(f_k·α) − 1) beyond it.
+    the rope, Coulomb friction with the capstan limits (exact stick/slip, no regularisation):
+
+    * **stick** (ṡ = 0): F = T_cw − T_car, whatever holds the rope, as long as
+      |T_cw − T_car| ≤ F_s = T_low·(e^(f·α) − 1) — i.e. T_high/T_low ≤ e^(f·α);
+    * **slide** in direction σ = sign(ṡ): F = −σ·F_k, F_k = T_low·(e^(f_k·α) − 1) with the
+      kinetic friction factor f_k = f·``kinetic_friction_ratio``;
+    * the rope starts to slide when the needed friction exceeds F_s (σ = sign(T_car − T_cw))
+      and sticks again when ṡ returns to zero with the needed friction within F_s.
+
+    Both backends run this same hybrid law (:meth:`mode_after`): the analytic model with
+    events located by its solver, the MuJoCo twin by holding or releasing the slip joint in
+    its per-step callback.
 
     The arc's inertia acts on s only: its kinetic energy ½·m_arc·(r·q̇3 − ṡ)² is taken as
     ½·m_arc·ṡ², exact while the sheave stands still, and the rope-on-arc inertia riding with
@@ -254,16 +262,17 @@ class SlipCoupling(NoSlipCoupling):
 
     name = "slip"
     has_slip = True
+    #: Mode values: sticking, sliding with ṡ > 0 (car side down), sliding with ṡ < 0.
+    STICK, SLIDE_POS, SLIDE_NEG = 0, 1, -1
 
     def __init__(self, sheave_radius_m: float, capstan: Capstan, arc_mass_kg: float) -> None:
         super().__init__(sheave_radius_m)
         self.capstan = capstan
         #: Inertia of the slip coordinate, kg (the rope on the wrap arc).
         self.slip_inertia_kg = arc_mass_kg
-        # Hot-path constants (friction_force runs ~1e5 times per run).
-        self._static_gain = capstan.static_ratio - 1.0
-        self._kinetic_gain = capstan.kinetic_ratio - 1.0
-        self._v_reg = capstan.regularisation_speed_m_s
+        # Hot-path constants (the friction functions run ~1e5 times per run).
+        self.static_gain = capstan.static_ratio - 1.0
+        self.kinetic_gain = capstan.kinetic_ratio - 1.0
 
     def install(self, spec: Any) -> None:
         """Add the slip joint (a slide joint on a body of mass m_arc, free of gravity) and the
@@ -276,72 +285,44 @@ class SlipCoupling(NoSlipCoupling):
         body.add_joint(name=SLIP_JOINT, type=_SLIDE, axis=[1.0, 0.0, 0.0])
         super().install(spec)
 
-    def friction_limits(self, t_car: float, t_cw: float) -> tuple[float, float]:
-        """(static, kinetic) friction limits in N: T_low·(e^(f·α) − 1), T_low ≥ 0."""
+    def limits(self, t_car: float, t_cw: float) -> tuple[float, float]:
+        """(static, kinetic) friction limits F_s, F_k in N; 0 when a side is slack."""
         low = t_car if t_car < t_cw else t_cw
         low = low if low > 0.0 else 0.0
-        return low * self._static_gain, low * self._kinetic_gain
+        return low * self.static_gain, low * self.kinetic_gain
 
-    def friction_force(self, slip_speed: float, t_car: float, t_cw: float) -> float:
-        """Friction force on the rope along +s, N (regularised Coulomb law).
-
-        ``F = −[F_k + (F_s − F_k)·e^(−(ṡ/v_st)²)]·tanh(ṡ/v_reg)``: F_s = T_low·(e^(f·α) − 1)
-        the static capstan limit, F_k the same with the kinetic friction factor, v_reg the
-        regularisation speed and v_st = 10·v_reg the Stribeck speed of the fall from static to
-        kinetic friction. Below v_reg the law is viscous (the ropes stick up to a creep of
-        about v_reg·F/F_s), well above it Coulomb. The smooth tanh (rather than a kink at
-        v_reg) keeps the implicit solver's Newton iterations converging through stick–slip.
-        """
+    def friction_force(self, mode: int, t_car: float, t_cw: float) -> float:
+        """Friction force on the rope along +s in ``mode``, N (stick: what holds the rope)."""
+        if mode == self.STICK:
+            return t_cw - t_car
         low = t_car if t_car < t_cw else t_cw
-        if low <= 0.0:
-            return 0.0
-        u = slip_speed / self._v_reg
-        gain = self._kinetic_gain
-        if self._static_gain != gain:
-            gain += (self._static_gain - gain) * math.exp(-(0.1 * u) ** 2)
-        return -low * gain * math.tanh(u)
+        low = low if low > 0.0 else 0.0
+        return -mode * low * self.kinetic_gain
 
-    def friction_force_gradient(self, slip_speed: float, t_car: float, t_cw: float,
-                                t_car_x: np.ndarray, t_cw_x: np.ndarray,
-                                slip_speed_x: np.ndarray) -> tuple[float, np.ndarray]:
-        """Friction force (N) and its gradient with respect to the state, given the tension
-        gradients (for the analytic Jacobian)."""
-        if t_car < t_cw:
-            low, low_x = t_car, t_car_x
-        else:
-            low, low_x = t_cw, t_cw_x
-        if low <= 0.0:
-            return 0.0, np.zeros_like(slip_speed_x)
-        u = slip_speed / self._v_reg
-        th = math.tanh(u)
-        gain, dgain_du = self._kinetic_gain, 0.0
-        if self._static_gain != gain:
-            ex = math.exp(-(0.1 * u) ** 2)
-            gain += (self._static_gain - self._kinetic_gain) * ex
-            dgain_du = (self._static_gain - self._kinetic_gain) * ex * (-2.0 * 0.01 * u)
-        dF_du = -low * (dgain_du * th + gain * (1.0 - th * th))
-        F = -low * gain * th
-        return F, -gain * th * low_x + dF_du / self._v_reg * slip_speed_x
+    def mode_after(self, t_car: float, t_cw: float) -> int:
+        """The mode to continue in at a switching instant (ṡ = 0): stick if the static
+        limit holds the tension difference, else slide towards the heavier side."""
+        need = t_cw - t_car
+        f_s = self.limits(t_car, t_cw)[0]
+        if abs(need) <= f_s:
+            return self.STICK
+        return self.SLIDE_POS if t_car > t_cw else self.SLIDE_NEG
 
-    def friction_force_array(self, slip_speed: np.ndarray, t_car: np.ndarray,
-                             t_cw: np.ndarray) -> np.ndarray:
-        """:meth:`friction_force` on arrays (for the output columns)."""
+    def friction_array(self, slip_speed: np.ndarray, t_car: np.ndarray, t_cw: np.ndarray,
+                       sliding: np.ndarray) -> np.ndarray:
+        """Friction force (N) at output samples: the holding force while sticking, the
+        kinetic force against the slip while sliding (``sliding``: boolean per sample)."""
         low = np.maximum(np.minimum(t_car, t_cw), 0.0)
-        u = np.asarray(slip_speed, dtype=float) / self._v_reg
-        gain = self._kinetic_gain + (self._static_gain - self._kinetic_gain) * np.exp(
-            -(0.1 * u) ** 2)
-        return -low * gain * np.tanh(u)
+        kinetic = -np.sign(slip_speed) * low * self.kinetic_gain
+        return np.where(sliding, kinetic, t_cw - t_car)
 
-    def limit_ratio(self, slip_speed: np.ndarray) -> np.ndarray:
-        """e^(f·α) in force: static while sticking (|ṡ| < v_reg), kinetic while sliding."""
-        return np.where(np.abs(np.asarray(slip_speed)) < self._v_reg,
-                        self.capstan.static_ratio, self.capstan.kinetic_ratio)
+    def limit_ratio(self, sliding: np.ndarray) -> np.ndarray:
+        """e^(f·α) in force: static while sticking, kinetic while sliding."""
+        return np.where(sliding, self.capstan.kinetic_ratio, self.capstan.static_ratio)
 
 
-#: Couplings users can choose (``Scenario.coupling``). The slip coupling is not offered yet:
-#: with its regularised friction law LSODA fails to converge (stick stiffness F_max/v_reg up
-#: to 1e12 N·s/m); an event-driven stick/slip integration is the next step (docs/slip.md).
-COUPLINGS: dict[str, type[NoSlipCoupling]] = {"noslip": NoSlipCoupling}
+#: Couplings by name (``Scenario.coupling``, ``--coupling``).
+COUPLINGS: dict[str, type[NoSlipCoupling]] = {"noslip": NoSlipCoupling, "slip": SlipCoupling}
 
 
 def make_coupling(name: str, params: HoistParams) -> NoSlipCoupling:
@@ -358,7 +339,7 @@ def make_coupling(name: str, params: HoistParams) -> NoSlipCoupling:
     r = params.machine.sheave_radius_m
     if name == "noslip":
         return NoSlipCoupling(r)
-    if name == "slip":  # not in COUPLINGS yet; reachable for development and its unit tests
+    if name == "slip":
         capstan = Capstan.from_params(params.traction)
         arc = params.rope.mass_per_length_kg_m * capstan.wrap_angle_rad * r
         return SlipCoupling(r, capstan, arc)

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from hoisttwin.constants import (
+    CONTROLLERS,
     COUPLINGS,
     DEFAULT_SAMPLE_INTERVAL_S,
     PROFILES,
@@ -50,6 +51,8 @@ class Scenario:
         Output sample interval, s.
     coupling : {"noslip", "slip"}
         Rope–sheave coupling (:data:`hoisttwin.plant.ropes.COUPLINGS`).
+    controller : {"thesis", "pi", "cascade"}
+        Drive controller block (:mod:`hoisttwin.plant.controller`, docs/control.md).
     """
 
     params: HoistParams
@@ -61,6 +64,7 @@ class Scenario:
     balance_torque_error_N_m: float
     sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S
     coupling: str = "noslip"
+    controller: str = "thesis"
     reference: Profile = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -82,6 +86,7 @@ class Scenario:
             "balance_torque_error_N_m": self.balance_torque_error_N_m,
             "sample_interval_s": self.sample_interval_s, "params_source": self.params.source,
             "coupling": self.coupling,
+            "controller": self.controller,
             "trips": [{"start_s": tr.start_s, "end_s": tr.end_s, "distance_m": tr.distance_m}
                       for tr in self.reference.trips],
         }
@@ -109,7 +114,7 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                duration_s: float = THESIS_DURATION_S,
                balance_torque_error_N_m: float = 0.0,
                sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
-               coupling: str = "noslip") -> Scenario:
+               coupling: str = "noslip", controller: str = "thesis") -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -134,6 +139,9 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         Output sample interval in s (0 < dt ≤ 1).
     coupling : {"noslip", "slip"}
         Rope–sheave coupling: the thesis' no-slip ropes, or capstan friction with slip.
+    controller : {"thesis", "pi", "cascade"}
+        Drive controller block: the thesis' P speed loop, a PI speed loop, or a car-position
+        loop around the PI speed loop (docs/control.md).
 
     Raises
     ------
@@ -159,11 +167,40 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         raise ParameterError(f"start = {start!r}: expected one of {', '.join(STARTS)}")
     if coupling not in COUPLINGS:
         raise ParameterError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
+    if controller not in CONTROLLERS:
+        raise ParameterError(f"controller = {controller!r}: expected one of "
+                             f"{', '.join(CONTROLLERS)}")
     duration = _finite("duration_s", duration_s, "s", 0.0, 3600.0)
     err = _finite("balance_torque_error_N_m", balance_torque_error_N_m, "N·m")
     dt = _finite("sample_interval_s", sample_interval_s, "s", 0.0, 1.0)
     if dt > duration:
         raise ParameterError(f"sample_interval_s = {dt!r}: expected ≤ duration_s ({duration:g} s)")
-    return Scenario(params=p, load_kg=load, case_name=case, profile_name=profile, start=start,
-                    duration_s=duration, balance_torque_error_N_m=err, sample_interval_s=dt,
-                    coupling=coupling)
+    try:
+        scenario = Scenario(params=p, load_kg=load, case_name=case, profile_name=profile,
+                            start=start, duration_s=duration, balance_torque_error_N_m=err,
+                            sample_interval_s=dt, coupling=coupling, controller=controller)
+    except ValueError as exc:  # the reference cannot be built from these motion limits
+        if isinstance(exc, ParameterError):
+            raise
+        lim = p.profile
+        raise ParameterError(
+            f"profile.jerk_max_m_s3 = {lim.jerk_max_m_s3:g}, accel_max_m_s2 = "
+            f"{lim.accel_max_m_s2:g}, speed_max_m_s = {lim.speed_max_m_s:g}: the {profile} "
+            f"reference cannot be built ({' '.join(str(exc).split())}): expected limits "
+            "under which each trip ends before the next starts") from None
+    _check_travel(scenario)
+    return scenario
+
+
+def _check_travel(scenario: Scenario) -> None:
+    """The reference must keep the car within the shaft: 0 (top) … −rope.travel_m."""
+    pos, lowest, highest = 0.0, 0.0, 0.0
+    for tr in scenario.reference.trips:
+        pos += tr.distance_m
+        lowest, highest = min(lowest, pos), max(highest, pos)
+    travel = scenario.params.rope.travel_m
+    if lowest < -travel - 1e-9 or highest > 1e-9:
+        raise ParameterError(
+            f"rope.travel_m = {travel:g}: the {scenario.profile_name} reference moves the car "
+            f"from 0 to {lowest:g} m (0 is the top landing, down negative): expected "
+            f"travel_m ≥ {-lowest:g} m")

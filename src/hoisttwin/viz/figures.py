@@ -34,10 +34,12 @@ from hoisttwin.files import write_atomic
 from hoisttwin.plant.result import RunResult
 
 __all__ = [
+    "slip_figure",
     "FIGURE_SIZE_PX",
     "DPI",
     "RESPONSES",
     "run_title",
+    "setting_label",
     "thesis_figure_number",
     "static_response_figure",
     "response_figure",
@@ -209,8 +211,91 @@ def static_response_figure(result: RunResult) -> Figure:
     return fig
 
 
-def response_figure(result: RunResult, quantity: str) -> Figure:
+def setting_label(result: RunResult, short: bool = False) -> str:
+    """The setting of a run in words: equilibrium start, or the thesis' zero start + error.
+
+    Parameters
+    ----------
+    result : RunResult
+        Any run.
+    short : bool
+        Shorter wording for panel titles ("M_bal error" for "balance-torque error").
+
+    Returns
+    -------
+    str
+        ``"thesis setting: zero start + balance-torque error -1194.7 N·m"``, ``"equilibrium
+        start, no balance-torque error"`` or the start and error as given.
+    """
+    sc = result.scenario
+    err = sc.balance_torque_error_N_m
+    what = "M_bal error" if short else "balance-torque error"
+    if sc.start == "zero" and err:
+        return f"thesis setting: zero start + {what} {err:+.1f} N·m"
+    if sc.start == "equilibrium" and not err:
+        return f"equilibrium start, no {what}"
+    return f"{sc.start} start, {what} {err:+.1f} N·m"
+
+
+def _mean_over_band(ax: Axes, result: RunResult, t: np.ndarray, y: np.ndarray, colour: str,
+                    label: str, *, lw: float = 1.6) -> None:
+    """Raw samples as a pale band, their 1 Hz zero-phase mean bold on top.
+
+    The errors and the jerk oscillate at the rope modes (7.5–34 Hz, lightly damped), which
+    at plot resolution is a solid band; the mean shows the trend the band hides.
+    """
+    ax.plot(t, y, color=colour, lw=0.5, alpha=0.35,
+            label=f"{label}, samples (pale band)")
+    ax.plot(t, sensors.smoothed(result, y), color=colour, lw=lw,
+            label=f"{label}, {sensors.AVERAGE_CUTOFF_HZ:g} Hz mean")
+
+
+def _response_panels(a: Axes, b: Axes, result: RunResult, quantity: str, *,
+                     legend: bool = True, narrow: bool = False) -> None:
+    stem, unit, scale, err_unit, name, _ = RESPONSES[quantity]
+    suffix = _COLUMN_SUFFIX[unit]
+    t = result.time_s
+    value = result[f"{stem}{suffix}"]
+    ref = result[f"{stem}_ref{suffix}"]
+    err = result[f"{stem}_error{suffix}"]
+    _shade_trips(a, result, label=legend)
+    a.plot(t, ref, color=_REF, lw=1.6, ls="--", label="reference")
+    a.plot(t, value, color=_SIM, lw=1.0, label=f"simulated ({result.model})")
+    a.set_ylabel(f"{name} ({unit})")
+    if narrow:  # one of two columns: the setting is the column's heading
+        a.set_title(f"a) {setting_label(result, short=True)}", loc="left", fontsize=9)
+    else:
+        a.set_title(f"a) {name} and reference — {setting_label(result)}", loc="left",
+                    fontsize=9)
+    a.legend(loc="best", fontsize=8)
+    _shade_trips(b, result)
+    _mean_over_band(b, result, t, scale * err, _ERR, f"{name} − reference")
+    b.axhline(0.0, color=_REF, lw=0.6)
+    i_min, i_max = int(np.argmin(err)), int(np.argmax(err))
+    for i, va in ((i_min, "top"), (i_max, "bottom")):
+        b.plot(t[i], scale * err[i], "o", color=_ERR, ms=4)
+        b.annotate(f"{scale * err[i]:+.3g} {err_unit} at {t[i]:.2f} s",
+                   (t[i], scale * err[i]), textcoords="offset points",
+                   xytext=(6, -10 if va == "top" else 6), fontsize=8, color=_ERR)
+    note = _clip_start_transient(b, result, scale * err)
+    if not note:
+        b.margins(y=0.15)
+    b.set_ylabel(f"error ({err_unit})")
+    b.set_title(f"b) {name} error from the reference{note}", loc="left",
+                fontsize=7.5 if narrow else 9)
+    b.legend(loc="best", fontsize=7)
+    _time_axis(b, result)
+
+
+def response_figure(result: RunResult, quantity: str,
+                    thesis: RunResult | None = None) -> Figure:
     """Thesis Figs. 9–20 layout: value and reference (top), error from the reference (bottom).
+
+    The error is drawn as its raw samples (a pale band: the rope modes) with its 1 Hz mean.
+    With ``thesis`` — the same case in the thesis' own setting (zero start + balance-torque
+    error, :func:`hoisttwin.viz.report.thesis_setting_scenario_for`) — the figure has two
+    columns, this run on the left and the thesis setting on the right, each titled with its
+    setting, because the thesis' figures come from that setting and their shapes differ.
 
     Parameters
     ----------
@@ -218,11 +303,13 @@ def response_figure(result: RunResult, quantity: str) -> Figure:
         Any run.
     quantity : {"rotor_angle", "rotor_speed", "car_position", "car_speed"}
         What to draw.
+    thesis : RunResult, optional
+        The thesis-setting companion run.
 
     Returns
     -------
     Figure
-        Two panels against time; the error in milli-units (mrad, mm, mrad/s, mm/s).
+        Two (or 2×2) panels against time; the error in milli-units (mrad, mm, mrad/s, mm/s).
 
     Raises
     ------
@@ -231,52 +318,45 @@ def response_figure(result: RunResult, quantity: str) -> Figure:
     """
     if quantity not in RESPONSES:
         raise ValueError(f"quantity = {quantity!r}: expected one of {', '.join(RESPONSES)}")
-    stem, unit, scale, err_unit, name, _ = RESPONSES[quantity]
-    suffix = _COLUMN_SUFFIX[unit]
-    t = result.time_s
-    value = result[f"{stem}{suffix}"]
-    ref = result[f"{stem}_ref{suffix}"]
-    err = result[f"{stem}_error{suffix}"]
-    fig, (a, b) = _figure(2, height_ratios=(1.0, 1.0))
-    _shade_trips(a, result, label=True)
-    a.plot(t, ref, color=_REF, lw=1.6, ls="--", label="reference")
-    a.plot(t, value, color=_SIM, lw=1.0, label=f"simulated ({result.model})")
-    a.set_ylabel(f"{name} ({unit})")
-    a.set_title(f"a) {name} and reference", loc="left", fontsize=10)
-    a.legend(loc="best", fontsize=9)
-    _shade_trips(b, result)
-    b.plot(t, scale * err, color=_ERR, lw=0.9, label=f"{name} − reference")
-    b.axhline(0.0, color=_REF, lw=0.6)
-    i_min, i_max = int(np.argmin(err)), int(np.argmax(err))
-    for i, va in ((i_min, "top"), (i_max, "bottom")):
-        b.plot(t[i], scale * err[i], "o", color=_ERR, ms=4)
-        b.annotate(f"{scale * err[i]:+.3g} {err_unit} at {t[i]:.2f} s",
-                   (t[i], scale * err[i]), textcoords="offset points",
-                   xytext=(6, -10 if va == "top" else 6), fontsize=8, color=_ERR)
-    b.margins(y=0.15)
-    b.set_ylabel(f"error ({err_unit})")
-    b.set_title(f"b) {name} error from the reference", loc="left", fontsize=10)
-    b.legend(loc="best", fontsize=9)
-    _time_axis(b, result)
+    name = RESPONSES[quantity][4]
+    if thesis is None:
+        fig, (a, b) = _figure(2, height_ratios=(1.0, 1.0))
+        _response_panels(a, b, result, quantity)
+    else:
+        w, h = FIGURE_SIZE_PX
+        fig = Figure(figsize=(w / DPI, h / DPI), dpi=DPI, layout="constrained")
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(2, 2, sharex=True)
+        for ax in axes.ravel():
+            ax.grid(True, alpha=0.35)
+        _response_panels(axes[0, 0], axes[1, 0], result, quantity, narrow=True)
+        _response_panels(axes[0, 1], axes[1, 1], thesis, quantity, legend=False, narrow=True)
     n = thesis_figure_number(result, quantity)
     ref_txt = f" (cf. thesis Fig. {n})" if n else " (thesis Figs. 9–20 layout)"
-    fig.suptitle(f"{name.capitalize()} response and error{ref_txt}\n{run_title(result)}",
-                 fontsize=12)
+    where = run_title(result) if thesis is None else (
+        f"{result.scenario.label}, {result.model} model (left) and the thesis' own setting, "
+        f"{thesis.model} model (right)")
+    fig.suptitle(f"{name.capitalize()} response and error{ref_txt}\n{where}", fontsize=12)
     return fig
 
 
-def error_comparison_figure(results: Sequence[RunResult]) -> Figure:
+def error_comparison_figure(results: Sequence[RunResult],
+                            thesis: Sequence[RunResult] | None = None) -> Figure:
     """Thesis Fig. 21: car-position error of every run (load case) in one figure.
 
     Parameters
     ----------
     results : sequence of RunResult
         The runs to compare (at least one).
+    thesis : sequence of RunResult, optional
+        The same cases in the thesis' own setting (zero start + balance-torque error), drawn
+        in a second panel beside the first; each panel names its setting.
 
     Returns
     -------
     Figure
-        One panel, error in mm against time; legend by case, model and start.
+        One panel (two with ``thesis``), error in mm against time; legend by case, model and
+        start.
 
     Raises
     ------
@@ -285,17 +365,39 @@ def error_comparison_figure(results: Sequence[RunResult]) -> Figure:
     """
     if not results:
         raise ValueError("results: expected at least one run")
-    fig, (a,) = _figure(1)
-    _shade_trips(a, results[0], label=True)
-    for k, r in enumerate(results):
-        a.plot(r.time_s, 1e3 * r["car_position_error_m"], lw=1.0,
-               color=_CASE_COLOURS[k % len(_CASE_COLOURS)], label=run_title(r))
-    a.axhline(0.0, color=_REF, lw=0.6)
-    a.set_ylabel("car position − reference (mm)")
-    a.legend(loc="best", fontsize=8)
-    _time_axis(a, results[0])
-    a.set_xlim(min(float(r.time_s[0]) for r in results),
-               max(float(r.time_s[-1]) for r in results))
+    groups = [list(results)] + ([list(thesis)] if thesis else [])
+    if len(groups) == 1:
+        fig, axes = _figure(1)
+    else:
+        w, h = FIGURE_SIZE_PX
+        fig = Figure(figsize=(w / DPI, h / DPI), dpi=DPI, layout="constrained")
+        FigureCanvasAgg(fig)
+        axes = list(fig.subplots(1, 2, sharey=True))
+        for ax in axes:
+            ax.grid(True, alpha=0.35)
+    machines = {r.scenario.params.source for g in groups for r in g}
+    for a, runs in zip(axes, groups, strict=True):
+        _shade_trips(a, runs[0], label=a is axes[0])
+        for k, r in enumerate(runs):
+            label = f"{r.scenario.label}, {r.model}"
+            if len(machines) > 1:
+                label += f", {r.scenario.params.source}"
+            if len({r.scenario.balance_torque_error_N_m for r in runs}) > 1:
+                label += f", M_bal error {r.scenario.balance_torque_error_N_m:+.0f} N·m"
+            a.plot(r.time_s, 1e3 * r["car_position_error_m"], lw=1.0,
+                   color=_CASE_COLOURS[k % len(_CASE_COLOURS)], label=label)
+        a.axhline(0.0, color=_REF, lw=0.6)
+        if all(r.scenario.start == "zero" and r.scenario.balance_torque_error_N_m
+               for r in runs):
+            title = "thesis setting: zero start + M_bal error −r·g·ρ·A·L_tot"
+        else:
+            title = "; ".join(sorted({setting_label(r, short=True) for r in runs}))
+        a.set_title(title, loc="left", fontsize=9)
+        a.legend(loc="best", fontsize=8)
+        _time_axis(a, runs[0])
+        a.set_xlim(min(float(r.time_s[0]) for r in runs),
+                   max(float(r.time_s[-1]) for r in runs))
+    axes[0].set_ylabel("car position − reference (mm)")
     fig.suptitle("Car-position error of each load case (cf. thesis Fig. 21)", fontsize=12)
     return fig
 
@@ -440,15 +542,17 @@ def traction_figure(result: RunResult,
     result : RunResult
         Any run.
     assumptions : TractionAssumptions, optional
-        Groove and wrap (defaults of :class:`~hoisttwin.analysis.sensors.TractionAssumptions`).
+        μ, groove and wrap (the run's machine file ``[traction]`` by default).
 
     Returns
     -------
     Figure
-        Two panels against time; the minimum margin is marked and margins below 1 (where
-        the capstan condition says the ropes would slip) are shaded.
+        Two panels against time; the minimum margin is marked and margins below 1 are shaded:
+        there the capstan condition with the chosen μ fails, i.e. the EN 81-50 design
+        criterion at that μ is not met. The figure does not claim the ropes would slip —
+        that depends on the real friction, which the machine file does not know.
     """
-    asm = assumptions or sensors.TractionAssumptions()
+    asm = assumptions or sensors.TractionAssumptions.from_params(result.scenario.params)
     tr = sensors.traction_sensors(result, asm)
     summ = sensors.traction_summary(result, asm)
     t = result.time_s
@@ -465,12 +569,15 @@ def traction_figure(result: RunResult,
                 fontsize=10)
     a.legend(loc="best", fontsize=9)
     margin = tr["traction_margin"]
-    b.plot(t, margin, color=_SIM, lw=1.0, label="margin e^(f·α) / (T_high/T_low)")
-    b.axhline(1.0, color=_ERR, lw=1.2, ls="--", label="slip limit, margin = 1")
+    b.plot(t, margin, color=_SIM, lw=1.0,
+           label=f"design-criterion margin e^(f·α) / (T_high/T_low), μ = "
+                 f"{asm.friction_coefficient:g}")
+    b.axhline(1.0, color=_ERR, lw=1.2, ls="--", label="margin = 1")
     below = np.isfinite(margin) & (margin < 1.0)
     if below.any():
         b.fill_between(t, margin, 1.0, where=below, color=_ERR, alpha=0.18, lw=0,
-                       label="below the limit: ropes would slip")
+                       label=f"below 1: EN 81-50 design criterion not met at μ = "
+                             f"{asm.friction_coefficient:g}")
     if summ["t_min_margin_s"] is not None:
         b.plot(summ["t_min_margin_s"], summ["min_margin"], "o", color=_ERR, ms=5)
         b.annotate(f"min {summ['min_margin']:.3f} at {summ['t_min_margin_s']:.2f} s, "
@@ -483,12 +590,60 @@ def traction_figure(result: RunResult,
         lo, hi = float(finite.min()), float(finite.max())
         pad = 0.08 * max(hi - lo, 0.1)
         b.set_ylim(min(lo, 1.0) - pad, max(hi, 1.0) + pad)
-    b.set_ylabel("traction margin (–)")
+    b.set_ylabel("running traction margin (–)")
     b.set_title(f"b) {asm.describe()}", loc="left", fontsize=9)
     b.legend(loc="best", fontsize=8)
     _time_axis(b, result)
-    fig.suptitle(f"Virtual sensor: rope tensions and traction margin (EN 81-50 style "
-                 f"capstan check)\n{run_title(result)}", fontsize=12)
+    fig.suptitle(f"Virtual sensor: rope tensions and running traction margin (capstan "
+                 f"condition at μ = {asm.friction_coefficient:g}, {asm.source})\n"
+                 f"{run_title(result)}", fontsize=12)
+    return fig
+
+
+def slip_figure(result: RunResult) -> Figure:
+    """Rope slip on the sheave (a), the tension ratio against the capstan limit (b) and the
+    friction power (c) over a run with the slip coupling.
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with ``coupling = "slip"`` (it has the ``rope_slip_m`` column).
+
+    Returns
+    -------
+    Figure
+        Three panels against time; sliding intervals are shaded in every panel.
+    """
+    t = result.time_s
+    s_mm = 1e3 * np.asarray(result["rope_slip_m"])
+    sliding = np.asarray(result["rope_slip_speed_m_s"]) != 0.0
+    fig, (a, b, c) = _figure(3)
+    for ax in (a, b, c):
+        _shade_trips(ax, result, label=ax is a)
+        if sliding.any():
+            ax.fill_between(t, 0, 1, where=sliding, transform=ax.get_xaxis_transform(),
+                            color=_ERR, alpha=0.12, lw=0,
+                            label="ropes sliding" if ax is a else None)
+    a.plot(t, s_mm, color=_SIM, lw=1.2, label="slip s (+: car side down relative to sheave)")
+    a.set_ylabel("rope slip s (mm)")
+    total = s_mm[-1] - s_mm[0]
+    a.set_title(f"a) rope displacement relative to the sheave rim: {total:+.3f} mm over the run",
+                loc="left", fontsize=10)
+    a.legend(loc="best", fontsize=8)
+    b.plot(t, result["traction_ratio"], color=_SIM, lw=1.0, label="T_high/T_low")
+    b.plot(t, result["traction_limit_ratio"], color=_ERR, lw=1.0, ls="--",
+           label="capstan limit e^(f·α) in force")
+    b.set_ylabel("tension ratio (–)")
+    b.set_title("b) tension ratio at the sheave against the capstan limit", loc="left",
+                fontsize=10)
+    b.legend(loc="best", fontsize=8)
+    c.plot(t, 1e-3 * np.asarray(result["friction_power_W"]), color=_SIM, lw=1.0)
+    c.set_ylabel("friction power (kW)")
+    c.set_title("c) power dissipated by rope–groove friction", loc="left", fontsize=10)
+    _time_axis(c, result)
+    mu = result.scenario.params.traction.friction_coefficient
+    fig.suptitle(f"Rope slip on the traction sheave (μ = {mu:g}, capstan stick/slip)\n"
+                 f"{run_title(result)}", fontsize=12)
     return fig
 
 
@@ -503,8 +658,10 @@ def motion_sensors_figure(result: RunResult) -> Figure:
     Returns
     -------
     Figure
-        Three panels against time. For a zero start whose first second dwarfs the rest, the
-        jerk and load axes are limited to the later values (noted in the panel title).
+        Three panels against time. The car's acceleration and jerk oscillate at the
+        counterweight-rope mode (7.5–8.7 Hz, lightly damped), so they are drawn as a pale band
+        of samples under their bold 1 Hz mean. For a zero start whose first second dwarfs the
+        rest, the axes are limited to the later values (noted in the panel title).
     """
     cs = sensors.car_sensors(result)
     cw = sensors.counterweight_sensors(result)
@@ -516,9 +673,9 @@ def motion_sensors_figure(result: RunResult) -> Figure:
         _shade_trips(ax, result)
     a.plot(t, result["car_accel_ref_m_s2"], color=_REF, lw=1.4, ls="--",
            label="car reference")
-    a.plot(t, cw["counterweight_accel_m_s2"], color="#d35400", lw=0.6, alpha=0.8,
-           label="counterweight, down + (mirrors the car)")
-    a.plot(t, cs["car_accel_m_s2"], color=_SIM, lw=0.8, label="car, up +")
+    a.plot(t, sensors.smoothed(result, cw["counterweight_accel_m_s2"]), color="#d35400",
+           lw=1.0, label="counterweight, down + (mirrors the car), 1 Hz mean")
+    _mean_over_band(a, result, t, cs["car_accel_m_s2"], _SIM, "car, up +")
     note = _clip_start_transient(a, result, cs["car_accel_m_s2"],
                                  cw["counterweight_accel_m_s2"])
     a.set_ylabel("acceleration (m/s²)")
@@ -526,8 +683,8 @@ def motion_sensors_figure(result: RunResult) -> Figure:
                 fontsize=10)
     a.legend(loc="best", fontsize=8)
     b.plot(t, cs["car_jerk_ref_m_s3"], color=_REF, lw=1.4, ls="--", label="reference")
-    b.plot(t, cs["car_jerk_m_s3"], color=_SIM, lw=0.8,
-           label=f"car (derivative after a {sensors.JERK_CUTOFF_HZ:g} Hz zero-phase low pass)")
+    _mean_over_band(b, result, t, cs["car_jerk_m_s3"], _SIM,
+                    f"car (derivative after a {sensors.JERK_CUTOFF_HZ:g} Hz low pass)")
     note = _clip_start_transient(b, result, cs["car_jerk_m_s3"], cs["car_jerk_ref_m_s3"])
     b.set_ylabel("jerk (m/s³)")
     b.set_title(f"b) car jerk{note}", loc="left", fontsize=10)

@@ -42,7 +42,7 @@ from hoisttwin.analysis.sensors import TractionAssumptions
 from hoisttwin.files import write_atomic
 from hoisttwin.params import ParameterError
 from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
-from hoisttwin.plant.result import RunResult, key_figures
+from hoisttwin.plant.result import RunResult, drive_summary, key_figures
 from hoisttwin.plant.scenario import Scenario, build_case
 from hoisttwin.version import __version__
 from hoisttwin.viz import figures
@@ -51,12 +51,44 @@ __all__ = [
     "build_report",
     "key_numbers",
     "static_scenario_for",
+    "thesis_setting_scenario_for",
+    "is_thesis_setting",
     "REPORT_FILES",
 ]
 
 #: Text files of a report (besides the PNGs).
 REPORT_FILES = ("report.html", "report.md", "report.json")
 
+
+def is_thesis_setting(result: RunResult) -> bool:
+    """Whether a run is in the thesis' own setting: zero start and a balance-torque error."""
+    sc = result.scenario
+    return sc.start == "zero" and bool(sc.balance_torque_error_N_m)
+
+
+def thesis_setting_scenario_for(result: RunResult) -> Scenario:
+    """The same case in the thesis' own setting, for the figures marked 'cf. thesis'.
+
+    Same machine, load, profile, duration and sample interval as ``result``; zero start and
+    the thesis' balance-torque error −r·g·ρ·A·L_tot (:func:`thesis_balance_torque_error_N_m`,
+    docs/model.md §6), as the thesis ran its Figs. 9–21.
+
+    Parameters
+    ----------
+    result : RunResult
+        The run to pair.
+
+    Returns
+    -------
+    Scenario
+        Ready for :func:`hoisttwin.plant.simulate`.
+    """
+    sc = result.scenario
+    case = sc.case_name if sc.case_name in sc.params.cases else None
+    return build_case(load_kg=None if case else sc.load_kg, case=case, params=sc.params,
+                      profile=sc.profile_name, start="zero", duration_s=float(sc.duration_s),
+                      balance_torque_error_N_m=thesis_balance_torque_error_N_m(sc.params),
+                      sample_interval_s=sc.sample_interval_s)
 
 
 def static_scenario_for(result: RunResult, duration_s: float | None = None) -> Scenario:
@@ -97,6 +129,17 @@ def _range(y: np.ndarray) -> dict[str, float]:
     return {"min": float(finite.min()), "max": float(finite.max())}
 
 
+def _drive_numbers(result: RunResult) -> dict[str, Any]:
+    """The controller block, peak torque, levelling errors (:func:`drive_summary`) and the
+    range of each controller state column present (docs/control.md)."""
+    out = drive_summary(result)
+    out["states"] = {name: _range(np.asarray(result.columns[name]))
+                     for name in ("speed_command_rad_s", "torque_command_Nm",
+                                  "speed_integral_rad", "position_integral_m_s")
+                     if name in result.columns}
+    return out
+
+
 def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = None
                 ) -> dict[str, Any]:
     """The report's key numbers of one run (SI units, as in the key names).
@@ -106,7 +149,8 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
     result : RunResult
         Any run.
     assumptions : TractionAssumptions, optional
-        Groove and wrap for the traction margin.
+        μ, groove and wrap for the running traction margin (the run's machine file
+        ``[traction]`` by default).
 
     Returns
     -------
@@ -119,8 +163,8 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
         run and per trip) and, for static-profile runs, ``static`` (final rotor angle, mean
         rotor speed over the last 70 % of the run).
     """
-    a = assumptions or TractionAssumptions()
     sc = result.scenario
+    a = assumptions or TractionAssumptions.from_params(sc.params)
     t = result.time_s
     vs = sensors.virtual_sensors(result, a)
     kf = key_figures(result)
@@ -137,6 +181,7 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
             "traction": sensors.traction_summary(result, a, tr["start_s"], tr["end_s"]),
             "ride_quality": rq_i.get("metrics"),
             "ride_quality_note": rq_i.get("reason"),
+            "ride_quality_not_applicable": rq_i.get("not_applicable", {}),
         })
     ranges: dict[str, dict[str, float]] = {}
     for name in ("motor_torque_Nm", "dynamic_torque_Nm", "torque_nominal_balance_Nm",
@@ -151,6 +196,7 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
         ranges[f"{name}_average"] = _range(sensors.smoothed(result, vs[name]))
     out: dict[str, Any] = {
         "run": {"label": sc.label, "case": sc.case_name, "load_kg": sc.load_kg,
+                "machine": sc.params.source,
                 "model": result.model, "profile": sc.profile_name, "start": sc.start,
                 "duration_s": sc.duration_s,
                 "balance_torque_error_N_m": sc.balance_torque_error_N_m,
@@ -158,6 +204,7 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
         "trips": trips,
         "ranges": ranges,
         "traction": sensors.traction_summary(result, a),
+        "drive": _drive_numbers(result),
     }
     if sc.profile_name == "static":
         late = t >= 0.3 * t[-1]
@@ -195,7 +242,8 @@ def _rng(r: dict[str, float], scale: float = 1.0, fmt: str = ".4g") -> str:
 
 def _tables(cases: list[tuple[str, dict[str, Any]]], statics: list[tuple[str, dict[str, Any]]],
             landings: list[tuple[str, dict[str, dict[str, float]]]],
-            assumptions: TractionAssumptions) -> list[Table]:
+            assumptions_text: str,
+            en_checks: Sequence[tuple[str, list[dict[str, Any]]]] = ()) -> list[Table]:
     tables: list[Table] = []
     if cases:
         rows = []
@@ -215,6 +263,28 @@ def _tables(cases: list[tuple[str, dict[str, Any]]], statics: list[tuple[str, di
             "rotor-angle error range (mrad)"], rows,
             "Trip window: from its start to the next trip's start (or the end of the run), "
             "as in summary.json."))
+        rows = []
+        for name, k in cases:
+            d = k["drive"]
+            st = d.get("states", {})
+            limit = ("–" if d.get("torque_limit_N_m") is None else
+                     f"{_f(d['torque_limit_N_m'], '.0f')} ({_f(d['time_at_torque_limit_s'], '.2f')}"
+                     " s at it)")
+            rows.append([
+                name, d["controller"], _f(d["Kp_N_m_s"], ".3g"), _f(d["Ki_N_m_per_rad"], ".3g"),
+                _f(d["Kx_1_s"], ".3g"), _f(d["peak_torque_N_m"], ".0f"), limit,
+                "; ".join(f"{_f(s_['levelling_error_m'], '+.3f', 1e3)}" for s_ in d["stops"])
+                or "–",
+                _rng(st["speed_integral_rad"], fmt=".3g") if "speed_integral_rad" in st else "–",
+                _rng(st["position_integral_m_s"], fmt=".3g")
+                if "position_integral_m_s" in st else "–",
+            ])
+        tables.append(("Drive controller and its states", [
+            "run", "controller", "Kp (N·m·s)", "Ki (N·m/rad)", "Kx (1/s)", "peak |torque| (N·m)",
+            "torque limit (N·m)", "levelling error 1 s after each stop (mm)",
+            "speed integrator ξ_ω range (rad)", "position integrator ξ_x range (m·s)"], rows,
+            "docs/control.md: thesis = eq. (13); pi, cascade add the integrators (columns "
+            "speed_integral_rad, position_integral_m_s of timeseries.csv)."))
         rows = []
         for name, k in cases:
             g = k["ranges"]
@@ -243,19 +313,25 @@ def _tables(cases: list[tuple[str, dict[str, Any]]], statics: list[tuple[str, di
             per_trip = "; ".join(
                 f"trip {tr['index']}: {_f(tr['traction']['min_margin'], '.3f')}"
                 for tr in k["trips"])
+            met = tr_all["criterion_met"]
             rows.append([
-                name, _f(tr_all["min_margin"], ".3f"),
+                name, _f(tr_all["friction_coefficient"], ".3g"), _f(tr_all["min_margin"], ".3f"),
                 f"{_f(tr_all['t_min_margin_s'], '.2f')} s / "
                 f"{_f(tr_all['car_position_at_min_m'], '.2f')} m",
                 tr_all["high_side_at_min"] or "–", _f(tr_all["max_ratio"], ".3f"),
                 _f(tr_all["max_friction_factor_required"], ".3f"),
-                per_trip or "–", "yes" if tr_all["slips"] else "no"])
-        tables.append(("Traction at the sheave", [
-            "run", "min margin", "at time / car position", "tighter side", "max T_high/T_low",
-            "max required f", "min margin per trip", "margin < 1?"], rows,
-            f"Margin = e^(f·α)/(T_high/T_low) with {assumptions.describe()}; required f = "
-            "ln(T_high/T_low)/α needs no groove assumption. Quasi-static capstan check; the "
-            "model itself never slips (no-slip coupling)."
+                per_trip or "–", "–" if met is None else ("met" if met else "not met")])
+        tables.append(("Running traction margin at the sheave (design-criterion margin)", [
+            "run", "μ", "min margin", "at time / car position", "tighter side",
+            "max T_high/T_low", "max required f", "min margin per trip",
+            "criterion at this μ (margin ≥ 1)"], rows,
+            f"Margin = e^(f·α)/(T_high/T_low) along the run with {assumptions_text}. It is a "
+            "design-criterion margin with the chosen μ (the machine file's, 0.1 = EN 81-50's "
+            "car-loading value, unless overridden): below 1 the EN 81-50 criterion at that μ "
+            "is not met — not a prediction of slip, which depends on the real friction. "
+            "Required f = ln(T_high/T_low)/α needs no groove or μ assumption. "
+            "Quasi-static capstan check; the model itself never slips (no-slip coupling). "
+            "The standard's own conditions are in the EN 81-50 table."
             + (" Zero-start runs: the whole-run minimum lies in the non-physical start "
                "transient (the ropes start unstretched); see the per-trip column."
                if any(k["run"]["start"] == "zero" for _, k in cases) else "")))
@@ -268,25 +344,52 @@ def _tables(cases: list[tuple[str, dict[str, Any]]], statics: list[tuple[str, di
                                  f"not evaluated: {tr['ride_quality_note'] or 'no data'}"]
                                 + ["–"] * 5)
                     continue
+                na = tr.get("ride_quality_not_applicable") or {}
+                vib = (f"not applicable: {na['max_pk_pk_vibration_m_s2']}"
+                       if m["max_pk_pk_vibration_m_s2"] is None else
+                       f"{_f(m['max_pk_pk_vibration_m_s2'], '.3f')} / "
+                       f"{_f(m['a95_pk_pk_vibration_m_s2'], '.3f')} ({int(m['n_pk_pk'])})")
+                window = ("–" if m["constant_speed_window_start_s"] is None else
+                          f"{_f(m['constant_speed_window_start_s'], '.2f')} – "
+                          f"{_f(m['constant_speed_window_end_s'], '.2f')} s")
                 rows.append([
                     name, str(tr["index"]), tr["direction"] or "–",
                     f"{_f(m['max_accel_m_s2'], '.3f')} / {_f(m['a95_accel_m_s2'], '.3f')}",
                     f"{_f(m['max_decel_m_s2'], '.3f')} / {_f(m['a95_decel_m_s2'], '.3f')}",
-                    _f(m["max_jerk_m_s3"], ".3f"),
-                    f"{_f(m['max_pk_pk_vibration_m_s2'], '.3f')} / "
-                    f"{_f(m['a95_pk_pk_vibration_m_s2'], '.3f')} ({int(m['n_pk_pk'])})",
-                    f"{_f(m['v95_speed_m_s'], '.3f')}",
-                    f"{_f(m['constant_speed_window_start_s'], '.2f')} – "
-                    f"{_f(m['constant_speed_window_end_s'], '.2f')} s",
+                    _f(m["max_jerk_m_s3"], ".3f"), vib,
+                    f"{_f(m['v95_speed_m_s'], '.3f')}", window,
                 ])
         tables.append(("Ride quality per trip (ISO 18738-1 reading, docs/ride_quality.md)", [
             "run", "trip", "direction", "max / A95 acceleration (m/s²)",
             "max / A95 deceleration (m/s²)", "max jerk (m/s³)",
             "max / A95 pk-pk vibration, Wk (m/s²) (count)", "V95 (m/s)",
-            "constant-speed window"], rows,
+            "constant-speed region"], rows,
             "From the simulated car acceleration (T_car/m2 − g) of each complete trip window "
-            "(0.5 s before to 1.5 s after the reference trip), via "
-            "hoisttwin.analysis.ridequality.trip_ride_quality with its defaults."))
+            "(0.5 s before to 1.5 s after the reference trip). Regions from the reference's "
+            "jerk breakpoints: max acceleration over the acceleration phase, A95 over the "
+            "constant acceleration between its jerk phases; vibration over the constant-speed "
+            "region from the end of the jerk-out to the start of the jerk-in, Wk-weighted "
+            "after the reference acceleration's own Wk response is removed (it is not "
+            "vibration). A trip without a constant-speed region has no vibration figure."))
+    if en_checks:
+        rows = []
+        for machine, checks in en_checks:
+            for c in checks:
+                rows.append([
+                    machine, c["name"], c["condition"], c["requirement"],
+                    _f(c["friction_factor"], ".4g"), _f(c["available_ratio"], ".4g"),
+                    _f(c["ratio"], ".4g"), "met" if c["met"] else "NOT met",
+                    _f(c["margin"], ".3f"), c["limit"]])
+        tables.append(("EN 81-50 traction checks (hand calculation)", [
+            "machine", "check", "condition", "requirement", "f", "e^(f·α)", "T1/T2", "verdict",
+            "margin (≥ 1 when met)", "groove needed"], rows,
+            "Each check with the μ and the inequality EN 81-50 sets for it (our reading of "
+            "EN 81-50 §5.11 / EN 81-20 §5.9.2.1.1; the standard's text was not at hand): car "
+            "loading and emergency braking must hold, the stalled car must slip. Groove, wrap "
+            "and emergency deceleration from the machine file's [traction] section; rated load "
+            "= car.max_load_kg; rope masses at the car position; no compensating ropes. With "
+            "a single 180° wrap the verdicts are driven by the assumed groove and wrap "
+            "(docs/virtual_sensors.md §4)."))
     if landings:
         rows = []
         for name, chk in landings:
@@ -415,7 +518,9 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
                  static_result: RunResult | None = None, *,
                  names: Sequence[str] | None = None,
                  assumptions: TractionAssumptions | None = None,
-                 simulate_static: bool = True, progress: bool = False) -> dict[str, Path]:
+                 traction_overrides: dict[str, Any] | None = None,
+                 simulate_static: bool = True, thesis_setting: bool = True,
+                 progress: bool = False) -> dict[str, Path]:
     """Write the report of some runs: PNG figures, ``report.html``, ``report.md``, JSON.
 
     Parameters
@@ -431,9 +536,19 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
     names : sequence of str, optional
         A short name per run, used in file names and tables (default: case-model-profile-start).
     assumptions : TractionAssumptions, optional
-        Groove and wrap for the traction margin (defaults of :class:`TractionAssumptions`).
+        μ, groove and wrap for every run's traction margin and checks. By default each run
+        uses its own machine file's ``[traction]`` section
+        (:meth:`TractionAssumptions.from_params`) with ``traction_overrides`` applied.
+    traction_overrides : dict, optional
+        Attributes of :class:`TractionAssumptions` that replace the machine file's (None
+        values are ignored): what ``hoisttwin report --friction-coefficient`` etc. pass.
     simulate_static : bool
         Whether to simulate the Fig. 8 run when none is given.
+    thesis_setting : bool
+        Whether to draw, beside each run's 'cf. thesis' figures (Figs. 9–21), the same case
+        in the thesis' own setting (zero start + balance-torque error,
+        :func:`thesis_setting_scenario_for`, analytic model, simulated here) — unless the run
+        already is in that setting.
     progress : bool
         Progress lines on stderr.
 
@@ -445,12 +560,21 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
     Raises
     ------
     ParameterError
-        If there is nothing to report, ``static_result`` is not a static-profile run, or
-        ``names`` does not match ``results``.
+        If there is nothing to report, ``static_result`` is not a static-profile run,
+        ``names`` does not match ``results``, or the traction overrides are out of bounds
+        (all checked before anything is written).
     """
     say = stderr_printer(progress)
-    a = assumptions or TractionAssumptions()
     results = list(results)
+    overrides = dict(traction_overrides or {})
+
+    def assumptions_for(r: RunResult) -> TractionAssumptions:
+        if assumptions is not None:
+            return assumptions
+        return TractionAssumptions.from_params(r.scenario.params, **overrides)
+
+    asm = {id(r): assumptions_for(r) for r in
+           [*results, *([static_result] if static_result is not None else [])]}
     if not results and static_result is None:
         raise ParameterError("results: expected at least one run to report")
     if names is not None and len(names) != len(results):
@@ -498,6 +622,27 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
         written[stem] = path
         bucket.append((stem, caption))
 
+    companions: dict[int, RunResult] = {}
+    if thesis_setting:
+        from hoisttwin.plant.simulate import simulate
+
+        for name, r in cases:
+            if is_thesis_setting(r):
+                continue
+            sc = thesis_setting_scenario_for(r)
+            say(f"{name}: simulating the thesis setting beside it (analytic, zero start, "
+                f"balance-torque error {sc.balance_torque_error_N_m:+.2f} N·m)")
+            companions[id(r)] = simulate(sc, "analytic", progress=progress)
+        if companions:
+            err = next(iter(companions.values())).scenario.balance_torque_error_N_m
+            notices.append(
+                "Figures marked 'cf. thesis Fig. 9–21' show each run (left) beside the same "
+                "case in the thesis' own setting (right): zero start and the balance-torque "
+                f"error −r·g·ρ·A·L_tot ({err:.1f} N·m for the first run's machine), analytic "
+                "model, simulated by this report. The thesis' figures come from that "
+                "setting, so their shapes (the start transient, the creep) differ from an "
+                "equilibrium start.")
+
     n_total = len(cases) + len(statics)
     for i, (name, r) in enumerate(statics, 1):
         say(f"figures {i}/{n_total}: {name} (static)")
@@ -512,17 +657,28 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
         for q in figures.RESPONSES:
             num = figures.thesis_figure_number(r, q)
             tag = f"fig{num:02d}" if num else "figs09-20"
-            save(f"{name}_{tag}_{q}", figures.response_figure(r, q),
+            comp = companions.get(id(r))
+            beside = (f"; left: {figures.setting_label(r)}, right: "
+                      f"{figures.setting_label(comp)}" if comp is not None else
+                      f"; {figures.setting_label(r)}")
+            save(f"{name}_{tag}_{q}", figures.response_figure(r, q, comp),
                  f"{figures.RESPONSES[q][4].capitalize()} and reference (top), error from the "
-                 f"reference (bottom){f' (cf. thesis Fig. {num})' if num else ''}.", bucket)
+                 f"reference with its 1 Hz mean (bottom)"
+                 f"{f' (cf. thesis Fig. {num})' if num else ''}{beside}.", bucket)
         save(f"{name}_fig22_ropes", figures.rope_figure(r),
              "Car-position error due to the ropes (static stretch m2·g/k3) and rope stiffness "
              "against the car position (cf. thesis Fig. 22).", bucket)
         save(f"{name}_fig23_torque_stator", figures.torque_stator_figure(r),
              "Motor torque, stator rotation and stator vertical displacement "
              "(cf. thesis Fig. 23).", bucket)
-        save(f"{name}_traction", figures.traction_figure(r, a),
-             "Rope tensions and traction margin e^(f·α)/(T_high/T_low).", bucket)
+        save(f"{name}_traction", figures.traction_figure(r, asm[id(r)]),
+             "Rope tensions and the running design-criterion margin e^(f·α)/(T_high/T_low) "
+             f"at μ = {asm[id(r)].friction_coefficient:g} (below 1: the EN 81-50 criterion "
+             "at that μ is not met; not a slip prediction).", bucket)
+        if "rope_slip_m" in r.columns:
+            save(f"{name}_slip", figures.slip_figure(r),
+                 "Rope slip on the sheave (capstan stick/slip), the tension ratio against the "
+                 "capstan limit and the friction power.", bucket)
         save(f"{name}_motion_sensors", figures.motion_sensors_figure(r),
              "Car and counterweight acceleration, car jerk and the vertical load on the "
              "machine frame.", bucket)
@@ -530,28 +686,45 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
     if cases:
         say("figure: car-position error of all runs (Fig. 21)")
         bucket = []
+        comps = [companions[id(r)] for _, r in cases if id(r) in companions]
         save("fig21_car_position_error_all", figures.error_comparison_figure(
-            [r for _, r in cases]),
-            "Car-position error of every run in one figure (cf. thesis Fig. 21).", bucket)
+            [r for _, r in cases], comps or None),
+            "Car-position error of every run in one figure (cf. thesis Fig. 21)"
+            + ("; left: the runs as given, right: the same cases in the thesis' own setting "
+               "(zero start + balance-torque error)." if comps else "."), bucket)
         sections.insert(len(statics), ("All runs", bucket))
 
     say("key numbers and tables")
-    case_numbers = [(n, key_numbers(r, a)) for n, r in cases]
-    static_numbers = [(n, key_numbers(r, a)) for n, r in statics]
+    for _, r in statics:  # a simulated static run has the first run's machine
+        asm.setdefault(id(r), assumptions_for(r))
+    case_numbers = [(n, key_numbers(r, asm[id(r)])) for n, r in cases]
+    static_numbers = [(n, key_numbers(r, asm[id(r)])) for n, r in statics]
     seen_loads: dict[tuple[str, float], dict[str, dict[str, float]]] = {}
+    machines: dict[str, tuple[str, list[dict[str, Any]], str]] = {}
     for _, r in [*cases, *statics]:
-        key = (json.dumps(r.scenario.params.to_dict(), sort_keys=True), r.scenario.load_kg)
+        a_r = asm[id(r)]
+        mkey = json.dumps([r.scenario.params.to_dict(), a_r.describe()], sort_keys=True)
+        key = (mkey, r.scenario.load_kg)
         if key not in seen_loads:
             seen_loads[key] = sensors.static_landing_check(r.scenario.params,
-                                                           r.scenario.load_kg, a)
-    landings = [(f"{load:g} kg", chk) for (_, load), chk in seen_loads.items()]
-    tables = _tables(case_numbers, static_numbers, landings, a)
+                                                           r.scenario.load_kg, a_r)
+        if mkey not in machines:
+            machines[mkey] = (r.scenario.params.source,
+                              sensors.en81_50_checks(r.scenario.params, a_r), a_r.describe())
+    several = len(machines) > 1
+    landings = [(f"{load:g} kg" + (f", {machines[m][0]}" if several else ""), chk)
+                for (m, load), chk in seen_loads.items()]
+    en_checks = [(src, checks) for src, checks, _ in machines.values()]
+    descriptions = sorted({d for _, _, d in machines.values()})
+    tables = _tables(case_numbers, static_numbers, landings, "; ".join(descriptions),
+                     en_checks)
 
     created = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     intro = (f"Generated by hoisttwin {__version__} on {created} from "
              f"{len(results)} run(s). Figures follow the thesis (Sokka 2018, Section 3); "
              "definitions of the virtual sensors: docs/virtual_sensors.md.")
-    traction_line = f"Traction assumptions: {a.describe()}."
+    traction_line = ("Traction (running design-criterion margin; the EN 81-50 checks use the "
+                     f"standard's μ per condition): {'; '.join(descriptions)}.")
     w_px, h_px = figures.FIGURE_SIZE_PX
 
     # --- HTML (self-contained) -----------------------------------------------------------
@@ -591,7 +764,9 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
 
     # --- JSON -------------------------------------------------------------------------------
     doc = {"tool": f"hoisttwin {__version__}", "created": created, "notices": notices,
-           "traction_assumptions": a.describe(), "figure_size_px": [w_px, h_px],
+           "traction_assumptions": "; ".join(descriptions),
+           "en81_50_checks": {src: checks for src, checks in en_checks},
+           "figure_size_px": [w_px, h_px],
            "runs": {n: k for n, k in case_numbers},
            "static_runs": {n: k for n, k in static_numbers},
            "landings_at_rest": {n: c for n, c in landings},

@@ -33,6 +33,7 @@ _API = {
     "DEFAULT_CAMERA": "settings",
     "DEFAULT_INSET": "settings",
     "drawn_coordinates": "scene",
+    "static_deformation": "scene",
     "scene_spec": "scene",
     "Animation": "video",
     "RenderReport": "video",

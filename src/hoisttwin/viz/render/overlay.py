@@ -248,11 +248,12 @@ def deformation_label(exaggerate: float) -> str:
     Returns
     -------
     str
-        ``"true scale: deformations ×1"`` or ``"deformations ×X (stator, rope stretch)"``.
+        ``"true scale: deformations ×1"`` or ``"deformations ×X about static equilibrium
+        (stator, rope stretch)"``.
     """
     X = float(exaggerate)
     return ("true scale: deformations ×1" if X == 1.0
-            else f"deformations ×{X:g} (stator, rope stretch)")
+            else f"deformations ×{X:g} about static equilibrium (stator, rope stretch)")
 
 
 def draw_labels(scene: np.ndarray, views: Sequence[View], camera: str, inset: str | None,

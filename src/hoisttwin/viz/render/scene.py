@@ -9,7 +9,8 @@ top-right corner (:func:`layout_views`); the trace panel takes the rest. :class:
 renders the views into one image.
 
 Deformations are invisible at true scale (q1 ≈ 4e-7 m, rope stretch ≈ 0.2–5 mm), so the
-picture may exaggerate them by a factor X (:func:`drawn_coordinates`); the frame says so.
+picture may exaggerate them by a factor X about static equilibrium (:func:`drawn_coordinates`:
+a level car stays level); the frame says so.
 This module does not import ``mujoco`` at import time (:mod:`hoisttwin.viz.render.gl`).
 """
 
@@ -31,9 +32,10 @@ if TYPE_CHECKING:  # mujoco is imported only after the GL backend is chosen
     from hoisttwin.params import HoistParams
     from hoisttwin.plant.result import RunResult
 
-__all__ = ["drawn_coordinates", "scene_spec", "check_cameras", "View", "scene_width",
-           "layout_views", "SceneRenderer", "PANEL_FRACTION", "INSET_FRACTION",
-           "STRIP_FRACTION", "ROPE_WIDTH_M"]
+__all__ = ["drawn_coordinates", "static_deformation", "rope_mark_angle", "ROPE_MARK_JOINT",
+           "scene_spec", "check_cameras", "View", "scene_width", "layout_views",
+           "SceneRenderer", "PANEL_FRACTION", "INSET_FRACTION", "STRIP_FRACTION",
+           "ROPE_WIDTH_M"]
 
 #: Fraction of the frame width given to the trace panel (480 px of 1280).
 PANEL_FRACTION = 0.375
@@ -48,21 +50,63 @@ ROPE_WIDTH_M = {"car": 0.02, "follow_car": 0.03, "overview": 0.12, "machine": 0.
 _ROPE_WIDTH_OTHER_M = 0.02
 
 
+def static_deformation(result: RunResult, times_s: np.ndarray) -> dict[str, np.ndarray]:
+    """The static-equilibrium deformations at the run's car position at ``times_s``.
+
+    With the car at rest where it is, each rope carries its side's weight and the frame the
+    sum (docs/model.md §5): ``e_car = m2·g/k3``, ``e_cw = m3·g/k4``, ``q1 = −(m2 + m3)·g/k1``
+    and ``q2 = −r·g·(m2 − m3)/k2`` (the physical torque; a balance-torque error does not
+    enter, it only makes the rotor creep). m2, m3, k3 and k4 follow the car position.
+
+    Parameters
+    ----------
+    result : RunResult
+        The run.
+    times_s : ndarray
+        Frame times, s, within the run.
+
+    Returns
+    -------
+    dict of ndarray
+        ``q1`` (m), ``q2`` (rad), ``e_car``, ``e_cw`` (m) at each time.
+    """
+    t = result.time_s
+    sc = result.scenario
+    p = sc.params
+
+    def at(name: str) -> np.ndarray:
+        return np.interp(times_s, t, result[name])
+
+    g = p.environment.gravity_m_s2
+    m2 = p.car.car_mass_kg + sc.load_kg + at("rope_mass_car_kg")
+    m3 = p.car.counterweight_mass_kg + at("rope_mass_cw_kg")
+    return {
+        "q1": -(m2 + m3) * g / p.machine.support_stiffness_N_per_m,
+        "q2": -p.machine.sheave_radius_m * g * (m2 - m3)
+              / p.machine.support_rotational_stiffness_N_m_per_rad,
+        "e_car": m2 * g / at("rope_stiffness_car_N_per_m"),
+        "e_cw": m3 * g / at("rope_stiffness_cw_N_per_m"),
+    }
+
+
 def drawn_coordinates(result: RunResult, times_s: np.ndarray,
                       exaggerate: float = 1.0) -> np.ndarray:
-    """Joint positions of the picture at ``times_s``: the run interpolated, deformations × X.
+    """Joint positions of the picture at ``times_s``: deformations × X about static equilibrium.
 
-    The rigid motion is the sheave's, q3, with the car and the counterweight at ``r·q3``
-    (no stator displacement, no rope stretch). Everything else is deformation and is scaled
-    by X = ``exaggerate``::
+    The rigid motion is the sheave's, q3, with the car and the counterweight at ``r·q3``.
+    The deformations (stator displacement q1, q2 and the rope elongations
+    ``e_car = q1 + r·q3 − q4``, ``e_cw = q1 − r·q3 + q5``) are drawn as their static
+    equilibrium value at the current car position (:func:`static_deformation`) plus X times
+    their departure from it::
 
-        q1' = X·q1,   q2' = X·q2,   q3' = q3,
-        q4' = r·q3 + X·(q4 − r·q3),   q5' = r·q3 + X·(q5 − r·q3)
+        d' = d_static + X·(d − d_static)      for d in q1, q2, e_car, e_cw
+        q3' = q3,  q4' = q1' + r·q3 − e_car',  q5' = e_cw' − q1' + r·q3
 
-    so that the drawn rope elongations are exactly X times the real ones,
-    ``e_car' = q1' + r·q3' − q4' = X·e_car`` and ``e_cw' = q1' − r·q3' + q5' = X·e_cw``.
-    X = 1 draws the run as computed. The rotor's own tracking error (q3 against its
-    reference) is rigid motion and is not scaled.
+    So a car at rest at a landing is drawn where it is (true static sag, 0.2–3.3 mm for the
+    thesis ropes — not 100 times that, which would read as a levelling fault), and what the
+    picture exaggerates is the dynamics: the bounce, the stretch from acceleration, the
+    stator's reaction. X = 1 draws the run as computed. The rotor's own tracking error (q3
+    against its reference) is rigid motion and is not scaled.
 
     Parameters
     ----------
@@ -80,14 +124,27 @@ def drawn_coordinates(result: RunResult, times_s: np.ndarray,
         :data:`hoisttwin.constants.JOINTS`.
     """
     t = result.time_s
-    q = [np.interp(times_s, t, result[name]) for name in
-         ("stator_vertical_m", "stator_angle_rad", "rotor_angle_rad", "car_position_m",
-          "counterweight_position_m")]
+    q1, q2, q3, q4, q5 = (np.interp(times_s, t, result[name]) for name in
+                          ("stator_vertical_m", "stator_angle_rad", "rotor_angle_rad",
+                           "car_position_m", "counterweight_position_m"))
     r = result.scenario.params.machine.sheave_radius_m
     X = float(exaggerate)
-    rigid = r * q[2]
-    return np.column_stack([X * q[0], X * q[1], q[2], rigid + X * (q[3] - rigid),
-                            rigid + X * (q[4] - rigid)])
+    if X == 1.0:
+        return np.column_stack([q1, q2, q3, q4, q5])
+    st = static_deformation(result, times_s)
+    # The rigid motion of the ropes is the sheave rim's less any slip on it (s, + when the
+    # car side moves down relative to the sheave): slip is motion, never exaggerated.
+    slip = np.interp(times_s, t, result["rope_slip_m"]) if "rope_slip_m" in result.columns \
+        else 0.0
+    rigid = r * q3 - slip
+    e_car, e_cw = q1 + rigid - q4, q1 - rigid + q5
+
+    def scaled(value: np.ndarray, static: np.ndarray) -> np.ndarray:
+        return static + X * (value - static)
+
+    q1d, q2d = scaled(q1, st["q1"]), scaled(q2, st["q2"])
+    e_car_d, e_cw_d = scaled(e_car, st["e_car"]), scaled(e_cw, st["e_cw"])
+    return np.column_stack([q1d, q2d, q3, q1d + rigid - e_car_d, e_cw_d - q1d + rigid])
 
 
 def scene_spec(params: HoistParams, load_kg: float, size: tuple[int, int] = DEFAULT_SIZE
@@ -115,10 +172,44 @@ def scene_spec(params: HoistParams, load_kg: float, size: tuple[int, int] = DEFA
     from hoisttwin.plant.mujoco_twin import build_spec
 
     spec = build_spec(params, load_kg, scene=True)
+    _add_rope_mark(spec, params.machine.sheave_radius_m)
     glob = spec.visual.global_
     glob.offwidth = max(int(glob.offwidth), int(size[0]))
     glob.offheight = max(int(glob.offheight), int(size[1]))
     return spec
+
+
+#: The picture-only joint of the rope mark (:func:`rope_mark_angle`).
+ROPE_MARK_JOINT = "rope_mark"
+
+
+def _add_rope_mark(spec: mujoco.MjSpec, radius_m: float) -> None:
+    """A mark on the rope where it wraps the sheave: a small magenta block on a hinge of its
+    own about the sheave axis, beside the yellow index spoke. Without slip it turns with
+    the spoke; when the rope slips it falls behind or runs ahead of it (rope slip made
+    visible). Render-only: the twin's own scene has no such joint."""
+    import mujoco  # not at module level: see the module docstring
+
+    machine = spec.body("machine")
+    body = machine.add_body(name="rope_mark_body")
+    body.mass, body.inertia, body.explicitinertial = 1e-6, [1e-9, 1e-9, 1e-9], True
+    body.add_joint(name=ROPE_MARK_JOINT, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+    body.add_geom(name="rope_mark", type=mujoco.mjtGeom.mjGEOM_BOX,
+                  pos=[radius_m * 1.04, -0.13, 0.0], size=[0.03, 0.03, 0.03],
+                  rgba=[0.9, 0.1, 0.9, 1.0], contype=0, conaffinity=0, group=1)
+
+
+def rope_mark_angle(result: RunResult, times_s: np.ndarray) -> np.ndarray:
+    """Angle of the rope mark at ``times_s``, rad: the sheave angle less the slip, q3 − s/r.
+
+    Equal to the sheave angle without slip; with slip the mark moves relative to the index
+    spoke by the rope's displacement on the rim.
+    """
+    q3 = np.interp(times_s, result.time_s, result["rotor_angle_rad"])
+    if "rope_slip_m" not in result.columns:
+        return q3
+    r = result.scenario.params.machine.sheave_radius_m
+    return q3 - np.interp(times_s, result.time_s, result["rope_slip_m"]) / r
 
 
 def check_cameras(names: set[str], camera: str, inset: str | None) -> None:
@@ -254,6 +345,9 @@ class SceneRenderer:
         self.model, self.views, self.width, self.height = model, views, width, height
         self.data = mujoco.MjData(model)
         self.qadr = [int(model.joint(j).qposadr[0]) for j in JOINTS]
+        names = {model.joint(i).name for i in range(model.njnt)}
+        self._mark = int(model.joint(ROPE_MARK_JOINT).qposadr[0]) \
+            if ROPE_MARK_JOINT in names else None
         self._ropes = [model.tendon(n).id for n in ("rope_car_drawn", "rope_cw_drawn")]
         self._cams, self._rects, self._opts = [], [], []
         for v in views:
@@ -276,7 +370,8 @@ class SceneRenderer:
         self._gl = Offscreen(model, width, height, backend)  # last: holds GL
         self.renderer = self._gl.renderer
 
-    def render(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    def render(self, q: np.ndarray, out: np.ndarray | None = None,
+               rope_angle: float | None = None) -> np.ndarray:
         """The views with the joints at ``q``, as RGB rows from the top.
 
         Parameters
@@ -285,6 +380,8 @@ class SceneRenderer:
             q1..q5 in the joints' units (m, rad), e.g. a row of :func:`drawn_coordinates`.
         out : ndarray, shape (height, width, 3), uint8, optional
             Where to write the image (e.g. a frame's scene part).
+        rope_angle : float, optional
+            Angle of the rope mark, rad (:func:`rope_mark_angle`); the sheave angle if None.
 
         Returns
         -------
@@ -295,6 +392,8 @@ class SceneRenderer:
 
         m, d, con = self.model, self.data, self._gl.con
         d.qpos[self.qadr] = q
+        if self._mark is not None:
+            d.qpos[self._mark] = q[2] if rope_angle is None else rope_angle
         mujoco.mj_fwdPosition(m, d)
         self._gl.gl.make_current()
         for v, cam, rect, opt in zip(self.views, self._cams, self._rects, self._opts,

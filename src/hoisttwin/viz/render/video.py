@@ -33,6 +33,7 @@ from hoisttwin.viz.render.scene import (
     check_cameras,
     drawn_coordinates,
     layout_views,
+    rope_mark_angle,
     scene_spec,
     scene_width,
 )
@@ -137,6 +138,7 @@ class Animation:
                       camera, inset)
         self.camera, self.inset = camera, inset if inset != camera else None
         self.q = drawn_coordinates(result, self.times_s, exaggerate)
+        self.rope_angle = rope_mark_angle(result, self.times_s)
         self.scene_w = scene_width(width)
         self.views = layout_views(self.scene_w, height, camera, self.inset, strip)
 
@@ -159,7 +161,7 @@ class Animation:
         if out is None:
             out = np.empty((self.height, self.width, 3), np.uint8)
         t0 = time.perf_counter()
-        scene = self.scene.render(self.q[k], out[:, :self.scene_w])
+        scene = self.scene.render(self.q[k], out[:, :self.scene_w], self.rope_angle[k])
         t0 = self.timer.add("render", t0)
         draw_labels(scene, self.views, self.camera, self.inset, self.label_font,
                     self.deformation_label)

@@ -1,0 +1,283 @@
+"""The command line's error boundary: every failure is one line on stderr and an exit code.
+
+:func:`guard` runs a command and turns what can go wrong into one line on stderr and a
+documented exit code (``docs/reliability.md``):
+
+====  =====================================================================================
+code  meaning
+====  =====================================================================================
+0     success
+1     ``crosscheck`` only: the models differ beyond a tolerance
+2     bad input (option, file, value, output name); nothing was written
+3     the simulation failed or diverged; nothing was written
+4     I/O error or lack of resources (cannot create or write, disk full, out of memory)
+70    unexpected internal error (one line, plus ``run with --debug for the traceback``)
+130   interrupted by SIGINT (Ctrl-C); 129 SIGHUP, 143 SIGTERM (128 + the signal's number)
+141   standard output closed early (e.g. ``hoisttwin params | head -1``), silently
+====  =====================================================================================
+
+While a command runs, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main
+thread, so that every ``finally`` and context manager runs: staged outputs
+(:class:`hoisttwin.files.StagedOutput`) remove their temporary folder. A second signal
+during that clean-up is ignored (the clean-up finishes). Python warnings raised by a
+command are collected and printed as one line each after a success, dropped after a
+failure (the error line says what went wrong).
+
+This module imports nothing heavy: the parser's start-up time is a test.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import signal
+import sys
+import threading
+import traceback
+import warnings
+from collections.abc import Callable, Iterator
+from typing import Any
+
+__all__ = ["EXIT_OK", "EXIT_USAGE", "EXIT_SIMULATION", "EXIT_IO", "EXIT_INTERNAL",
+           "EXIT_INTERRUPTED", "EXIT_PIPE", "Interrupted", "guard", "take_debug",
+           "one_line", "handle_signals", "end_startup"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_SIMULATION = 3
+EXIT_IO = 4
+EXIT_INTERNAL = 70
+EXIT_INTERRUPTED = 130
+EXIT_PIPE = 141
+#: The signals that interrupt a command cleanly.
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+DEBUG_FLAG = "--debug"
+
+
+class Interrupted(KeyboardInterrupt):
+    """A command was interrupted by a signal (``signum``); clean-up runs as for Ctrl-C."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def one_line(text: Any) -> str:
+    """A message on one line: whitespace (newlines included) collapsed, never empty."""
+    line = " ".join(str(text).split())
+    return line or "(no message)"
+
+
+def take_debug(argv: list[str]) -> bool:
+    """Remove every ``--debug`` from ``argv`` (before ``--``); whether there was one."""
+    end = argv.index("--") if "--" in argv else len(argv)
+    found = DEBUG_FLAG in argv[:end]
+    if found:
+        argv[:end] = [a for a in argv[:end] if a != DEBUG_FLAG]
+    return found
+
+
+_state: dict[str, Any] = {"signum": None, "startup": None}
+
+
+def _startup_interrupt(signum: int, _frame: Any) -> None:
+    """Ctrl-C while the command line is still importing: nothing to clean up, no traceback."""
+    with contextlib.suppress(OSError):
+        os.write(2, b"hoisttwin: interrupted (SIGINT) during start-up; nothing written\n")
+    os._exit(128 + signum)
+
+
+def _begin_startup() -> None:
+    # Only for the default handler in the main thread: an embedding program's handler stays.
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        _state["startup"] = signal.default_int_handler
+        signal.signal(signal.SIGINT, _startup_interrupt)
+
+
+def end_startup() -> None:
+    """Give SIGINT its previous handler back (called when ``hoisttwin.cli`` is imported)."""
+    if _state["startup"] is not None and signal.getsignal(signal.SIGINT) is _startup_interrupt:
+        signal.signal(signal.SIGINT, _state["startup"])
+    _state["startup"] = None
+
+
+_begin_startup()
+
+
+def _on_signal(signum: int, _frame: Any) -> None:
+    if _state["signum"] is not None:
+        return  # already unwinding: let the clean-up finish
+    _state["signum"] = signum
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def handle_signals() -> Iterator[None]:
+    """Install the interrupting handlers for SIGINT, SIGTERM, SIGHUP; restore them after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _state["signum"] = None
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+    for s in SIGNALS:
+        if old[s] is signal.SIG_IGN and s == signal.SIGHUP:
+            continue  # started under nohup: keep ignoring hang-ups
+        signal.signal(s, _on_signal)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+
+
+def _print_error(prefix: str, message: str) -> None:
+    with contextlib.suppress(OSError, ValueError):
+        print(f"hoisttwin: {prefix}{one_line(message)}", file=sys.stderr, flush=True)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+class _StdoutError(OSError):
+    """Writing to standard output failed (a full disk, a closed pipe)."""
+
+
+class _GuardedStdout:
+    """Standard output, with its write errors tagged as :class:`_StdoutError`."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _guarded_stdout() -> Iterator[None]:
+    old = sys.stdout
+    sys.stdout = _GuardedStdout(old)
+    try:
+        yield
+    finally:
+        sys.stdout = old
+
+
+def _os_message(exc: OSError) -> str:
+    from hoisttwin.files import OutputError
+
+    if isinstance(exc, OutputError):
+        return str(exc.strerror)
+    what = exc.strerror or str(exc)
+    if exc.errno == errno.ENOSPC:
+        what = "no space left on the device (disk full)"
+    if exc.filename:
+        return f"{exc.filename}: {what}"
+    return what
+
+
+def _classify(exc: BaseException) -> tuple[int, str, str]:
+    """(exit code, prefix, message) of an exception."""
+    from hoisttwin.files import OutputPathError
+    from hoisttwin.params import ParameterError
+
+    if isinstance(exc, (ParameterError, OutputPathError)):
+        return EXIT_USAGE, "error: ", str(exc)
+    sim_error = _simulation_error_class()
+    if (sim_error is not None and isinstance(exc, sim_error)) or (
+            isinstance(exc, RuntimeError) and type(exc).__module__.startswith("hoisttwin.plant")):
+        # A failed run: SimulationError, or any RuntimeError a backend raises (the car left
+        # the shaft, the solver gave up).
+        return EXIT_SIMULATION, "error: ", str(exc)
+    if isinstance(exc, MemoryError):
+        return EXIT_IO, "error: ", ("out of memory: the run needs more memory than is "
+                                    "available (shorten --duration, raise --sample-interval)")
+    if isinstance(exc, OSError):
+        return EXIT_IO, "error: ", _os_message(exc)
+    name = type(exc).__name__
+    return (EXIT_INTERNAL, "internal error: ",
+            f"{name}: {one_line(exc)} (run with --debug for the traceback)")
+
+
+def _simulation_error_class() -> type | None:
+    # The class lives in the plant layer (with numpy); only look it up if it was imported,
+    # so that a failing parser or a fast command pays nothing for it.
+    mod = sys.modules.get("hoisttwin.plant.health")
+    return getattr(mod, "SimulationError", None) if mod is not None else None
+
+
+def guard(command: Callable[[], int], *, debug: bool = False) -> int:
+    """Run ``command()`` behind the error boundary.
+
+    Returns the command's own exit code (0, or 1 for a failed ``crosscheck``); every failure
+    raises ``SystemExit`` with its code after printing its one line (as argparse does), so
+    that ``sys.exit(main())`` and in-process callers see the same codes.
+    """
+    code = _guarded(command, debug)
+    if code not in (EXIT_OK, 1):
+        raise SystemExit(code)
+    return code
+
+
+def _guarded(command: Callable[[], int], debug: bool) -> int:
+    try:
+        return _run(command, debug)
+    finally:
+        # A stage the command prepared but did not commit (it failed, or was interrupted):
+        # remove it. Loaded only if a command used it (files is light anyway).
+        files = sys.modules.get("hoisttwin.files")
+        if files is not None:
+            files.discard_pending()
+
+
+def _run(command: Callable[[], int], debug: bool) -> int:
+    with handle_signals(), _guarded_stdout(), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            code = int(command() or 0)
+            sys.stdout.flush()  # a full disk or a closed pipe shows here at the latest
+        except SystemExit as exc:  # fail() and argparse: already printed their line
+            return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+        except KeyboardInterrupt as exc:
+            signum = _state["signum"] or getattr(exc, "signum", signal.SIGINT)
+            if debug:
+                traceback.print_exc()
+            _print_error("", f"interrupted ({signal.Signals(signum).name}); nothing written")
+            return 128 + int(signum)
+        except BaseException as exc:  # noqa: BLE001 - the boundary: classify everything
+            if debug:
+                traceback.print_exc()
+            if _state["signum"] is not None:  # a failure caused by the interrupt itself
+                _print_error("", f"interrupted ({signal.Signals(_state['signum']).name}); "
+                                 "nothing written")
+                return 128 + int(_state["signum"])
+            if isinstance(exc, _StdoutError):
+                _silence_stdout()
+                if exc.errno == errno.EPIPE:
+                    return EXIT_PIPE  # the reader went away (| head): not an error
+                _print_error("error: ", f"cannot write to standard output: {_os_message(exc)}")
+                return EXIT_IO
+            code, prefix, message = _classify(exc)
+            _print_error(prefix, message)
+            return code
+        for w in caught:
+            _print_error("warning: ", f"{w.category.__name__}: {w.message}")
+    return code

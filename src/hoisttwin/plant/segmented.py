@@ -1,0 +1,901 @@
+"""Distributed ropes in the MuJoCo twin: each rope as N point masses on spring–damper links.
+
+The thesis lumps each rope's whole mass at its lower end (docs/model.md §2). That overstates
+the static stretch — the rope's self-weight stretches it by ρ·g·L²/(2E) per unit area, half
+what the same mass hung at the end does — and lowers the rope frequencies. Here each free
+rope is N links; docs/ropes.md derives the model and gives the validation.
+
+**Discretisation (a moving mesh).** The free rope of the car side (length L_car = L0 − q4) and
+of the counterweight side (L_cw = L0 + L_tot + q4) are each cut into N links of equal length
+ℓ = L/N that follow the car position, as the rope pays out over the sheave. Link stiffness
+N·E·A/L and damping d·N·E·A/L (the thesis' c = 1e-4·k, stiffness-proportional, so every mode
+keeps ζ = d·ω/2), tension-only. Mass is lumped consistently: ρ·A·ℓ on each of the N − 1
+interior nodes, ρ·A·ℓ/2 on the end body (car or counterweight), ρ·A·ℓ/2 at the sheave.
+Each link's tension in equilibrium is then exactly the continuous rope's tension at its
+midpoint, and the total static stretch is exactly (M·g·L + ρ·A·g·L²/2)/(E·A) for every N.
+
+**Coordinates.** The nodes hang from the end body as a nested chain, so that each rope is
+one kinematic tree with its car (or counterweight): node N−1 is a child of the end body,
+node N−2 a child of node N−1, …, node 1 the top. Node j's slide joint
+(``rope_car_node{j}``, ``rope_cw_node{j}``) measures the elongation of the link below it,
+u_j = e_{j+1}; its absolute displacement is the end body's plus the elongations below
+(car side up +: w_j = q4 + Σ_{k≥j} u_k; counterweight side down +: w_j = q5 − Σ_{k≥j} u_k).
+The links are fixed tendons (``rope_car_link{i}``, ``rope_cw_link{i}``, i = 1…N from the
+sheave down): e_i = u_{i−1} for i ≥ 2, and the top link closes the loop,
+e_1 = q1 + r·q3 − q4 − Σu (car) and e_1 = q1 − r·q3 + q5 − Σu (counterweight), so that the
+links sum to the lumped elongations of docs/model.md §1. With N = 1 the links are the
+thesis' ropes (but half the rope mass rides on the sheave). Node mass, link stiffness and
+damping are written every step, as the lumped twin writes its rope numbers
+(``models/README.md``). The transport of rope material through the mesh (the convective
+terms of a rope paying out) is left out, as in the thesis' m·q̈ form; the energy
+bookkeeping counts the parametric power ½·ṁ·v² + ½·k̇·e² of every node and link, as
+docs/model.md §12.
+
+**The rope at the sheave.** The top half-segments ρ·A·ℓ/2 of both ropes move with the rim:
+their weight is applied to q1 and q3 (``qfrc_applied``), their mass is added to the sheave
+body (q1 inertia, and r²·m to J2); the q1–q3 cross term r·(m_car − m_cw)/2 of their kinetic
+energy is left out (≤ 0.3 kg·m of a 2354 kg frame for N = 20).
+
+**Integrator.** The links are stiff: a 0.25 m link of the thesis rope (N = 20, L = 5 m)
+vibrates at up to 2·c/ℓ = 4e4 rad/s, where the thesis' damping c = 1e-4·k makes it
+overdamped (ζ ≈ 2). Explicit damping of such a mode needs h < 2/(d·ω²) ≈ 1.2e-5 s, so the
+twin integrates with MuJoCo's ``implicitfast`` (semi-implicit Euler, velocity forces
+implicit): stable for every link mode while h < 2·d (:func:`segment_step_limit`). MuJoCo's
+implicit step keeps the damping coupling only between degrees of freedom of one kinematic
+tree — between separate trees it keeps the diagonal and drops the coupling, which with
+every node a tree of its own made the implicit step act as ~5× the node mass and put the
+car-rope mode 7 % low at h = 1.25e-4 s (measured). Hence the nested chain: every link but
+the top one lies inside its rope's tree and is integrated exactly; only the top link couples
+the rope to the machine (docs/ropes.md §2 gives what that leaves). The speed-loop limit
+(:func:`~hoisttwin.plant.mujoco_twin.speed_loop_step_limit`) holds as for the lumped twin.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from hoisttwin.constants import JOINTS
+from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.plant.analytic import AnalyticModel, ShaftLimitError
+from hoisttwin.plant.controller import DriveController, SpeedLoop
+from hoisttwin.plant.mujoco_twin import (
+    DEFAULT_TIMESTEP_S,
+    INTEGRATORS,
+    MujocoDivergenceError,
+    build_spec,
+    speed_loop_step_limit,
+)
+from hoisttwin.plant.result import ENERGY_KEYS, RunResult, energy_balance, make_result
+from hoisttwin.plant.ropes import RopeModel
+from hoisttwin.plant.sampling import sample_times, stderr_progress
+from hoisttwin.plant.scenario import Scenario
+
+__all__ = ["DEFAULT_SEGMENTS", "MAX_SEGMENTS", "SEGMENTED_INTEGRATOR", "ChainState",
+           "SegmentedRopes", "SegmentedCoupling", "SegmentedTwin", "simulate_segmented",
+           "segment_step_limit", "fixed_top_frequencies", "chain_frequencies",
+           "static_stretch", "rope_only_model", "rope_only_equilibrium",
+           "rope_only_frequencies", "node_joint", "link_tendon"]
+
+#: Links per rope by default (docs/ropes.md: the first two modes within 0.2 % at N = 20).
+DEFAULT_SEGMENTS = 20
+#: Most links per rope accepted.
+MAX_SEGMENTS = 200
+#: MuJoCo integrator of the segmented twin (implicit link damping, see the module docstring).
+SEGMENTED_INTEGRATOR = "implicitfast"
+#: Lower end of the link springs' dead band (tension-only links), m.
+_SLACK_LENGTH_M = 1e6
+_SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
+#: Sides: name, joint axis (car side up +, counterweight side down +).
+_SIDES = ("car", "cw")
+
+
+def node_joint(side: str, j: int) -> str:
+    """Name of node ``j`` (1 … N−1) of rope ``side`` (``"car"``/``"cw"``): body and joint."""
+    return f"rope_{side}_node{j}"
+
+
+def link_tendon(side: str, i: int) -> str:
+    """Name of link ``i`` (1 … N, from the sheave down) of rope ``side``."""
+    return f"rope_{side}_link{i}"
+
+
+# -- rope numbers ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ChainState:
+    """One rope of N links at one car position.
+
+    Attributes
+    ----------
+    length_m : float
+        Free rope length L, m.
+    link_length_m : float
+        ℓ = L/N, m.
+    link_stiffness_N_per_m, link_damping_N_s_per_m : float
+        N·E·A/L and d·N·E·A/L.
+    node_mass_kg : float
+        ρ·A·ℓ, each interior node (the end body and the sheave carry half of it each).
+    """
+
+    length_m: float
+    link_length_m: float
+    link_stiffness_N_per_m: float
+    link_damping_N_s_per_m: float
+    node_mass_kg: float
+
+
+class SegmentedRopes:
+    """Rope numbers of both sides at a car position (the segmented :class:`RopeModel`).
+
+    Parameters
+    ----------
+    params : HoistParams
+        Machine parameters.
+    load_kg : float
+        Load in the car, kg.
+    segments : int
+        Links per rope, N.
+    """
+
+    def __init__(self, params: HoistParams, load_kg: float, segments: int) -> None:
+        if isinstance(segments, bool) or not isinstance(segments, int) or \
+                not 1 <= segments <= MAX_SEGMENTS:
+            raise ParameterError(f"rope_segments = {segments!r}: expected a whole number from "
+                                 f"1 to {MAX_SEGMENTS}")
+        self.n = segments
+        self.lumped = RopeModel(params, load_kg)
+        self.EA_N = self.lumped.EA_N
+        self.rho_A_kg_m = self.lumped.rho_A_kg_m
+        self.d_s = self.lumped.damping_per_stiffness_s
+        self.g = params.environment.gravity_m_s2
+        self.end_fixed_kg = {"car": self.lumped.car_side_fixed_kg,
+                             "cw": self.lumped.cw_side_fixed_kg}
+
+    def lengths(self, q4: float) -> dict[str, float]:
+        """Free rope lengths by side at car position ``q4`` (m)."""
+        L_car, L_cw = self.lumped.lengths(q4)
+        return {"car": float(L_car), "cw": float(L_cw)}
+
+    def chain(self, side: str, q4: float) -> ChainState:
+        """The :class:`ChainState` of rope ``side`` at car position ``q4`` (m)."""
+        L = self.lengths(q4)[side]
+        ell = L / self.n
+        k = self.EA_N / ell
+        return ChainState(L, ell, k, self.d_s * k, self.rho_A_kg_m * ell)
+
+    def end_mass(self, side: str, q4: float) -> float:
+        """Mass of the end body (car + load, or counterweight) with its half-node, kg."""
+        return self.end_fixed_kg[side] + 0.5 * self.chain(side, q4).node_mass_kg
+
+    def static_tensions(self, side: str, q4: float) -> np.ndarray:
+        """Link tensions in static equilibrium, N, from the sheave down (shape (N,)):
+        the weight below each link, T_i = g·(M + ρAℓ/2 + (N − i)·ρAℓ)."""
+        c = self.chain(side, q4)
+        i = np.arange(1, self.n + 1)
+        return self.g * (self.end_mass(side, q4) + (self.n - i) * c.node_mass_kg)
+
+    def static_elongations(self, side: str, q4: float) -> np.ndarray:
+        """Link elongations in static equilibrium, m (shape (N,))."""
+        return self.static_tensions(side, q4) / self.chain(side, q4).link_stiffness_N_per_m
+
+
+def static_stretch(length_m: float, end_mass_kg: float, EA_N: float, rho_A_kg_m: float,
+                   gravity_m_s2: float) -> float:
+    """Static stretch of a hanging rope with an end mass, m: (M·g·L + ρ·A·g·L²/2)/(E·A)."""
+    return (end_mass_kg * gravity_m_s2 * length_m
+            + 0.5 * rho_A_kg_m * gravity_m_s2 * length_m**2) / EA_N
+
+
+def fixed_top_frequencies(length_m: float, end_mass_kg: float, EA_N: float,
+                          rho_A_kg_m: float, count: int = 2) -> np.ndarray:
+    """Longitudinal natural frequencies (Hz) of a rope fixed at the top with a mass at the end.
+
+    The continuous rope: ω = β·c/L, c = √(E·A/(ρ·A)), where β are the roots of
+    β·tan β = ρ·A·L/M; root k lies in ((k−1)·π, (k−½)·π).
+    """
+    from scipy.optimize import brentq
+
+    alpha = rho_A_kg_m * length_m / end_mass_kg
+    c = math.sqrt(EA_N / rho_A_kg_m)
+    out = []
+    for k in range(count):
+        lo, hi = k * math.pi + 1e-12, (k + 0.5) * math.pi - 1e-12
+        beta = brentq(lambda b: b * math.tan(b) - alpha, lo, hi, xtol=1e-15, rtol=1e-15)
+        out.append(beta * c / length_m / (2.0 * math.pi))
+    return np.array(out)
+
+
+def chain_frequencies(length_m: float, end_mass_kg: float, EA_N: float, rho_A_kg_m: float,
+                      segments: int, count: int = 2) -> np.ndarray:
+    """The lowest ``count`` natural frequencies (Hz) of the N-link discretisation of
+    :func:`fixed_top_frequencies`' rope: nodes 1…N (N = the end mass + ρAℓ/2), interior
+    node masses ρAℓ, link stiffness N·E·A/L (the top half-node sits on the fixed top)."""
+    n = segments
+    ell = length_m / n
+    k = EA_N / ell
+    m = np.full(n, rho_A_kg_m * ell)
+    m[-1] = end_mass_kg + 0.5 * rho_A_kg_m * ell
+    K = np.zeros((n, n))
+    K[0, 0] = k  # link 1: the fixed top to node 1 (index 0)
+    for b in range(1, n):  # link b+1: node b (index b−1) to node b+1 (index b)
+        a = b - 1
+        K[a, a] += k
+        K[b, b] += k
+        K[a, b] = K[b, a] = -k
+    s = 1.0 / np.sqrt(m)
+    w2 = np.linalg.eigvalsh(K * s[:, None] * s[None, :])
+    return np.sqrt(np.sort(w2)[:count]) / (2.0 * math.pi)
+
+
+def segment_step_limit(params: HoistParams, segments: int) -> float:
+    """Largest stable time step (s) of the N-link ropes with implicit link damping.
+
+    A link mode ω of a stiffness-proportional damped chain (c = d·k) under semi-implicit
+    Euler with implicit damping has the one-step map of trace 1 + a − h²ω²a and
+    determinant a = 1/(1 + h·d·ω²); it is stable (Jury) while ω²·h·(h − 2d) < 4. With the
+    highest chain frequency ω_max = 2·c_w/ℓ_min (c_w = √(E/ρ), ℓ_min = L0/N) that is
+    h < d + √(d² + 4/ω_max²): any h < 2d for the thesis' d = 1e-4 s, and the wave (CFL)
+    limit ℓ_min/c_w without damping.
+    """
+    rope = params.rope
+    d = rope.damping_per_stiffness_s
+    c_wave = math.sqrt(rope.axial_stiffness_N / rope.mass_per_length_kg_m)
+    w_max = 2.0 * c_wave / (rope.length_beyond_travel_m / segments)
+    return d + math.sqrt(d * d + 4.0 / (w_max * w_max))
+
+
+# -- MJCF ------------------------------------------------------------------------------------
+def _add_chain(spec: Any, side: str, n: int, top: list[tuple[str, float]], end_body: str,
+               end_joint: str, end_sign: float, length_m: float) -> None:
+    """Add the N − 1 nested node bodies and the N link tendons of one rope.
+
+    Node N−1 is a child of ``end_body``, node j a child of node j+1; node j's slide joint
+    (axis +z) is the elongation of link j+1 (module docstring). ``top``: joints and
+    coefficients of the rope's displacement at the sheave rim, and ``end_sign`` that of the
+    end body's joint, in the sense of the top link's elongation (car side: e_1 = q1 + r·q3 −
+    q4 − Σu, so top = [(q1, 1), (q3, r)] and end_sign = −1).
+    """
+    parent = spec.body(end_body)
+    for j in range(n - 1, 0, -1):
+        body = parent.add_body(name=node_joint(side, j), pos=[0.0, 0.0, length_m / n])
+        body.explicitinertial = True
+        body.mass = 1.0  # set per step from the rope
+        body.inertia = [1e-3, 1e-3, 1e-3]  # a body that only slides
+        body.simple = 0  # its mass changes at run time (docs/model.md §8: dof_M0)
+        body.add_joint(name=node_joint(side, j), type=_SLIDE, axis=[0.0, 0.0, 1.0])
+        parent = body
+    for i in range(1, n + 1):
+        tendon = spec.add_tendon(name=link_tendon(side, i))
+        tendon.springlength = [-_SLACK_LENGTH_M, 0.0]  # tension-only: a dead band below 0
+        if i == 1:
+            for joint, coef in top:
+                tendon.wrap_joint(joint, coef)
+            tendon.wrap_joint(end_joint, end_sign)
+            for j in range(1, n):
+                tendon.wrap_joint(node_joint(side, j), -1.0)
+        else:
+            tendon.wrap_joint(node_joint(side, i - 1), 1.0)
+
+
+class SegmentedCoupling:
+    """The rope–sheave coupling of N-link ropes (no slip): installs both chains.
+
+    Passed to :func:`~hoisttwin.plant.mujoco_twin.build_spec` in place of
+    :class:`~hoisttwin.plant.ropes.NoSlipCoupling`.
+    """
+
+    name = "noslip"
+    has_slip = False
+
+    def __init__(self, params: HoistParams, segments: int) -> None:
+        self.params = params
+        self.n = segments
+        r = params.machine.sheave_radius_m
+        #: The top links' elongation: rim terms and the end body's coefficient, by side.
+        self.top = {"car": ([(JOINTS[0], 1.0), (JOINTS[2], r)], -1.0),
+                    "cw": ([(JOINTS[0], 1.0), (JOINTS[2], -r)], 1.0)}
+
+    def install(self, spec: Any) -> None:
+        """Add the node bodies and link tendons of both ropes to a spec of hoist.xml."""
+        rope = self.params.rope
+        L0, Ltot = rope.length_beyond_travel_m, rope.travel_m
+        _add_chain(spec, "car", self.n, self.top["car"][0], "car", JOINTS[3],
+                   self.top["car"][1], L0)
+        _add_chain(spec, "cw", self.n, self.top["cw"][0], "counterweight", JOINTS[4],
+                   self.top["cw"][1], L0 + Ltot)
+
+
+def rope_only_model(length_m: float, end_mass_kg: float, EA_N: float, rho_A_kg_m: float,
+                    segments: int, gravity_m_s2: float = 9.81,
+                    damping_per_stiffness_s: float = 0.0,
+                    timestep_s: float = 1e-6) -> mujoco.MjModel:
+    """A rope of N links fixed at the top with a mass at the end, alone (the validation).
+
+    The same chain as the twin's (:func:`_add_chain`); the end body ``end_mass`` slides on
+    ``end_z`` (up +). Masses, stiffness and damping are set at build time.
+    """
+    spec = mujoco.MjSpec()
+    spec.option.timestep = timestep_s
+    spec.option.integrator = INTEGRATORS[SEGMENTED_INTEGRATOR]
+    spec.option.gravity = [0.0, 0.0, -gravity_m_s2]
+    end = spec.worldbody.add_body(name="end_mass", pos=[0.0, 0.0, -length_m])
+    end.explicitinertial = True
+    ell = length_m / segments
+    end.mass = end_mass_kg + 0.5 * rho_A_kg_m * ell
+    end.inertia = [1.0, 1.0, 1.0]
+    end.add_joint(name="end_z", type=_SLIDE, axis=[0.0, 0.0, 1.0])
+    # Fixed top: the top link's elongation is 0 − (z_end + Σu).
+    _add_chain(spec, "car", segments, [], "end_mass", "end_z", -1.0, length_m)
+    model = spec.compile()
+    k = EA_N / ell
+    for i in range(1, segments + 1):
+        t = model.tendon(link_tendon("car", i)).id
+        model.tendon_stiffness[t] = k
+        model.tendon_damping[t] = damping_per_stiffness_s * k
+    for j in range(1, segments):
+        model.body_mass[model.body(node_joint("car", j)).id] = rho_A_kg_m * ell
+    return model
+
+
+def rope_only_equilibrium(model: mujoco.MjModel, iterations: int = 3
+                          ) -> tuple[mujoco.MjData, float]:
+    """Static equilibrium of :func:`rope_only_model` from MuJoCo's own forces.
+
+    Newton's method on the accelerations, q ← q − (∂q̈/∂q)⁻¹·q̈, with the Jacobian by centred
+    differences of ``mj_forward`` — independent of :meth:`SegmentedRopes.static_elongations`.
+    It starts with every link stretched by 1 µm (at exactly zero stretch the tension-only
+    links sit on the corner of their dead band, where a centred difference sees half the
+    stiffness). Returns the data at equilibrium and the rope's total stretch, m (minus the
+    end mass's displacement; the top is fixed at 0).
+    """
+    d = mujoco.MjData(model)
+    n = model.nq
+    end = int(model.joint("end_z").qposadr[0])
+    d.qpos[:] = 1e-6  # every node link stretched by 1 µm …
+    d.qpos[end] = -1e-6 * n  # … and the top link too (e_1 = −(z_end + Σu))
+    eps = 1e-8
+    for _ in range(iterations):
+        mujoco.mj_forward(model, d)
+        acc = d.qacc.copy()
+        J = np.empty((n, n))
+        q0 = d.qpos.copy()
+        for j in range(n):
+            d.qpos[:] = q0
+            d.qpos[j] += eps
+            mujoco.mj_forward(model, d)
+            plus = d.qacc.copy()
+            d.qpos[j] -= 2.0 * eps
+            mujoco.mj_forward(model, d)
+            J[:, j] = (plus - d.qacc) / (2.0 * eps)
+        d.qpos[:] = q0 - np.linalg.solve(J, acc)
+    mujoco.mj_forward(model, d)
+    return d, -float(d.qpos[end])
+
+
+def rope_only_frequencies(model: mujoco.MjModel, data: mujoco.MjData, count: int = 2
+                          ) -> np.ndarray:
+    """The lowest ``count`` natural frequencies (Hz, |λ|/2π) of :func:`rope_only_model` at the
+    state in ``data`` (its equilibrium), by ``mujoco.mjd_transitionFD`` and log(λ)/h."""
+    n = 2 * model.nv + model.na
+    A = np.zeros((n, n))
+    mujoco.mjd_transitionFD(model, data, 1e-6, True, A, None, None, None)
+    lam = np.log(np.linalg.eigvals(A).astype(complex)) / model.opt.timestep
+    lam = lam[lam.imag > 0.0]
+    return np.sort(np.abs(lam))[:count] / (2.0 * math.pi)
+
+
+# -- the twin --------------------------------------------------------------------------------
+class SegmentedTwin:
+    """The MuJoCo twin with N-link ropes (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated run definition; coupling ``noslip`` only.
+    segments : int
+        Links per rope, N (1 … :data:`MAX_SEGMENTS`).
+    timestep_s : float
+        MuJoCo time step, s.
+
+    Attributes
+    ----------
+    model, data
+        Compiled MuJoCo model and data.
+    dadr, qadr : list of int
+        Addresses of q1..q5 (the lumped twin's joints).
+    """
+
+    def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS, *,
+                 timestep_s: float = DEFAULT_TIMESTEP_S) -> None:
+        if scenario.coupling != "noslip":
+            raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
+                                 "with the no-slip coupling only")
+        if not DriveController.from_params(scenario.params, scenario.controller).plain:
+            raise ParameterError(f"controller = {scenario.controller!r}: the segmented ropes "
+                                 "run with the thesis' speed loop only, without torque limits "
+                                 "(docs/control.md)")
+        mach, drv = scenario.params.machine, scenario.params.drive
+        if mach.imbalance_mass_kg * mach.imbalance_eccentricity_m != 0.0 \
+                or drv.torque_ripple_amplitude_N_m != 0.0:
+            raise ParameterError("machine.imbalance_mass_kg / drive.torque_ripple_amplitude_N_m: "
+                                 "the segmented ropes run without rotor imbalance and torque "
+                                 "ripple (docs/control.md §6): expected 0")
+        p = scenario.params
+        self.ropes = SegmentedRopes(p, scenario.load_kg, segments)
+        h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
+        h_rope = segment_step_limit(p, segments)
+        if not 0.0 < timestep_s <= min(h_loop, h_rope):
+            raise ParameterError(
+                f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {min(h_loop, h_rope):.3g} s "
+                f"(speed-loop limit {h_loop:.3g} s, rope-link limit {h_rope:.3g} s for "
+                f"{segments} links)")
+        self.scenario, self.params, self.n = scenario, p, segments
+        self.timestep_s = timestep_s
+        self.slip = None
+        self.coupling = SegmentedCoupling(p, segments)
+        spec = build_spec(p, scenario.load_kg, coupling=self.coupling, timestep_s=timestep_s,
+                          integrator=SEGMENTED_INTEGRATOR)
+        spec.body("sheave").simple = 0  # its mass and inertia change with the rope at the rim
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        mdl = self.model
+        self.loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
+        self.qadr = [int(mdl.joint(j).qposadr[0]) for j in JOINTS]
+        self.dadr = [int(mdl.joint(j).dofadr[0]) for j in JOINTS]
+        nodes = range(1, segments)  # node j carries u_j = e_{j+1}; index j − 1 below
+        self.node_qadr = {s: np.array([mdl.joint(node_joint(s, j)).qposadr[0] for j in nodes],
+                                      dtype=int) for s in _SIDES}
+        self.node_dadr = {s: np.array([mdl.joint(node_joint(s, j)).dofadr[0] for j in nodes],
+                                      dtype=int) for s in _SIDES}
+        self.node_body = {s: np.array([mdl.body(node_joint(s, j)).id for j in nodes],
+                                      dtype=int) for s in _SIDES}
+        self.links = {s: np.array([mdl.tendon(link_tendon(s, i)).id
+                                   for i in range(1, segments + 1)], dtype=int) for s in _SIDES}
+        for arr in self.links.values():
+            # Contiguous ids let the callback write each rope's links with one slice.
+            assert np.array_equal(arr, np.arange(arr[0], arr[0] + arr.size))
+        self.body_end = {"car": mdl.body("car").id, "cw": mdl.body("counterweight").id}
+        self.body_sheave = mdl.body("sheave").id
+        self.act_motor = mdl.actuator("motor").id
+        self.act_balance = mdl.actuator("balance").id
+        self.act_adr = int(mdl.actuator_actadr[self.act_motor])
+        self._analytic = AnalyticModel(scenario)  # shaft limits and their message
+        self.energy = np.zeros(len(ENERGY_KEYS) + 1)
+        self.track_energy = False
+
+    # -- rope numbers into the model ---------------------------------------------------------
+    def top_masses(self, q4: float) -> dict[str, float]:
+        """The half-nodes riding on the sheave rim, kg by side."""
+        return {s: 0.5 * self.ropes.chain(s, q4).node_mass_kg for s in _SIDES}
+
+    def set_ropes(self, q4: float) -> None:
+        """Write link stiffness/damping (damping off for slack links), node and end masses,
+        the rim's rope mass and its weight for car position ``q4`` (m). The link lengths
+        (``ten_length``) must be those of the current positions (``mj_tendon``)."""
+        mdl, d = self.model, self.data
+        m = self.params.machine
+        r, g = m.sheave_radius_m, self.ropes.g
+        for s in _SIDES:
+            c = self.ropes.chain(s, q4)
+            links = self.links[s]
+            mdl.tendon_stiffness[links] = c.link_stiffness_N_per_m
+            mdl.tendon_damping[links] = np.where(d.ten_length[links] > 0.0,
+                                                 c.link_damping_N_s_per_m, 0.0)
+            mdl.body_mass[self.node_body[s]] = c.node_mass_kg
+            mdl.body_mass[self.body_end[s]] = self.ropes.end_mass(s, q4)
+        top = self.top_masses(q4)
+        m_top = top["car"] + top["cw"]
+        mdl.body_mass[self.body_sheave] = m.rotor_mass_kg + m_top
+        mdl.body_inertia[self.body_sheave] = m.rotor_inertia_kg_m2 + r * r * m_top
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[self.dadr[0]] = -g * m_top
+        d.qfrc_applied[self.dadr[2]] = -r * g * (top["car"] - top["cw"])
+
+    def side_masses(self, q4: float) -> tuple[float, float]:
+        """Everything hanging on each side (end, nodes, rim half-node), kg: the lumped m2, m3."""
+        m2, m3 = self.ropes.lumped.side_masses(q4)
+        return float(m2), float(m3)
+
+    # -- states ------------------------------------------------------------------------------
+    def equilibrium(self, q4: float | None = None, rotor_angle_rad: float | None = None
+                    ) -> tuple[np.ndarray, float]:
+        """Static equilibrium as a full ``qpos`` and the car position of its rope numbers (m).
+
+        With ``q4`` the car is put there (the rotor angle follows; with ``rotor_angle_rad``
+        the rotor has that angle instead and the car, counterweight and ropes are shifted
+        rigidly — the linearisation point, where ``qpos``'s car position is not q4); without,
+        the start state: q3 = 0 and the car where the stretched ropes hold it (a fixed point
+        in q4, as :func:`hoisttwin.plant.analytic.equilibrium_state`).
+        """
+        ro, p = self.ropes, self.params
+        g, r = ro.g, p.machine.sheave_radius_m
+        k1 = p.machine.support_stiffness_N_per_m
+        if q4 is None:
+            x = 0.0
+            for _ in range(50):
+                m2, m3 = self.side_masses(x)
+                new = -(m2 + m3) * g / k1 - float(ro.static_elongations("car", x).sum())
+                if new == x:
+                    break
+                x = new
+            q4_phys, q3 = x, 0.0
+        else:
+            q4_phys = float(q4)
+            m2, m3 = self.side_masses(q4_phys)
+            q1 = -(m2 + m3) * g / k1
+            q3 = (q4_phys - q1 + float(ro.static_elongations("car", q4_phys).sum())) / r
+            if rotor_angle_rad is not None:
+                q3 = float(rotor_angle_rad)
+        m2, m3 = self.side_masses(q4_phys)
+        q1 = -(m2 + m3) * g / k1
+        e_car = ro.static_elongations("car", q4_phys)
+        e_cw = ro.static_elongations("cw", q4_phys)
+        qpos = np.zeros(self.model.nq)
+        qpos[self.qadr[0]] = q1
+        qpos[self.qadr[1]] = -self.loop.balance_torque(m2, m3) / p.machine.\
+            support_rotational_stiffness_N_m_per_rad
+        qpos[self.qadr[2]] = q3
+        qpos[self.qadr[3]] = q1 + r * q3 - float(e_car.sum())
+        qpos[self.qadr[4]] = -q1 + r * q3 + float(e_cw.sum())
+        qpos[self.node_qadr["car"]] = e_car[1:]
+        qpos[self.node_qadr["cw"]] = e_cw[1:]
+        return qpos, q4_phys
+
+    def set_full_state(self, qpos: np.ndarray, qvel: np.ndarray, M: float, q4: float,
+                       time_s: float = 0.0) -> None:
+        """Write a full state; rope numbers for car position ``q4`` (m)."""
+        d = self.data
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        d.act[self.act_adr] = M
+        d.time = time_s
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_tendon(self.model, d)
+        self.set_ropes(q4)
+
+    def set_linearisation_point(self, q4: float) -> None:
+        """Static equilibrium with the car at ``q4`` (m), shifted rigidly so that q3 = 0
+        (finite differences about q3 ≈ −250 rad lose digits), controls set; for
+        :func:`hoisttwin.analysis.modes.mujoco_modes`."""
+        qpos, q4_phys = self.equilibrium(q4, rotor_angle_rad=0.0)
+        self.set_full_state(qpos, np.zeros(self.model.nv), 0.0, q4_phys)
+        m2, m3 = self.side_masses(q4_phys)
+        self.data.ctrl[self.act_motor] = 0.0
+        self.data.ctrl[self.act_balance] = self.loop.balance_torque(m2, m3)
+
+    def dof_families(self) -> list[str]:
+        """Mode family of each degree of freedom (:data:`hoisttwin.analysis.modes.FAMILIES`)."""
+        fam = [""] * self.model.nv
+        for name, j in zip(("stator_vertical", "stator_tilt", "drive", "car_rope",
+                            "counterweight_rope"), self.dadr, strict=True):
+            fam[j] = name
+        for s, name in (("car", "car_rope"), ("cw", "counterweight_rope")):
+            for j in self.node_dadr[s]:
+                fam[int(j)] = name
+        return fam
+
+    def link_elongations(self, side: str, q: np.ndarray, qn: np.ndarray) -> np.ndarray:
+        """Link elongations (m), shape (samples, N), from the thesis coordinates ``q``
+        (samples × 5) and the node coordinates ``qn`` (samples × (N − 1)) of rope ``side``
+        (the same for rates: pass the velocities)."""
+        r = self.params.machine.sheave_radius_m
+        q, qn = np.atleast_2d(q), np.atleast_2d(qn)
+        if side == "car":
+            e1 = q[:, 0] + r * q[:, 2] - q[:, 3] - qn.sum(axis=1)
+        else:
+            e1 = q[:, 0] - r * q[:, 2] + q[:, 4] - qn.sum(axis=1)
+        return np.column_stack([e1, qn])
+
+    def node_speeds(self, side: str, v: np.ndarray, vn: np.ndarray) -> np.ndarray:
+        """Absolute speeds of the nodes (m/s; up + car side, down + counterweight side),
+        shape (samples, N − 1): the end body's plus (car) or minus (counterweight) the
+        elongation rates of the links below each node."""
+        v, vn = np.atleast_2d(v), np.atleast_2d(vn)
+        below = np.cumsum(vn[:, ::-1], axis=1)[:, ::-1]  # Σ_{k ≥ j} u̇_k
+        return v[:, [3]] + below if side == "car" else v[:, [4]] - below
+
+    def link_tensions(self, side: str, elongation: np.ndarray, rate: np.ndarray,
+                      q4: np.ndarray) -> np.ndarray:
+        """Link tensions, N, shape (samples, N): k·e + c·ė while taut, else 0."""
+        c = [self.ropes.chain(side, float(x)) for x in np.atleast_1d(q4)]
+        k = np.array([x.link_stiffness_N_per_m for x in c])[:, None]
+        cd = np.array([x.link_damping_N_s_per_m for x in c])[:, None]
+        return np.where(elongation > 0.0, k * elongation + cd * rate, 0.0)
+
+    # -- the per-step callback ---------------------------------------------------------------
+    def make_callback(self) -> Any:
+        """The ``mjcb_control`` function: speed loop and balance torque as the lumped twin,
+        then the rope numbers at the predicted next car position q4 + h·v4 (one slice write
+        per rope), and with ``track_energy`` the energy flows of the step."""
+        d, mdl = self.data, self.model
+        qpos, qvel, act, ctrl = d.qpos, d.qvel, d.act, d.ctrl
+        tlen, tvel = d.ten_length, d.ten_velocity
+        tstiff, tdamp = mdl.tendon_stiffness, mdl.tendon_damping
+        bmass, binertia = mdl.body_mass, mdl.body_inertia
+        applied = d.qfrc_applied
+        i4 = self.qadr[3]
+        j1, j2, j3, j4, j5 = self.dadr
+        am, ab, aa = self.act_motor, self.act_balance, self.act_adr
+        speed_at = self.scenario.reference.speed_at
+        loop = self.loop
+        Km, r, g = loop.gain_N_m_s, loop.sheave_radius_m, loop.gravity_m_s2
+        err = loop.balance_torque_error_N_m
+        h = self.timestep_s
+        n = self.n
+        ro = self.ropes
+        EA, rhoA, dps = ro.EA_N, ro.rho_A_kg_m, ro.d_s
+        L0, Ltot = ro.lumped.L0_m, ro.lumped.travel_m
+        m_car, m_cw = ro.end_fixed_kg["car"], ro.end_fixed_kg["cw"]
+        m_rotor = self.params.machine.rotor_mass_kg
+        J_rotor = self.params.machine.rotor_inertia_kg_m2
+        c1 = self.params.machine.support_damping_N_s_per_m
+        c2 = self.params.machine.support_rotational_damping_N_m_s_per_rad
+        lc, lw = self.links["car"], self.links["cw"]
+        sc = slice(int(lc[0]), int(lc[0]) + n)
+        sw = slice(int(lw[0]), int(lw[0]) + n)
+        nb_c, nb_w = self.node_body["car"], self.node_body["cw"]
+        dn_c, dn_w = self.node_dadr["car"], self.node_dadr["cw"]
+        b_car, b_cw, b_sh = self.body_end["car"], self.body_end["cw"], self.body_sheave
+        filt = 1.0 - math.exp(-h / loop.time_constant_s)
+        W = self.energy
+        track = self.track_energy
+        t_shift = 0.5 * h  # semi-implicit: velocities half a step behind (models/README.md)
+        rg = r * g
+        m2_0, m3_0 = self.side_masses(float(qpos[i4]))
+        masses = {"m2": m2_0, "m3": m3_0}  # the lumped totals in force (set at the last call)
+        # The top links couple the machine's tree to the ropes' trees. MuJoCo's implicit step
+        # keeps only the diagonal blocks of their damping, M·Δv = h·[f(v⁺-damped) + D_x·Δv]
+        # with D_x = c₁·(a·bᵀ + b·aᵀ) (a: rim part of the link's Jacobian, b: rope part): the
+        # work of that extra force, h·vᵀ·D_x·Δv, is kept as W_integrator (self.integrator_work)
+        # from the previous step's velocities.
+        prev = {"set": False}
+        self.integrator_work = 0.0
+        twin = self
+
+        def callback(_m: Any, _d: Any) -> None:
+            v3 = qvel[j3]
+            q4 = qpos[i4]
+            v4 = qvel[j4]
+            u = Km * (speed_at(d.time - t_shift) / r - v3)
+            ctrl[am] = u
+            Mbal = rg * (masses["m2"] - masses["m3"]) + err
+            ctrl[ab] = Mbal
+            if track:
+                v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
+                M = act[aa]
+                p_motor = (M + (u - M) * filt + Mbal) * (v3 - v2)
+                # Absolute node speeds: the end body's ± the link rates below each node.
+                wc = v4 + np.cumsum(qvel[dn_c][::-1])[::-1]
+                ww = v5 - np.cumsum(qvel[dn_w][::-1])[::-1]
+                top_c = wc[0] if n > 1 else v4  # the top node's speed (up +)
+                top_w = ww[0] if n > 1 else v5  # (down +)
+                now = (v1 + r * v3, -top_c, v1 - r * v3, top_w)  # a·v, b·v per side
+                if prev["set"]:
+                    a_c, b_c, a_w, b_w = prev["v"]
+                    twin.integrator_work += h * (
+                        prev["c_car"] * (a_c * (now[1] - b_c) + b_c * (now[0] - a_c))
+                        + prev["c_cw"] * (a_w * (now[3] - b_w) + b_w * (now[2] - a_w)))
+                prev.update(set=True, v=now, c_car=tdamp[sc.start], c_cw=tdamp[sw.start])
+                mn_c, mn_w = bmass[nb_c], bmass[nb_w]
+                # Gravity on every rope body, end body and (qfrc_applied) the rim half-nodes.
+                p_grav = (-g * (bmass[b_car] * v4 + float(mn_c @ wc))
+                          + g * (bmass[b_cw] * v5 + float(mn_w @ ww))
+                          + applied[j1] * v1 + applied[j3] * v3)
+                ecd, ewd = tvel[sc], tvel[sw]
+                p_diss = (c1 * v1 * v1 + c2 * v2 * v2 + float(tdamp[sc] @ (ecd * ecd))
+                          + float(tdamp[sw] @ (ewd * ewd)))
+                # Parametric power ½ṁv² + ½k̇e²: L̇_car = −v4, L̇_cw = +v4; node masses
+                # ρA·L/N, the end bodies and the rim half of that; link stiffness N·EA/L.
+                L_c, L_w = L0 - q4, L0 + Ltot + q4
+                dm_c, dm_w = -rhoA * v4 / n, rhoA * v4 / n
+                kin = (dm_c * (float(wc @ wc) + 0.5 * v4 * v4)
+                       + dm_w * (float(ww @ ww) + 0.5 * v5 * v5)
+                       + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
+                ecp, ewp = np.maximum(tlen[sc], 0.0), np.maximum(tlen[sw], 0.0)
+                ela = n * EA * v4 * (float(ecp @ ecp) / L_c**2 - float(ewp @ ewp) / L_w**2)
+                W[0] += h * p_motor
+                W[1] += h * p_grav
+                W[2] += h * p_diss
+                W[3] += h * 0.5 * (kin + ela)
+                W[5] += h * abs(p_motor)
+            # Rope numbers for the next evaluation, at the predicted car position.
+            qn = q4 + h * v4
+            L_c, L_w = L0 - qn, L0 + Ltot + qn
+            k_c, k_w = n * EA / L_c, n * EA / L_w
+            mc, mw = rhoA * L_c / n, rhoA * L_w / n
+            tstiff[sc] = k_c
+            tstiff[sw] = k_w
+            tdamp[sc] = np.where(tlen[sc] > 0.0, dps * k_c, 0.0)
+            tdamp[sw] = np.where(tlen[sw] > 0.0, dps * k_w, 0.0)
+            bmass[nb_c] = mc
+            bmass[nb_w] = mw
+            bmass[b_car] = m_car + 0.5 * mc
+            bmass[b_cw] = m_cw + 0.5 * mw
+            m_top = 0.5 * (mc + mw)
+            bmass[b_sh] = m_rotor + m_top
+            binertia[b_sh] = J_rotor + r * r * m_top
+            applied[j1] = -g * m_top
+            applied[j3] = -rg * 0.5 * (mc - mw)
+            masses["m2"] = m_car + rhoA * L_c
+            masses["m3"] = m_cw + rhoA * L_w
+
+        return callback
+
+    def run(self, t_samples: np.ndarray, qpos0: np.ndarray, q4_0: float,
+            progress: Any = None) -> dict[str, Any]:
+        """Step from the full state ``qpos0`` (at rest, M = 0) and record at ``t_samples``.
+
+        Returns the thesis coordinates ``q``, ``v`` (samples × 5), ``M``, the node
+        coordinates and rates by side (``qn_car``, ``vn_car``, ``qn_cw``, ``vn_cw``: samples ×
+        (N − 1), the elongations of links 2…N) and the energy integrals.
+
+        Raises
+        ------
+        MujocoDivergenceError
+            On a non-finite state or a MuJoCo warning.
+        ShaftLimitError
+            When the car has left the shaft (checked at every sample).
+        """
+        h = self.timestep_s
+        dts = np.diff(t_samples)
+        n_steps = np.rint(dts / h).astype(int)
+        if np.any(np.abs(n_steps * h - dts) > 1e-9 * np.maximum(dts, 1.0)) or np.any(n_steps < 1):
+            raise ParameterError(f"sample_interval_s = {float(dts[0]):g}: expected a whole "
+                                 f"multiple of the MuJoCo time step ({h:g} s), e.g. 0.005 s")
+        mdl, d = self.model, self.data
+        mujoco.mj_resetData(mdl, d)
+        self.set_full_state(qpos0, np.zeros(mdl.nv), 0.0, q4_0, float(t_samples[0]))
+        self.energy[:] = 0.0
+        n = t_samples.size
+        rec: dict[str, Any] = {"q": np.empty((n, 5)), "v": np.empty((n, 5)), "M": np.empty(n),
+                               "W_integrator": np.zeros(n)}
+        for s in _SIDES:
+            rec[f"qn_{s}"] = np.empty((n, self.n - 1))
+            rec[f"vn_{s}"] = np.empty((n, self.n - 1))
+        E = np.empty((n, self.energy.size))
+
+        def record(i: int) -> None:
+            # After mj_step MuJoCo's tendon lengths are those of the step's start; the link
+            # elongations at the sample come from the positions (link_elongations).
+            rec["q"][i] = d.qpos[self.qadr]
+            rec["v"][i] = d.qvel[self.dadr]
+            rec["M"][i] = d.act[self.act_adr]
+            for s in _SIDES:
+                rec[f"qn_{s}"][i] = d.qpos[self.node_qadr[s]]
+                rec[f"vn_{s}"][i] = d.qvel[self.node_dadr[s]]
+            E[i] = self.energy
+            rec["W_integrator"][i] = self.integrator_work
+
+        self.integrator_work = 0.0
+        record(0)
+        mujoco.set_mjcb_control(self.make_callback())
+        q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
+        steps = 0
+        try:
+            for i in range(1, n):
+                k = int(n_steps[i - 1])
+                mujoco.mj_step(mdl, d, nstep=k)
+                steps += k
+                warned = []
+                if d.warning.number.any():
+                    warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
+                              if w.number]
+                q4 = float(d.qpos[self.qadr[3]])
+                if warned or not np.isfinite(d.qpos).all() or \
+                        abs(d.time - t_samples[i]) > 0.5 * h:
+                    what = f"MuJoCo warning {', '.join(warned)}" if warned else \
+                        "non-finite state"
+                    raise MujocoDivergenceError(
+                        f"segmented MuJoCo twin diverged between t = {t_samples[i - 1]:.4f} s "
+                        f"and the next sample ({what}); time step {h:g} s, {self.n} links")
+                if not q4_min < q4 < q4_max:
+                    raise ShaftLimitError(self._analytic.shaft_message(float(d.time), q4))
+                record(i)
+                if progress is not None and i % 200 == 0:
+                    progress(float(t_samples[i]))
+            if progress is not None:
+                progress(float(t_samples[-1]))
+        finally:
+            mujoco.set_mjcb_control(None)
+        rec["steps"] = steps
+        for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
+            rec[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
+        if not self.track_energy:
+            rec["W_integrator"][:] = np.nan
+        return rec
+
+    def mechanical_energy(self, rec: dict[str, Any]) -> np.ndarray:
+        """Kinetic + elastic energy (J) at the recorded samples, with the masses and link
+        stiffness at each sample's car position (what the model holds)."""
+        m = self.params.machine
+        q, v = rec["q"], rec["v"]
+        r = m.sheave_radius_m
+        out = np.empty(q.shape[0])
+        speeds = {s: self.node_speeds(s, v, rec[f"vn_{s}"]) for s in _SIDES}
+        elong = {s: self.link_elongations(s, q, rec[f"qn_{s}"]) for s in _SIDES}
+        for i, q4 in enumerate(q[:, 3]):
+            top = self.top_masses(float(q4))
+            m_top = top["car"] + top["cw"]
+            e = 0.5 * ((m.frame_mass_kg + m_top) * v[i, 0] ** 2
+                       + m.stator_inertia_kg_m2 * v[i, 1] ** 2
+                       + (m.rotor_inertia_kg_m2 + r * r * m_top) * v[i, 2] ** 2
+                       + m.support_stiffness_N_per_m * q[i, 0] ** 2
+                       + m.support_rotational_stiffness_N_m_per_rad * q[i, 1] ** 2)
+            for s, j in (("car", 3), ("cw", 4)):
+                c = self.ropes.chain(s, float(q4))
+                w = speeds[s][i]
+                e += 0.5 * (self.ropes.end_mass(s, float(q4)) * v[i, j] ** 2
+                            + c.node_mass_kg * float(w @ w)
+                            + c.link_stiffness_N_per_m
+                            * float(np.sum(np.maximum(elong[s][i], 0.0) ** 2)))
+            out[i] = e
+        return out
+
+
+def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
+                       progress: bool = False, timestep_s: float = DEFAULT_TIMESTEP_S,
+                       track_energy: bool = False) -> RunResult:
+    """Run a scenario on the segmented MuJoCo twin and return the common RunResult.
+
+    Columns are those of every backend (:func:`~hoisttwin.plant.result.make_result`), with
+    three read from the links rather than from the lumped formulas: ``rope_tension_car_N``
+    and ``rope_tension_cw_N`` are the tension where the rope leaves the sheave (the top
+    link's, plus the weight of the half-node at the rim), and ``car_accel_m_s2`` is the
+    bottom link's tension on the car body, T_N/m_car − g. ``rope_elongation_*`` are the sums
+    of the link elongations (the lumped definition), ``rope_stiffness_*`` the series
+    stiffness E·A/L.
+    """
+    if scenario.start != "equilibrium":
+        raise ParameterError(f"start = {scenario.start!r}: the segmented ropes start from "
+                             "static equilibrium only")
+    twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s)
+    twin.track_energy = track_energy
+    qpos0, q4_0 = twin.equilibrium()
+    t = sample_times(scenario)
+    cb = stderr_progress(scenario.duration_s, f"mujoco (segments) {scenario.label}") \
+        if progress else None
+    wall0 = time.perf_counter()
+    rec = twin.run(t, qpos0, q4_0, progress=cb)
+    wall = time.perf_counter() - wall0
+    energy = {k: rec[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml + {segments}-link "
+                         "ropes), Python callback",
+              "rope": "segments", "rope_segments": segments,
+              "method": SEGMENTED_INTEGRATOR, "timestep_s": timestep_s, "steps": rec["steps"],
+              "rope_update": "every step, in mjcb_control, at the predicted next car position",
+              "energy_integration": "rectangle rule per step" if track_energy else "off",
+              "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N",
+                                     "car_accel_m_s2"]}
+    result = make_result(scenario, "mujoco", t, rec["q"], rec["v"], rec["M"], energy, solver,
+                         wall)
+    q4 = rec["q"][:, 3]
+    g = twin.ropes.g
+    cols = result.columns
+    links = {s: (twin.link_elongations(s, rec["q"], rec[f"qn_{s}"]),
+                 twin.link_elongations(s, rec["v"], rec[f"vn_{s}"])) for s in _SIDES}
+    T_car = twin.link_tensions("car", *links["car"], q4)
+    T_cw = twin.link_tensions("cw", *links["cw"], q4)
+    top = [twin.top_masses(float(x)) for x in q4]
+    cols["rope_tension_car_N"] = T_car[:, 0] + g * np.array([m["car"] for m in top])
+    cols["rope_tension_cw_N"] = T_cw[:, 0] + g * np.array([m["cw"] for m in top])
+    m_car = np.array([twin.ropes.end_mass("car", float(x)) for x in q4])
+    cols["car_accel_m_s2"] = T_car[:, -1] / m_car - g
+    result.energy["E_mech"] = twin.mechanical_energy(rec)
+    result.energy["W_integrator"] = rec["W_integrator"]
+    if track_energy:
+        bal = energy_balance(result)
+        w_int = float(rec["W_integrator"][-1])
+        gross = bal["motor_work_gross_J"]
+        result.solver["integrator_work"] = {
+            "note": "work of the top links' damping coupling that MuJoCo's implicit step "
+                    "drops between kinematic trees (an O(h) integrator error, hoisttwin."
+                    "plant.segmented); the energy balance's residual is minus this",
+            "work_J": w_int, "rel_gross_motor_work": w_int / gross,
+            "residual_with_it_rel": (bal["residual_J"] + w_int) / gross}
+    return result

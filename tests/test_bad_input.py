@@ -1,0 +1,1129 @@
+"""Hostile input, table-driven, across every command (docs/reliability.md).
+
+Each case runs the command line in-process (``hoisttwin.cli.main``) in a fresh folder whose
+current working folder is empty, and asserts the promise of the README:
+
+* the documented exit code (2 bad input, 3 simulation failed, 4 I/O, 70 internal);
+* exactly one line on stderr, ``hoisttwin: …``, no traceback, naming what is wrong;
+* nothing written: no new file or folder anywhere under the test folder (no hidden stage
+  folder, no ``MUJOCO_LOG.TXT`` in the current folder), and every input byte-for-byte as it
+  was.
+
+Signals (SIGINT, SIGTERM, SIGHUP at start-up, while simulating, while writing) and standard
+output failures need a real process: they are at the end, in the slow tier.
+"""
+
+from __future__ import annotations
+
+import errno
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import hoisttwin as ht
+from hoisttwin import cli
+from hoisttwin.params import thesis_params_text
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# -- shared inputs (made once per module) -----------------------------------------------------
+
+
+class _Assets:
+    """Shared inputs, each made on first use (a case that needs none pays nothing): a valid
+    run folder (3 s), a static run, a run of another duration, and a valid measured log."""
+
+    def __init__(self, base: Path) -> None:
+        self.base = base
+        self.made: dict[str, Path] = {}
+
+    def __getitem__(self, key: str) -> Path:
+        if key not in self.made:
+            self.made[key] = getattr(self, f"_{key}")()
+        return self.made[key]
+
+    def _save(self, name: str, **kw: Any) -> Path:
+        ht.simulate(ht.build_case(case="case1", **kw)).save(self.base / name)
+        return self.base / name
+
+    def _run(self) -> Path:
+        return self._save("run", duration_s=3.0)
+
+    def _static(self) -> Path:
+        return self._save("static", duration_s=3.0, profile="static", start="zero")
+
+    def _short(self) -> Path:
+        return self._save("short", duration_s=2.0)
+
+    def _log(self) -> Path:
+        from hoisttwin.io.synthetic import synthetic_logs, write_logs
+
+        src = ht.simulate(ht.build_case(load_kg=320.0, duration_s=30.0))
+        write_logs(synthetic_logs(src, runs=1, seed=3), self.base / "logs")
+        return next((self.base / "logs").glob("synthetic_run_*.csv"))
+
+
+@pytest.fixture(scope="module")
+def assets(tmp_path_factory) -> _Assets:
+    return _Assets(tmp_path_factory.mktemp("assets"))
+
+
+# -- the case table ---------------------------------------------------------------------------
+
+@dataclass
+class Ctx:
+    """What a case's setup may use: the input folder and the shared assets."""
+
+    tmp: Path
+    inp: Path
+    assets: Any
+
+    def file(self, name: str, content: str | bytes) -> Path:
+        p = self.inp / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            p.write_bytes(content)
+        else:
+            p.write_text(content, encoding="utf-8")
+        return p
+
+    def params(self, old: str = "", new: str = "", name: str = "m.toml") -> Path:
+        text = thesis_params_text()
+        if old:
+            assert old in text, old
+            text = text.replace(old, new)
+        return self.file(name, text)
+
+    def run_copy(self, name: str = "run", src: str = "run") -> Path:
+        d = self.inp / name
+        shutil.copytree(self.assets[src], d)
+        return d
+
+    def log_lines(self) -> list[str]:
+        return self.assets["log"].read_text(encoding="utf-8").splitlines()
+
+    def log(self, lines: list[str], name: str = "log.csv") -> Path:
+        return self.file(name, "\n".join(lines) + "\n")
+
+
+@dataclass
+class Case:
+    """One hostile invocation.
+
+    ``argv`` may contain ``{in}`` (the input folder), ``{tmp}`` (the test folder) and
+    ``{log}`` (a fresh copy of the valid log); ``setup`` makes more inputs; ``patch`` gets
+    pytest's ``monkeypatch`` to simulate a failing machine (disk full, a solver giving up).
+    """
+
+    id: str
+    argv: list[str]
+    code: int
+    words: list[str]
+    setup: Callable[[Ctx], Any] | None = None
+    patch: Callable[[Any], Any] | None = None
+    slow: bool = False
+    marks: list[Any] = field(default_factory=list)
+
+
+OUT = "{tmp}/out"
+RUN = ["run", "--quiet", "--duration", "1", "--out", OUT]
+CASE1 = [*RUN, "--case", "case1"]
+
+
+def _set(*kv: str) -> list[str]:
+    return [a for x in kv for a in ("--set", x)]
+
+
+CASES: list[Case] = []
+
+
+def case(*args: Any, **kw: Any) -> None:
+    CASES.append(Case(*args, **kw))
+
+
+# ---- run: options ----------------------------------------------------------------------------
+for bad, words in [("-5", ["load_kg = -5", "0 to 1385 kg"]), ("abc", ["--load", "'abc'"]),
+                   ("nan", ["--load", "finite"]), ("inf", ["--load", "finite"]),
+                   ("1e400", ["--load", "finite"]), ("1e300", ["load_kg = 1e+300"]),
+                   ("", ["--load", "''"]), ("0x10", ["--load", "'0x10'"])]:
+    case(f"run-load-{bad or 'empty'}", [*RUN, "--load", bad], 2, words)
+case("run-case-unknown", [*RUN, "--case", "case9"], 2, ["case = 'case9'", "case1"])
+case("run-case-empty", [*RUN, "--case", ""], 2, ["case = ''"])
+case("run-load-and-case", [*RUN, "--load", "5", "--case", "case1"], 2, ["not allowed"])
+case("run-neither-load-nor-case", RUN, 2, ["--load", "--case"])
+for bad, words in [("0", ["duration_s = 0"]), ("-1", ["duration_s = -1"]),
+                   ("1e9", ["duration_s = 1000000000.0", "3600"]),
+                   ("nan", ["--duration", "finite"]), ("ten", ["--duration", "'ten'"])]:
+    case(f"run-duration-{bad}", [*CASE1, "--duration", bad], 2, words)
+for bad, words in [("0", ["sample_interval_s = 0"]), ("-0.1", ["sample_interval_s = -0.1"]),
+                   ("2", ["sample_interval_s = 2"]), ("1e-9", ["1e-09", "expected at most"]),
+                   ("1e-5", ["1e-05", "--force"]), ("inf", ["--sample-interval", "finite"])]:
+    case(f"run-sample-interval-{bad}", [*CASE1, "--duration", "50", "--sample-interval", bad],
+         2, words)
+case("run-sample-interval-beyond-duration", [*CASE1, "--sample-interval", "0.9",
+                                             "--duration", "0.5"], 2, ["≤ duration_s"])
+case("run-sample-interval-tiny-forced", [*CASE1, "--sample-interval", "1e-9", "--force"], 2,
+     ["memory", "available"])
+case("run-start", [*CASE1, "--start", "hot"], 2, ["--start", "'hot'"])
+case("run-profile", [*CASE1, "--profile", "wavy"], 2, ["--profile", "'wavy'"])
+case("run-model", [*CASE1, "--model", "simulink"], 2, ["--model", "'simulink'"])
+case("run-balance-nan", [*CASE1, "--balance-torque-error", "nan"], 2,
+     ["--balance-torque-error", "finite"])
+case("run-unknown-option", [*CASE1, "--speed", "3"], 2, ["unrecognized", "--speed"])
+case("run-mujoco-duration-off-step", [*CASE1, "--model", "mujoco", "--duration", "1.0001"],
+     2, ["duration_s = 1.0001", "time step"])
+case("run-mujoco-interval-off-step", [*CASE1, "--model", "mujoco", "--sample-interval",
+                                      "0.0001"], 2, ["sample_interval_s = 0.0001", "time step"])
+
+# ---- run: --set --------------------------------------------------------------------------------
+for kv, words in [
+    ("rope.count", ["--set", "section.key=value"]),
+    ("=5", ["--set", "section.key=value"]),
+    ("rope.nope=1", ["rope.nope", "unknown parameter"]),
+    ("nosection.x=1", ["nosection.x", "unknown parameter"]),
+    ("rope=1", ["'rope'", "unknown parameter"]),
+    ("cases=5", ["cases.NAME=KG"]),
+    ("cases.=5", ["cases.NAME=KG"]),
+    ("cases.a b=5", ["case name"]),
+    ("cases.x=5000", ["cases.x = 5000", "1385 kg"]),
+    ("cases.x=abc", ["cases.x = 'abc'"]),
+    ("rope.count=2.5", ["rope.count = 2.5", "whole number"]),
+    ("rope.count=1e10", ["rope.count = 10000000000.0", "plausible: 1 to 100"]),
+    ("rope.count=" + "9" * 400, ["rope.count", "plausible"]),
+    ("rope.count=true", ["rope.count = 'true'"]),
+    ("car.car_mass_kg=1e300", ["car.car_mass_kg = 1e+300", "plausible: 10 to 100000 kg"]),
+    ("car.car_mass_kg=-1", ["car.car_mass_kg = -1", "> 0 kg"]),
+    ("car.car_mass_kg=abc", ["car.car_mass_kg = 'abc'", "kg"]),
+    ("environment.gravity_m_s2=1e200", ["environment.gravity_m_s2 = 1e+200", "30 m/s^2"]),
+    ("environment.gravity_m_s2=0", ["environment.gravity_m_s2 = 0"]),
+    ("rope.length_beyond_travel_m=1e-9", ["rope.length_beyond_travel_m = 1e-09", "0.1"]),
+    ("rope.travel_m=10", ["rope.travel_m = 10", "49.7"]),
+    ("rope.youngs_modulus_Pa=1e20", ["rope.youngs_modulus_Pa = 1e+20", "1e+12"]),
+    ("rope.damping_per_stiffness_s=-1", ["rope.damping_per_stiffness_s = -1", "≥ 0"]),
+    ("machine.sheave_radius_m=0", ["machine.sheave_radius_m = 0", "> 0 m"]),
+    ("machine.support_stiffness_N_per_m=nan", ["machine.support_stiffness_N_per_m"]),
+    ("machine.stator_inertia_kg_m2=0.0146", ["c2/J1", "1e+07 1/s"]),
+    ("drive.speed_gain_N_m_s=1e10", ["Km/J2", "1e+07 1/s"]),
+    ("drive.time_constant_s=1e-9", ["drive.time_constant_s = 1e-09"]),
+    ("car.max_load_kg=-1", ["car.max_load_kg = -1"]),
+    ("profile.jerk_max_m_s3=abc", ["profile.jerk_max_m_s3 = 'abc'", "m/s^3"]),
+    ("profile.speed_max_m_s=100", ["profile.speed_max_m_s = 100", "25 m/s"]),
+    ("profile.speed_max_m_s=0.5", ["speed_max_m_s = 0.5", "each trip ends before"]),
+    ("profile.accel_max_m_s2=0", ["profile.accel_max_m_s2 = 0"]),
+    ("traction.groove=x", ["traction.groove = 'x'"]),
+    ("traction.friction_coefficient=1e9", ["traction.friction_coefficient = 1000000000.0"]),
+]:
+    case(f"run-set-{kv[:40]}", [*CASE1, *_set(kv)], 2, words)
+case("run-set-twice-cases", [*CASE1, *_set("cases.x=1", "cases.x=2e9")], 2, ["cases.x"])
+
+# ---- run: --params ---------------------------------------------------------------------------
+PAR = [*CASE1, "--params"]
+case("params-missing", [*PAR, "{in}/nope.toml"], 2, ["nope.toml", "cannot read"])
+case("params-folder", [*PAR, "{in}"], 2, ["is a folder"])
+case("params-empty", [*PAR, "{in}/m.toml"], 2, ["missing section [environment]"],
+     setup=lambda c: c.file("m.toml", ""))
+case("params-not-utf8", [*PAR, "{in}/m.toml"], 2, ["not UTF-8"],
+     setup=lambda c: c.file("m.toml", thesis_params_text().encode().replace(
+         b"# KONE", b"# K\xd6NE")))
+case("params-binary", [*PAR, "{in}/m.toml"], 2, ["m.toml"],
+     setup=lambda c: c.file("m.toml", bytes(range(256)) * 4))
+case("params-huge", [*PAR, "{in}/m.toml"], 2, ["larger than"],
+     setup=lambda c: c.file("m.toml", "#" * 2_000_000))
+case("params-dev-zero", [*PAR, "/dev/zero"], 2, ["/dev/zero", "larger than"])
+case("params-not-toml", [*PAR, "{in}/m.toml"], 2, ["not valid TOML"],
+     setup=lambda c: c.file("m.toml", "this is = = not toml"))
+case("params-json", [*PAR, "{in}/m.toml"], 2, ["not valid TOML"],
+     setup=lambda c: c.file("m.toml", json.dumps({"rope": {"count": 5}})))
+case("params-deep-nesting", [*PAR, "{in}/m.toml"], 2, ["not valid TOML"],
+     setup=lambda c: c.file("m.toml", "a = " + "[" * 100_000 + "]" * 100_000))
+case("params-unknown-section", [*PAR, "{in}/m.toml"], 2, ["unknown section [motor]"],
+     setup=lambda c: c.params("[drive]", "[motor]\nx = 1\n\n[drive]"))
+case("params-unknown-key", [*PAR, "{in}/m.toml"], 2, ["unknown key rope.travel_ft"],
+     setup=lambda c: c.params("travel_m = 49.7", "travel_m = 49.7\ntravel_ft = 163"))
+case("params-missing-key", [*PAR, "{in}/m.toml"], 2, ["missing key rope.travel_m"],
+     setup=lambda c: c.params("travel_m = 49.7", ""))
+case("params-section-not-table", [*PAR, "{in}/m.toml"], 2, ["[environment] = 5", "table"],
+     setup=lambda c: c.params("[environment]\ngravity_m_s2 = 9.81", "environment = 5"))
+case("params-string-value", [*PAR, "{in}/m.toml"], 2, ["rope.youngs_modulus_Pa = '210e9'"],
+     setup=lambda c: c.params("youngs_modulus_Pa = 210e9", 'youngs_modulus_Pa = "210e9"'))
+case("params-bool-value", [*PAR, "{in}/m.toml"], 2, ["rope.count = True"],
+     setup=lambda c: c.params("count = 5", "count = true"))
+case("params-array-value", [*PAR, "{in}/m.toml"], 2, ["car.car_mass_kg = [1350.0]"],
+     setup=lambda c: c.params("car_mass_kg = 1350.0", "car_mass_kg = [1350.0]"))
+case("params-huge-int", [*PAR, "{in}/m.toml"], 2, ["car.car_mass_kg", "chars"],
+     setup=lambda c: c.params("car_mass_kg = 1350.0", "car_mass_kg = " + "9" * 500))
+case("params-inf", [*PAR, "{in}/m.toml"], 2, ["car.car_mass_kg = inf"],
+     setup=lambda c: c.params("car_mass_kg = 1350.0", "car_mass_kg = inf"))
+case("params-no-cases", [*PAR, "{in}/m.toml"], 2, ["[cases] must name"],
+     setup=lambda c: c.params("case1 = 0.0\ncase2 = 320.0\ncase3 = 665.0", ""))
+case("params-case-name-empty", [*PAR, "{in}/m.toml"], 2, ["case name"],
+     setup=lambda c: c.params("case1 = 0.0", 'case1 = 0.0\n"" = 5.0'))
+case("params-case-table", [*PAR, "{in}/m.toml"], 2, ["cases.case1"],
+     setup=lambda c: c.params("case1 = 0.0", "case1 = {kg = 0.0}"))
+case("params-case-overload", [*PAR, "{in}/m.toml"], 2, ["cases.case3 = 5000"],
+     setup=lambda c: c.params("case3 = 665.0", "case3 = 5000.0"))
+case("params-stiff-combination", [*PAR, "{in}/m.toml"], 2, ["c2/J1"],
+     setup=lambda c: c.params("stator_inertia_kg_m2 = 175.0", "stator_inertia_kg_m2 = 0.01"))
+
+# ---- run: the output name ----------------------------------------------------------------------
+OUTC = ["run", "--quiet", "--duration", "1", "--case", "case1", "--out"]
+case("out-empty", [*OUTC, ""], 2, ["--out ''", "empty name"])
+case("out-blank", [*OUTC, "  "], 2, ["empty name"])
+case("out-dot", [*OUTC, "."], 2, ["--out '.'", "name of its own"])
+case("out-dotdot", [*OUTC, "{in}/.."], 2, ["name of its own"])
+case("out-root", [*OUTC, "/", "--overwrite"], 2, ["name of its own"])
+case("out-is-file", [*OUTC, "{in}/f"], 2, ["exists and is not a folder"],
+     setup=lambda c: c.file("f", "x"))
+case("out-under-file", [*OUTC, "{in}/f/x"], 2, ["is a file, not a folder"],
+     setup=lambda c: c.file("f", "x"))
+case("out-deep-under-file", [*OUTC, "{in}/f/a/b/c"], 2, ["is a file, not a folder"],
+     setup=lambda c: c.file("f", "x"))
+case("out-proc", [*OUTC, "/proc/hoisttwin-x"], 4, ["/proc", "cannot create"])
+case("out-sys", [*OUTC, "/sys/hoisttwin-x/y"], 4, ["cannot create"])
+case("out-exists", [*OUTC, "{in}/run"], 2, ["exists and holds", "--overwrite"],
+     setup=lambda c: c.run_copy())
+case("out-exists-other-files", [*OUTC, "{in}/mine"], 2, ["exists and holds 1 file"],
+     setup=lambda c: c.file("mine/notes.txt", "keep me"))
+case("out-overwrite-subfolders", [*OUTC, "{in}", "--overwrite"], 2, ["sub-folder"],
+     setup=lambda c: c.file("a/b.txt", "keep me"))
+case("out-overwrite-cwd", [*OUTC, "{tmp}/cwd", "--overwrite"], 2, ["current folder"],
+     setup=lambda c: (c.tmp / "cwd" / "x.txt").write_text("keep"))
+case("out-overwrite-input-inside", [*OUTC, "{in}/old", "--overwrite", "--params",
+                                    "{in}/old/timeseries.csv"], 2, ["is inside it"],
+     setup=lambda c: c.file("old/timeseries.csv", thesis_params_text()))
+case("out-nul", [*OUTC, "{in}/a\x00b"], 2, ["NUL"])
+case("out-too-big-for-disk", [*CASE1], 4, ["needs about", "free"],
+     patch=lambda mp: mp.setattr(os, "statvfs", lambda p: os.statvfs_result(
+         (4096, 4096, 100, 1, 1, 100, 1, 1, 0, 255))))
+
+# ---- run: failing machines (the simulation or the disk) ---------------------------------------
+
+
+def _disk_full(mp: Any) -> None:
+    def savetxt(fh: Any, *a: Any, **k: Any) -> None:
+        fh.write("0.1,0.2\n")
+        raise OSError(errno.ENOSPC, "No space left on device")
+    mp.setattr(np, "savetxt", savetxt)
+
+
+def _solver_gives_up(mp: Any) -> None:
+    import hoisttwin.plant.analytic as an
+
+    def odeint(f: Any, x: Any, tt: Any, **k: Any) -> Any:
+        return np.tile(x, (len(tt), 1)), {"message": "Excess work done on this call."}
+    mp.setattr(an, "odeint", odeint)
+
+
+def _boom(mp: Any) -> None:
+    import hoisttwin.plant.simulate as sim
+
+    def simulate(*a: Any, **k: Any) -> Any:
+        raise ZeroDivisionError("float division by zero")
+    mp.setattr(sim, "simulate", simulate)
+
+
+def _no_memory(mp: Any) -> None:
+    import hoisttwin.plant.simulate as sim
+
+    def simulate(*a: Any, **k: Any) -> Any:
+        raise MemoryError()
+    mp.setattr(sim, "simulate", simulate)
+
+
+def _interrupt_while_saving(mp: Any) -> None:
+    from hoisttwin.plant.result import RunResult
+    save = RunResult.save
+
+    def interrupted(self: Any, out_dir: Any) -> Any:
+        save(self, out_dir)  # the CSV and the summary are complete in the stage, then: ^C
+        raise KeyboardInterrupt
+    mp.setattr(RunResult, "save", interrupted)
+
+
+case("run-disk-full", CASE1, 4, ["no space left", "disk full"], patch=_disk_full)
+case("run-solver-gives-up", CASE1, 3, ["analytic solver failed", "Excess work done",
+                                       "most likely cause"], patch=_solver_gives_up)
+case("run-unexpected-error", CASE1, 70, ["internal error", "ZeroDivisionError",
+                                         "--debug"], patch=_boom)
+case("run-out-of-memory", CASE1, 4, ["out of memory"], patch=_no_memory)
+case("run-interrupted-while-saving", CASE1, 130, ["interrupted", "nothing written"],
+     patch=_interrupt_while_saving)
+def _tiny_work_budget(mp: Any) -> None:
+    import hoisttwin.plant.health as health
+
+    # A machine too stiff for the tolerances makes LSODA take millions of steps; which one
+    # does depends on the solver's details, so the budget is made small instead.
+    mp.setattr(health, "WORK_PER_SIMULATED_S", 1)
+
+
+case("run-analytic-work-budget", [*CASE1, "--duration", "3"], 3,
+     ["gave up", "right-hand-side evaluations", "fastest mode"], patch=_tiny_work_budget)
+case("run-analytic-car-leaves-shaft", [*CASE1, "--duration", "8", "--balance-torque-error",
+                                       "2e4", *_set("drive.speed_gain_N_m_s=10")], 3,
+     ["car", "shaft"])
+case("run-analytic-balance-error-absurd", [*CASE1, "--balance-torque-error", "1e300"], 3,
+     ["analytic solver failed", "most likely cause"])
+case("run-mujoco-car-leaves-shaft", [*CASE1, "--model", "mujoco", "--duration", "8",
+                                     "--balance-torque-error", "2e4",
+                                     *_set("drive.speed_gain_N_m_s=10")], 3, ["car", "shaft"])
+case("run-mujoco-support-too-stiff", [*CASE1, "--model", "mujoco", *_set(
+    "machine.support_stiffness_N_per_m=1e13")], 3,
+     ["MuJoCo", "diverged", "support is too stiff for the time step"])
+case("run-mujoco-ropes-too-stiff", [*CASE1, "--model", "mujoco", *_set(
+    "rope.youngs_modulus_Pa=1e12", "rope.length_beyond_travel_m=0.1", "rope.count=100",
+    "rope.radius_m=0.05")], 3, ["ropes are too stiff for the time step"])
+case("run-mujoco-rotation-too-stiff", [*CASE1, "--model", "mujoco", "--duration", "2.5",
+                                       *_set("machine.support_rotational_stiffness_N_m_per_rad"
+                                             "=1e12")], 3, ["rotational support"])
+case("run-mujoco-speed-loop", [*CASE1, "--model", "mujoco", *_set(
+    "drive.speed_gain_N_m_s=1e8")], 2, ["timestep_s", "speed loop"])
+
+# ---- crosscheck, cases, params, replicate, the parser ----------------------------------------
+XC = ["crosscheck", "--quiet", "--duration", "1"]
+case("crosscheck-no-case", XC, 2, ["--load", "--case"])
+case("crosscheck-bad-load", [*XC, "--load", "-1"], 2, ["load_kg = -1"])
+case("crosscheck-tiny-interval", [*XC, "--case", "case1", "--sample-interval", "1e-7"], 2,
+     ["expected at most"])
+case("crosscheck-params-not-utf8", [*XC, "--case", "case1", "--params", "{in}/m.toml"], 2,
+     ["not UTF-8"], setup=lambda c: c.file("m.toml", b"\xff\xfe\x00x = 1"))
+case("cases-params-not-utf8", ["cases", "--params", "{in}/m.toml"], 2, ["not UTF-8"],
+     setup=lambda c: c.file("m.toml", b"\xff\xfe\x00x = 1"))
+case("cases-params-missing", ["cases", "--params", "{in}/x.toml"], 2, ["cannot read"])
+case("cases-params-bad-value", ["cases", "--params", "{in}/m.toml"], 2, ["rope.count = -5"],
+     setup=lambda c: c.params("count = 5", "count = -5"))
+case("params-extra-argument", ["params", "extra"], 2, ["unrecognized"])
+case("replicate-out-empty", ["replicate", "--quiet", "--out", ""], 2, ["empty name"])
+case("replicate-out-exists", ["replicate", "--quiet", "--out", "{in}/r"], 2,
+     ["exists and holds"], setup=lambda c: c.file("r/replication.md", "old"))
+case("replicate-out-under-file", ["replicate", "--quiet", "--out", "{in}/f/r"], 2,
+     ["is a file"], setup=lambda c: c.file("f", "x"))
+case("no-command", [], 2, ["command"])
+case("unknown-command", ["simulate"], 2, ["invalid choice", "'simulate'"])
+case("unknown-global-option", ["--verbose", "params"], 2, ["unrecognized", "--verbose"])
+
+# ---- report and render: run folders that are not what they claim ----------------------------
+
+
+def _csv(d: Path) -> tuple[list[str], np.ndarray]:
+    with open(d / "timeseries.csv", encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+    return header, np.loadtxt(d / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
+
+
+def _write_csv(d: Path, header: list[str], data: np.ndarray) -> None:
+    with open(d / "timeseries.csv", "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(",".join(header) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+
+
+def _summary(d: Path) -> dict[str, Any]:
+    return json.loads((d / "summary.json").read_text(encoding="utf-8"))
+
+
+def _write_summary(d: Path, s: Any) -> None:
+    (d / "summary.json").write_text(json.dumps(s), encoding="utf-8")
+
+
+def _legacy(d: Path) -> None:
+    """Remove the hash and shape (a folder of an earlier version): the other checks remain."""
+    s = _summary(d)
+    s["files"] = {"timeseries": "timeseries.csv"}
+    _write_summary(d, s)
+
+
+def _corrupt(edit: Callable[[Path], Any], legacy: bool = True) -> Callable[[Ctx], Any]:
+    def setup(c: Ctx) -> None:
+        d = c.run_copy()
+        if legacy:
+            _legacy(d)
+        edit(d)
+    return setup
+
+
+def _edit_csv(fn: Callable[[list[str], np.ndarray], tuple[list[str], np.ndarray]]
+              ) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        h, x = _csv(d)
+        _write_csv(d, *fn(h, x.copy()))
+    return edit
+
+
+def _nan(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    x[7, 3] = np.nan
+    return h, x
+
+
+def _inf(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    x[9, h.index("rope_tension_car_N")] = np.inf
+    return h, x
+
+
+def _shuffle(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    return h, x[np.random.default_rng(1).permutation(len(x))]
+
+
+def _drop_col(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    k = h.index("rope_tension_cw_N")
+    return h[:k] + h[k + 1:], np.delete(x, k, axis=1)
+
+
+def _cut(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    return h, x[:-10]
+
+
+def _shift_time(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    x[:, 0] += 0.5
+    return h, x
+
+
+def _duplicate_time(h: list[str], x: np.ndarray) -> tuple[list[str], np.ndarray]:
+    x[5, 0] = x[4, 0]
+    return h, x
+
+
+def _foreign_setup(src: str) -> Callable[[Ctx], Any]:
+    def setup(c: Ctx) -> None:
+        d = c.run_copy()
+        _legacy(d)
+        shutil.copyfile(c.assets[src] / "timeseries.csv", d / "timeseries.csv")
+    return setup
+
+
+def _summary_edit(fn: Callable[[dict[str, Any]], Any]) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        s = _summary(d)
+        fn(s)  # edits in place
+        _write_summary(d, s)
+    return edit
+
+
+RUN_FOLDER_CASES: list[tuple[str, Callable[[Ctx], Any] | None, str, list[str]]] = [
+    ("missing", None, "{in}/nope", ["does not exist"]),
+    ("is-a-file", lambda c: c.file("run", "x"), "{in}/run", ["is not a folder"]),
+    ("no-csv", _corrupt(lambda d: (d / "timeseries.csv").unlink()), "{in}/run",
+     ["missing timeseries.csv"]),
+    ("no-summary", _corrupt(lambda d: (d / "summary.json").unlink()), "{in}/run",
+     ["missing summary.json"]),
+    ("empty-csv", _corrupt(lambda d: (d / "timeseries.csv").write_text("")), "{in}/run",
+     ["timeseries.csv is empty"]),
+    ("header-only", _corrupt(lambda d: (d / "timeseries.csv").write_text(
+        (d / "timeseries.csv").read_text().splitlines()[0] + "\n")), "{in}/run",
+     ["no rows"]),
+    ("changed-csv", _corrupt(_edit_csv(_nan), legacy=False), "{in}/run",
+     ["does not belong to summary.json", "SHA-256"]),
+    ("shuffled-hashed", _corrupt(_edit_csv(_shuffle), legacy=False), "{in}/run",
+     ["does not belong"]),
+    ("nan", _corrupt(_edit_csv(_nan)), "{in}/run", ["row 8", "nan", "finite"]),
+    ("inf", _corrupt(_edit_csv(_inf)), "{in}/run", ["rope_tension_car_N", "inf"]),
+    ("shuffled", _corrupt(_edit_csv(_shuffle)), "{in}/run", ["strictly increasing"]),
+    ("duplicate-time", _corrupt(_edit_csv(_duplicate_time)), "{in}/run",
+     ["strictly increasing"]),
+    ("missing-column", _corrupt(_edit_csv(_drop_col)), "{in}/run",
+     ["lacks the column 'rope_tension_cw_N'"]),
+    ("cut-short", _corrupt(_edit_csv(_cut)), "{in}/run", ["591 rows", "expected 601"]),
+    ("shifted-time", _corrupt(_edit_csv(_shift_time)), "{in}/run", ["row 1", "time_s = 0.5"]),
+    ("foreign-static", _foreign_setup("static"), "{in}/run", ["reference of summary.json"]),
+    ("foreign-short", _foreign_setup("short"), "{in}/run", ["401 rows", "expected 601"]),
+    ("ragged-row", _corrupt(lambda d: (d / "timeseries.csv").write_text(
+        (d / "timeseries.csv").read_text() + "1,2,3\n")), "{in}/run", ["timeseries.csv"]),
+    ("csv-not-utf8", _corrupt(lambda d: (d / "timeseries.csv").write_bytes(
+        b"time_s,\xff\xfe\n1,2\n")), "{in}/run", ["not UTF-8"]),
+    ("csv-text-value", _corrupt(lambda d: (d / "timeseries.csv").write_text(
+        (d / "timeseries.csv").read_text().replace("\n0.01,", "\nabc,", 1))), "{in}/run",
+     ["timeseries.csv", "abc"]),
+    ("csv-far-too-big", _corrupt(lambda d: (d / "timeseries.csv").write_text(
+        (d / "timeseries.csv").read_text() + "#" * 3_000_000)), "{in}/run", ["far more"]),
+    ("summary-list", _corrupt(lambda d: _write_summary(d, [1, 2])), "{in}/run",
+     ["holds a list"]),
+    ("summary-string", _corrupt(lambda d: _write_summary(d, "run")), "{in}/run",
+     ["holds a str"]),
+    ("summary-not-json", _corrupt(lambda d: (d / "summary.json").write_text("{nope")),
+     "{in}/run", ["not valid JSON"]),
+    ("summary-not-utf8", _corrupt(lambda d: (d / "summary.json").write_bytes(b"{\"\xff\":1}")),
+     "{in}/run", ["summary.json is not UTF-8"]),
+    ("summary-deep", _corrupt(lambda d: (d / "summary.json").write_text(
+        "[" * 100_000 + "]" * 100_000)), "{in}/run", ["summary.json"]),
+    ("summary-no-scenario", _corrupt(_summary_edit(lambda s: s.pop("scenario"))), "{in}/run",
+     ["no object 'scenario'"]),
+    ("summary-scenario-list", _corrupt(_summary_edit(
+        lambda s: s.__setitem__("scenario", []))), "{in}/run", ["no object 'scenario'"]),
+    ("summary-no-duration", _corrupt(_summary_edit(lambda s: s["scenario"].pop("duration_s"))),
+     "{in}/run", ["no 'duration_s'"]),
+    ("summary-duration-text", _corrupt(_summary_edit(
+        lambda s: s["scenario"].__setitem__("duration_s", "3"))), "{in}/run",
+     ["duration_s = '3'"]),
+    ("summary-bad-parameter", _corrupt(_summary_edit(
+        lambda s: s["parameters"]["rope"].__setitem__("count", 1e10))), "{in}/run",
+     ["rope.count = 10000000000.0"]),
+    ("summary-parameters-list", _corrupt(_summary_edit(
+        lambda s: s.__setitem__("parameters", [1]))), "{in}/run", ["'parameters'"]),
+    ("summary-case-number", _corrupt(_summary_edit(
+        lambda s: s["scenario"].__setitem__("case", 5))), "{in}/run", ["case = 5"]),
+    ("summary-columns-list", _corrupt(_summary_edit(
+        lambda s: s.__setitem__("columns", [1]))), "{in}/run", ["'columns'"]),
+    ("summary-files-list", _corrupt(_summary_edit(
+        lambda s: s.__setitem__("files", [1]))), "{in}/run", ["'files' is not an object"]),
+    ("summary-shape-wrong", _corrupt(_summary_edit(lambda s: s["files"].__setitem__(
+        "timeseries_shape", [5, 32]))), "{in}/run", ["recorded 5 × 32"]),
+    ("summary-hash-garbage", _corrupt(_summary_edit(lambda s: s["files"].__setitem__(
+        "timeseries_sha256", "abc"))), "{in}/run", ["SHA-256 hex digest"]),
+    ("summary-samples-absurd", _corrupt(_summary_edit(
+        lambda s: s["scenario"].__setitem__("sample_interval_s", 1e-9))), "{in}/run",
+     ["samples", "at most"]),
+]
+for rid, setup, path, words in RUN_FOLDER_CASES:
+    case(f"report-run-{rid}", ["report", "--quiet", "--no-static", path, "--out", OUT], 2,
+         words, setup=setup)
+    case(f"render-run-{rid}", ["render", "--quiet", "--run", path, "--out", "{tmp}/v.mp4"], 2,
+         words, setup=setup)
+
+# ---- report: options and outputs ---------------------------------------------------------------
+REP = ["report", "--quiet", "--no-static", "{in}/run", "--out"]
+case("report-friction-1e9", [*REP, OUT, "--friction-coefficient", "1e9"], 2,
+     ["--friction-coefficient 1e+09", "0 to 2"], setup=lambda c: c.run_copy())
+case("report-wrap-angle-huge", [*REP, OUT, "--wrap-angle", "1e6"], 2, ["--wrap-angle"],
+     setup=lambda c: c.run_copy())
+case("report-friction-factor-huge", [*REP, OUT, "--friction-factor", "1e6"], 2,
+     ["--friction-factor"], setup=lambda c: c.run_copy())
+case("report-out-is-input", [*REP, "{in}/run", "--overwrite"], 2, ["is inside it"],
+     setup=lambda c: c.run_copy())
+case("report-out-is-parent-of-input", [*REP, "{in}", "--overwrite"], 2, ["is inside it"],
+     setup=lambda c: c.run_copy())
+case("report-out-exists", [*REP, "{in}/old"], 2, ["exists and holds"],
+     setup=lambda c: (c.run_copy(), c.file("old/report.html", "old")))
+case("report-static-not-static", ["report", "--quiet", "{in}/run", "--static", "{in}/run",
+                                  "--out", OUT], 2, ["--static", "'static' profile"],
+     setup=lambda c: c.run_copy())
+
+
+def _report_fails_halfway(mp: Any) -> None:
+    import hoisttwin.viz.report as rep
+
+    def build_report(results: Any, out_dir: Any, *a: Any, **k: Any) -> Any:
+        (Path(out_dir) / "fig01.png").write_bytes(b"\x89PNG half")  # a figure, then a failure
+        raise OSError(errno.EIO, "Input/output error", str(Path(out_dir) / "report.html"))
+    mp.setattr(rep, "build_report", build_report)
+
+
+case("report-fails-halfway", [*REP, OUT], 4, ["Input/output error"],
+     setup=lambda c: c.run_copy(), patch=_report_fails_halfway)
+
+# ---- render: options and outputs ---------------------------------------------------------------
+RND = ["render", "--quiet", "--case", "case1", "--duration", "1", "--out"]
+case("render-not-mp4", [*RND, "{tmp}/x.avi"], 2, ["--out", ".mp4"])
+case("render-out-folder", [*RND, "{in}/x.mp4"], 2, ["x.mp4", "folder"],
+     setup=lambda c: c.file("x.mp4/a", "x"))
+case("render-out-exists", [*RND, "{in}/x.mp4"], 2, ["exists", "--overwrite"],
+     setup=lambda c: c.file("x.mp4", "old video"))
+case("render-still-exists", [*RND, "{in}/x.mp4", "--stills", "2"], 2, ["x_still_7.png"],
+     setup=lambda c: c.file("x_still_7.png", "old still"))
+case("render-out-is-params", [*RND, "{in}/x.mp4", "--overwrite", "--params", "{in}/x.mp4"],
+     2, ["would replace the input"], setup=lambda c: c.params(name="x.mp4"))
+case("render-out-under-file", [*RND, "{in}/f/x.mp4"], 2, ["is a file"],
+     setup=lambda c: c.file("f", "x"))
+case("render-size", [*RND, "{tmp}/x.mp4", "--size", "641x360"], 2, ["size", "even"])
+case("render-size-text", [*RND, "{tmp}/x.mp4", "--size", "big"], 2, ["WIDTHxHEIGHT"])
+case("render-size-huge", [*RND, "{tmp}/x.mp4", "--size", "100000x100000"], 2, ["size"])
+case("render-fps-0", [*RND, "{tmp}/x.mp4", "--fps", "0"], 2, ["fps"])
+case("render-fps-huge", [*RND, "{tmp}/x.mp4", "--fps", "1e9"], 2, ["fps"])
+case("render-stills-negative", [*RND, "{tmp}/x.mp4", "--stills", "-1"], 2, ["stills"])
+case("render-stills-huge", [*RND, "{tmp}/x.mp4", "--stills", "1000000"], 2, ["stills"])
+case("render-stills-text", [*RND, "{tmp}/x.mp4", "--stills", "two"], 2, ["--stills"])
+case("render-exaggerate-negative", [*RND, "{tmp}/x.mp4", "--exaggerate", "-3"], 2,
+     ["exaggerate"])
+case("render-exaggerate-huge", [*RND, "{tmp}/x.mp4", "--exaggerate", "1e300"], 2,
+     ["--exaggerate", "at most"])
+case("render-start-negative", [*RND, "{tmp}/x.mp4", "--start-time", "-1"], 2,
+     ["--start-time"])
+case("render-duration-zero", [*RND, "{tmp}/x.mp4", "--duration", "0"], 2, ["--duration"])
+case("render-duration-huge", [*RND, "{tmp}/x.mp4", "--duration", "1e9"], 2,
+     ["duration_s"])
+case("render-load-and-run", ["render", "--load", "5", "--run", "{in}/run", "--out",
+                             "{tmp}/x.mp4"], 2, ["not allowed"])
+case("render-bad-set", [*RND, "{tmp}/x.mp4", *_set("rope.count=0")], 2, ["rope.count = 0"])
+
+# ---- compare -----------------------------------------------------------------------------------
+CMP = ["--quiet", "--load", "320", "--duration", "30", "--out", OUT]
+
+
+def _log_edit(fn: Callable[[list[str]], list[str]], name: str = "log.csv"
+              ) -> Callable[[Ctx], Any]:
+    return lambda c: c.log(fn(c.log_lines()), name)
+
+
+def _data_start(lines: list[str]) -> int:
+    return next(i for i, L in enumerate(lines) if L.startswith("time_s")) + 1
+
+
+def _negate(cols: tuple[int, ...] | None = None) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        k = _data_start(lines)
+        out = lines[:k]
+        for L in lines[k:]:
+            f = L.split(",")
+            for j in (cols or range(1, len(f))):
+                f[j] = repr(-float(f[j]))
+            out.append(",".join(f))
+        return out
+    return fn
+
+
+def _swap(a: int, b: int) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        k = _data_start(lines)
+        out = lines[:k]
+        for L in lines[k:]:
+            f = L.split(",")
+            f[a], f[b] = f[b], f[a]
+            out.append(",".join(f))
+        return out
+    return fn
+
+
+def _replace_row(k: int, text: str) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        i = _data_start(lines) + k
+        return lines[:i] + [text] + lines[i + 1:]
+    return fn
+
+
+def _field(k: int, j: int, value: str) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        i = _data_start(lines) + k
+        f = lines[i].split(",")
+        f[j] = value
+        return lines[:i] + [",".join(f)] + lines[i + 1:]
+    return fn
+
+
+def _scale_time(factor: float) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        k = _data_start(lines)
+        return lines[:k] + [",".join([repr(float(L.split(",")[0]) * factor),
+                                      *L.split(",")[1:]]) for L in lines[k:]]
+    return fn
+
+
+LOG = "{in}/log.csv"
+CM = "compare"
+copy_log = _log_edit(lambda L: L)
+case("compare-sign-flipped", [CM, LOG, *CMP], 2, ["anti-correlated", "opposite sign"],
+     setup=_log_edit(_negate()))
+case("compare-rotor-speed-flipped", [CM, LOG, *CMP], 2, ["'rotor_speed_rad_s'",
+                                                     "anti-correlated"],
+     setup=_log_edit(_negate((2,))))
+case("compare-car-speed-flipped", [CM, LOG, *CMP], 2, ["'car_speed_m_s'", "anti-correlated"],
+     setup=_log_edit(_negate((4,))))
+case("compare-position-speed-swapped", [CM, LOG, *CMP], 2, ["log.csv"],
+     setup=_log_edit(_swap(1, 2)))
+case("compare-median-order-huge", [CM, LOG, *CMP, "--median-order", "100000000"], 2,
+     ["--median-order 100000000", "longer than the log"], setup=copy_log)
+case("compare-median-order-edges", [CM, LOG, *CMP, "--median-order", "1000"], 2,
+     ["--median-order 1000", "cover the whole window"], setup=copy_log)
+case("compare-median-order-zero", [CM, LOG, *CMP, "--median-order", "0"], 2, ["≥ 1"],
+     setup=copy_log)
+case("compare-median-order-text", [CM, LOG, *CMP, "--median-order", "1e3"], 2, ["≥ 1"],
+     setup=copy_log)
+case("compare-log-not-utf8", [CM, LOG, *CMP], 2, ["not a UTF-8 text file"],
+     setup=lambda c: c.file("log.csv", b"time_s,rotor_speed_rad_s\n\xff\xfe,1\n"))
+case("compare-log-missing", ["compare", "{in}/nope.csv", *CMP], 2, ["nope.csv: cannot read"])
+case("compare-log-folder", ["compare", "{in}", *CMP], 2, ["is a folder"])
+case("compare-log-device", ["compare", "/dev/zero", *CMP], 2, ["not a regular file"])
+case("compare-log-empty", [CM, LOG, *CMP], 2, ["no header row"],
+     setup=lambda c: c.file("log.csv", ""))
+case("compare-log-comments-only", [CM, LOG, *CMP], 2, ["no header row"],
+     setup=lambda c: c.file("log.csv", "# nothing\n# here\n"))
+case("compare-log-header-only", [CM, LOG, *CMP], 2, ["no data rows"],
+     setup=lambda c: c.file("log.csv", "time_s,rotor_speed_rad_s\n"))
+case("compare-log-semicolons", [CM, LOG, *CMP], 2, ["semicolons"],
+     setup=_log_edit(lambda L: [x.replace(",", ";") for x in L]))
+case("compare-log-unknown-column", [CM, LOG, *CMP], 2, ["unknown column 'rotor_speed'"],
+     setup=_log_edit(lambda L: [x.replace("rotor_speed_rad_s", "rotor_speed") for x in L]))
+case("compare-log-no-time", [CM, LOG, *CMP], 2, ["unknown column 'time_x'",
+                                                  "did you mean 'time_s'"],
+     setup=_log_edit(lambda L: [x.replace("time_s", "time_x") for x in L]))
+case("compare-log-text-value", [CM, LOG, *CMP], 2, ["'abc' is not a number"],
+     setup=_log_edit(_field(50, 1, "abc")))
+case("compare-log-nan-value", [CM, LOG, *CMP], 2, ["'nan' is not finite"],
+     setup=_log_edit(_field(60, 2, "nan")))
+case("compare-log-short-row", [CM, LOG, *CMP], 2, ["2 values: expected 5"],
+     setup=_log_edit(_replace_row(70, "0.35,1")))
+case("compare-log-time-backwards", [CM, LOG, *CMP], 2, ["strictly increasing"],
+     setup=_log_edit(_field(80, 0, "0.1")))
+case("compare-log-time-in-ms", [CM, LOG, *CMP], 2, ["looks like milliseconds"],
+     setup=_log_edit(_scale_time(1000.0)))
+case("compare-log-gap", [CM, LOG, *CMP], 2, ["gap of"],
+     setup=_log_edit(lambda L: L[:_data_start(L) + 100] + L[_data_start(L) + 400:]))
+case("compare-log-too-short", [CM, LOG, *CMP], 2, ["at least 200"],
+     setup=_log_edit(lambda L: L[:_data_start(L) + 50]))
+case("compare-log-in-mm", [CM, LOG, *CMP], 2, ["looks like millimetres"],
+     setup=_log_edit(lambda L: L[:_data_start(L)] + [
+         ",".join(f if j != 3 else repr(1e3 * float(f)) for j, f in enumerate(x.split(",")))
+         for x in L[_data_start(L):]]))
+case("compare-log-twice", [CM, LOG, LOG, *CMP], 2, ["given twice"], setup=copy_log)
+case("compare-map-bad", [CM, LOG, *CMP, "--map", "time_s=tme_s"], 2, ["did you mean 'time_s'"],
+     setup=copy_log)
+case("compare-map-unused", [CM, LOG, *CMP, "--map", "t=time_s"], 2, ["no file has a column 't'"],
+     setup=copy_log)
+case("compare-scale-zero", [CM, LOG, *CMP, "--scale", "car_position_m=0"], 2, ["non-zero"],
+     setup=copy_log)
+case("compare-scale-text", [CM, LOG, *CMP, "--scale", "car_position_m=abc"], 2,
+     ["a number after '='"], setup=copy_log)
+case("compare-align-text", [CM, LOG, *CMP, "--align", "soon"], 2, ["--align 'soon'"],
+     setup=copy_log)
+case("compare-align-inf", [CM, LOG, *CMP, "--align", "inf"], 2, ["--align"], setup=copy_log)
+case("compare-align-far", [CM, LOG, *CMP, "--align", "1000"], 2, ["log.csv"], setup=copy_log)
+case("compare-params-not-utf8", [CM, LOG, *CMP, "--params", "{in}/m.toml"], 2, ["not UTF-8"],
+     setup=lambda c: (copy_log(c), c.file("m.toml", b"\xff\xfe\x00")))
+case("compare-out-exists", ["compare", LOG, "--quiet", "--load", "320", "--out", "{in}/old"],
+     2, ["exists and holds"],
+     setup=lambda c: (copy_log(c), c.file("old/metrics.csv", "old")))
+case("compare-log-inside-out", ["compare", "{in}/old/comparison.csv", "--quiet", "--load",
+                                "320", "--out", "{in}/old", "--overwrite"], 2, ["is inside it"],
+     setup=lambda c: c.log(c.log_lines(), "old/comparison.csv"))
+case("compare-out-under-file", ["compare", LOG, "--quiet", "--load", "320", "--out", "{in}/f/o"], 2,
+     ["is a file"], setup=lambda c: (copy_log(c), c.file("f", "x")))
+case("compare-bad-load", ["compare", LOG, "--quiet", "--load", "1e9", "--out", OUT], 2,
+     ["load_kg = 1000000000.0"], setup=copy_log)
+
+
+# -- running one case --------------------------------------------------------------------------
+
+def _snapshot(root: Path) -> dict[str, str]:
+    """Every entry under ``root`` -> hash of its bytes (folders: "dir")."""
+    out = {}
+    for dirpath, dirnames, filenames in os.walk(root):
+        for d in dirnames:
+            out[os.path.relpath(os.path.join(dirpath, d), root)] = "dir"
+        for f in filenames:
+            p = os.path.join(dirpath, f)
+            with open(p, "rb") as fh:
+                out[os.path.relpath(p, root)] = hashlib.sha256(fh.read()).hexdigest()
+    return out
+
+
+def _fill(arg: str, tmp: Path) -> str:
+    return arg.replace("{tmp}", str(tmp)).replace("{in}", str(tmp / "in"))
+
+
+def _argv(c: Case, tmp: Path) -> list[str]:
+    return [_fill(a, tmp) for a in c.argv]
+
+
+def run_case(c: Case, tmp: Path, assets: Any, monkeypatch: Any,
+             capsys: Any) -> tuple[int, str, str]:
+    (tmp / "in").mkdir()
+    (tmp / "cwd").mkdir()
+    ctx = Ctx(tmp=tmp, inp=tmp / "in", assets=assets)
+    if c.setup is not None:
+        c.setup(ctx)
+    monkeypatch.chdir(tmp / "cwd")
+    if c.patch is not None:
+        c.patch(monkeypatch)
+    before = _snapshot(tmp)
+    capsys.readouterr()
+    try:
+        code = cli.main(_argv(c, tmp))
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert _snapshot(tmp) == before, "something was written or an input changed"
+    return code, out, err
+
+
+#: Every QUICK_EVERY-th case runs in the quick tier (pytest -m "not slow"); all run in the
+#: full suite. (All 280 take ~5 s; the quick tier has a 30 s budget for everything.)
+QUICK_EVERY = 7
+
+
+def _params(cases: list[Case]) -> list[Any]:
+    return [pytest.param(c, id=c.id, marks=[pytest.mark.slow]
+                         if c.slow or i % QUICK_EVERY else [])
+            for i, c in enumerate(cases)]
+
+
+@pytest.mark.parametrize("c", _params(CASES))
+def test_hostile_input(c: Case, tmp_path, assets, monkeypatch, capsys):
+    code, out, err = run_case(c, tmp_path, assets, monkeypatch, capsys)
+    lines = err.strip().splitlines()
+    assert code == c.code, err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("hoisttwin: "), err
+    assert "Traceback" not in err
+    for w in c.words:
+        assert w in lines[0], f"{w!r} not in: {lines[0]}"
+    if c.code != 1:
+        assert out == "", out
+
+
+def test_the_table_is_large_and_covers_every_command():
+    assert len(CASES) >= 150, len(CASES)
+    commands = {_argv(c, Path("/t"))[0] for c in CASES if c.argv}
+    assert {"run", "crosscheck", "cases", "params", "replicate", "report", "render",
+            "compare"} <= commands, commands
+    assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
+    assert {c.code for c in CASES} >= {2, 3, 4, 70, 130}
+
+
+def test_debug_prints_the_traceback(tmp_path, monkeypatch, capsys):
+    _boom(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["run", "--case", "case1", "--quiet", "--out", "o", "--debug"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 70
+    assert "Traceback" in err and "ZeroDivisionError" in err
+    assert err.strip().splitlines()[-1].startswith("hoisttwin: internal error:")
+    assert not list(tmp_path.iterdir())
+
+
+# -- good input still works: the rules do not refuse what they should not ---------------------
+
+def test_new_folder_works_as_before_and_records_the_csv(tmp_path, capsys):
+    out = tmp_path / "a" / "b" / "run"          # missing parents are made, as before
+    assert cli.main(["run", "--case", "case1", "--duration", "1", "--quiet",
+                     "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    digest = hashlib.sha256((out / "timeseries.csv").read_bytes()).hexdigest()
+    assert s["files"]["timeseries_sha256"] == digest
+    assert s["files"]["timeseries_shape"] == [201, len(s["columns"])]
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["run"]  # no stage left over
+    ht.load_run(out)
+
+
+def test_overwrite_replaces_the_folder_as_a_whole(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    assert cli.main(["run", "--case", "case1", "--duration", "1", "--quiet",
+                     "--out", str(out)]) == 0        # an empty folder is used as it is
+    (out / "stale.txt").write_text("from before")
+    assert cli.main(["run", "--case", "case2", "--duration", "1", "--quiet", "--overwrite",
+                     "--out", str(out)]) == 0
+    assert not (out / "stale.txt").exists()
+    assert json.loads((out / "summary.json").read_text())["scenario"]["case"] == "case2"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_params_with_bom_and_crlf_are_read(tmp_path, capsys):
+    f = tmp_path / "m.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + thesis_params_text().replace("\n", "\r\n").encode())
+    assert cli.main(["cases", "--params", str(f)]) == 0
+    assert "case3" in capsys.readouterr().out
+
+
+def test_a_log_with_old_mac_line_ends_is_read(assets, tmp_path):
+    from hoisttwin.io.measured import read_log
+
+    text = assets["log"].read_text(encoding="utf-8")
+    f = tmp_path / "mac.csv"
+    f.write_text(text.replace("\n", "\r"), encoding="utf-8", newline="")
+    mixed = tmp_path / "mixed.csv"  # half \r, half \n: the row buffer grows
+    lines = text.splitlines()
+    mixed.write_text("".join(L + ("\r" if i % 2 else "\n") for i, L in enumerate(lines)),
+                     encoding="utf-8", newline="")
+    a, b, c = read_log(assets["log"]), read_log(f), read_log(mixed)
+    assert np.array_equal(a.time_s, b.time_s) and np.array_equal(a.time_s, c.time_s)
+    for k in a.columns:
+        assert np.array_equal(a.columns[k], b.columns[k])
+        assert np.array_equal(a.columns[k], c.columns[k])
+
+
+def test_health_names_the_cause_from_the_state():
+    from hoisttwin.plant.health import check_trajectory, limits_for
+
+    p = ht.thesis_params()
+    lim = limits_for(p)
+    n = 4
+    t = np.arange(n) * 0.1
+    q, v, M = np.zeros((n, 5)), np.zeros((n, 5)), np.zeros(n)
+    assert check_trajectory(p, t, q, v, M) is None
+    q2 = q.copy()
+    q2[2, 3] = q2[2, 4] = lim.car_min_m - 1.0  # rotor and counterweight follow: ropes slack
+    q2[2, 2] = q2[2, 3] / p.machine.sheave_radius_m
+    assert "outside the shaft" in check_trajectory(p, t, q2, v, M)
+    q2 = q.copy()
+    q2[1, 1] = 1.0  # the stator tipped over (the ropes do not notice)
+    assert "support" in check_trajectory(p, t, q2, v, M)
+    q2 = q.copy()
+    q2[3, 2] = 1e6  # the rope stretched by the rotor: tension beyond the bound
+    msg = check_trajectory(p, t, q2, v, M)
+    assert "rope tension" in msg and "ropes" in msg
+    v2 = v.copy()
+    v2[1, 3] = 100.0
+    assert "drive loop" in check_trajectory(p, t, q, v2, M)
+    q2 = q.copy()
+    q2[2:, :] = np.nan
+    q2[1, 1] = 0.4  # near its bound just before the blow-up
+    msg = check_trajectory(p, t, q2, v, M)
+    assert "non-finite" in msg and "support" in msg
+    assert "at t = 0.2000 s" in msg
+
+
+# -- real processes: signals, standard output, start-up ---------------------------------------
+
+def _cli(*args: str, **kw: Any) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "hoisttwin.cli", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _wait_for(pred: Callable[[], bool], timeout: float = 60.0) -> None:
+    t0 = time.monotonic()
+    while not pred():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError("timed out waiting")
+        time.sleep(0.005)
+
+
+def _assert_interrupted(proc: subprocess.Popen, sig: int, folder: Path) -> None:
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + sig, (proc.returncode, err)
+    lines = err.strip().splitlines()
+    assert lines and "interrupted" in lines[-1] and "Traceback" not in err, err
+    assert not list(folder.iterdir()), list(folder.iterdir())  # no output, no stage, no tmp
+
+
+def _stage(folder: Path) -> bool:
+    return any(p.name.endswith(".tmp") for p in folder.iterdir())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_signal_while_simulating(tmp_path, sig):
+    proc = _cli("run", "--case", "case1", "--model", "mujoco", "--quiet", "--out",
+                str(tmp_path / "o"), cwd=tmp_path)
+    _wait_for(lambda: _stage(tmp_path))
+    time.sleep(0.3)  # inside the MuJoCo loop
+    proc.send_signal(sig)
+    _assert_interrupted(proc, sig, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_signal_while_writing_the_csv(tmp_path, sig):
+    # 100 001 samples: the CSV takes a second or two to write.
+    proc = _cli("run", "--case", "case1", "--duration", "50", "--sample-interval", "0.0005",
+                "--quiet", "--out", str(tmp_path / "o"), cwd=tmp_path)
+
+    def writing() -> bool:
+        return any(".timeseries.csv." in p.name for s in tmp_path.glob(".o.*.tmp")
+                   for p in s.iterdir())
+    _wait_for(writing)
+    proc.send_signal(sig)
+    _assert_interrupted(proc, sig, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.4])
+def test_sigint_during_start_up(tmp_path, delay):
+    proc = _cli("run", "--case", "case1", "--quiet", "--out", str(tmp_path / "o"),
+                cwd=tmp_path)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    if proc.returncode == 0:  # finished before the signal: a complete output
+        assert (tmp_path / "o" / "summary.json").is_file()
+        return
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_sigterm_while_writing_a_report(assets, tmp_path):
+    shutil.copytree(assets["run"], tmp_path / "run")
+    proc = _cli("report", str(tmp_path / "run"), "--no-static", "--quiet", "--out",
+                str(tmp_path / "rep"), cwd=tmp_path)
+
+    def a_figure() -> bool:
+        return any(p.suffix == ".png" for s in tmp_path.glob(".rep.*.tmp") for p in s.iterdir())
+    _wait_for(a_figure, timeout=120)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+@pytest.mark.slow
+def test_sigint_while_comparing(assets, tmp_path):
+    proc = _cli("compare", str(assets["log"]), "--load", "320", "--duration", "30",
+                "--model", "mujoco", "--quiet", "--out", str(tmp_path / "c"), cwd=tmp_path)
+    _wait_for(lambda: _stage(tmp_path))
+    time.sleep(0.8)
+    proc.send_signal(signal.SIGINT)
+    _assert_interrupted(proc, signal.SIGINT, tmp_path)
+
+
+@pytest.mark.slow
+def test_params_to_a_full_disk_is_one_line_exit_4(tmp_path):
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "hoisttwin.cli", "params"], stdout=full,
+                              stderr=subprocess.PIPE, text=True)
+    assert proc.returncode == 4, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "standard output" in lines[0] and "disk full" in lines[0]
+
+
+@pytest.mark.slow
+def test_params_into_a_closed_pipe_is_silent(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "hoisttwin.cli", "params"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader went away (| head -0)
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=60)
+    assert proc.returncode == 141 and err == "", (proc.returncode, err)
+
+
+@pytest.mark.slow
+def test_no_mujoco_log_in_the_current_folder(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "hoisttwin.cli", "run", "--case", "case1",
+                           "--model", "mujoco", "--quiet", "--set",
+                           "machine.support_stiffness_N_per_m=1e13", "--out", "o"],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 3, proc.stderr
+    assert "QACC" in proc.stderr  # MuJoCo's own words are in the message ...
+    assert not list(tmp_path.iterdir())  # ... not in MUJOCO_LOG.TXT here
+
+
+@pytest.mark.slow
+def test_the_make_run_tools_replace_their_outputs(tmp_path):
+    """tools/run_thesis.py writes its folders with StagedOutput(overwrite=True): a second
+    run replaces the first (checked here on one folder, the way the tool does it)."""
+    from hoisttwin.files import StagedOutput
+
+    r = ht.simulate(ht.build_case(case="case1", duration_s=1.0))
+    for _ in range(2):
+        with StagedOutput(tmp_path / "case1-analytic", overwrite=True) as folder:
+            r.save(folder)
+    (tmp_path / "case1-analytic" / "animation.mp4").write_bytes(b"old")
+    with StagedOutput(tmp_path / "case1-analytic", overwrite=True) as folder:
+        r.save(folder)
+    assert sorted(p.name for p in (tmp_path / "case1-analytic").iterdir()) == [
+        "summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case1-analytic"]
+    assert "--overwrite" in (ROOT / "Makefile").read_text(encoding="utf-8")
+
+
+def test_reliability_doc_lists_the_bounds_of_the_code():
+    from hoisttwin.params import bounds_table
+
+    doc = (ROOT / "docs" / "reliability.md").read_text(encoding="utf-8")
+    block = doc.split("<!-- bounds:start -->\n", 1)[1].split("\n<!-- bounds:end -->", 1)[0]
+    assert block == bounds_table(), (
+        "docs/reliability.md is out of date: paste the output of `.venv/bin/python -c "
+        "'from hoisttwin.params import bounds_table; print(bounds_table())'` between its "
+        "bounds markers")
+    assert f"a table of {len(CASES)} hostile invocations" in doc

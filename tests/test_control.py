@@ -1,0 +1,292 @@
+"""Controller blocks (docs/control.md): thesis, pi, cascade; torque and torque-rate limits."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+from conftest import THESIS_BALANCE_ERROR_N_M
+from scipy.integrate import solve_ivp
+
+import hoisttwin as ht
+from hoisttwin.params import ParameterError
+from hoisttwin.plant.analytic import STATE_INDEX as S
+from hoisttwin.plant.analytic import STATE_NAMES, AnalyticModel
+from hoisttwin.plant.controller import (
+    CONTROLLER_STATES,
+    DriveController,
+    design_pi,
+    rigid_body_inertia_kg_m2,
+)
+from hoisttwin.plant.result import COLUMNS, DRIVE_COLUMNS
+
+P = ht.thesis_params()
+
+
+@functools.cache
+def _run(case: str, controller: str, model: str = "analytic", profile: str = "thesis",
+         err: float = 0.0, limit: float = 0.0, duration: float = 50.0):
+    sc = ht.build_case(case=case, controller=controller, profile=profile,
+                       balance_torque_error_N_m=err, duration_s=duration,
+                       overrides={"drive.torque_limit_N_m": limit} if limit else None)
+    return ht.simulate(sc, model)
+
+
+def test_thesis_is_the_default_and_plain():
+    sc = ht.build_case(case="case1")
+    assert sc.controller == "thesis" and sc.describe()["controller"] == "thesis"
+    drive = DriveController.from_params(P, "thesis")
+    assert drive.plain and drive.ki == 0.0 and drive.kx == 0.0
+    assert drive.kp == P.drive.speed_gain_N_m_s
+    with pytest.raises(ParameterError, match="controller"):
+        ht.build_case(case="case1", controller="pid")
+
+
+def test_controller_states_are_appended_last():
+    """Existing state indices are unchanged; the controller integrals come last."""
+    assert STATE_NAMES[-2:] == CONTROLLER_STATES
+    assert S["M"] == 10 and S["W_friction"] == 18
+
+
+@pytest.mark.parametrize("controller,overrides", [
+    ("pi", {}),
+    ("cascade", {"drive.position_integral_gain_1_s2": 0.3}),
+    ("cascade", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
+    ("thesis", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
+    ("thesis", {"machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1,
+                "drive.torque_ripple_amplitude_N_m": 80.0}),
+])
+def test_jacobian_matches_finite_differences(controller, overrides):
+    model = AnalyticModel(ht.build_case(case="case2", controller=controller,
+                                        overrides=overrides))
+    rng = np.random.default_rng(11)
+    n_mech = S["vs"] + 1
+    for _ in range(12):
+        x = model.initial_state()
+        x[:11] += rng.normal(size=11) * np.array(
+            [1e-6, 1e-5, 50, 20, 20, 1e-3, 1e-3, 1e-3, 3, 3, 1e3])
+        x[S["q4"]] = -rng.uniform(1.0, 48.0)
+        x[S["xi_speed"]] = rng.normal() * 1e-5
+        x[S["xi_position"]] = rng.normal() * 1e-3
+        t = rng.uniform(0, 50)
+        J = model.jac(t, x)
+        Jn = np.empty_like(J)
+        for i in range(x.size):
+            if i < n_mech:
+                h = 1e-5 * max(abs(x[i]), 1e-3)
+            elif STATE_NAMES[i] in CONTROLLER_STATES:
+                h = 1e-9
+            else:
+                h = 1.0
+            xp, xm = x.copy(), x.copy()
+            xp[i] += h
+            xm[i] -= h
+            Jn[:, i] = (model.rhs(t, xp) - model.rhs(t, xm)) / (2 * h)
+        scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-30
+        assert np.max(np.abs(J - Jn) / scale) < 1e-5
+
+
+def test_torque_limit_and_anti_windup():
+    p = P.replace({"drive.torque_limit_N_m": 3000.0})
+    drive = DriveController.from_params(p, "pi")
+    # A large speed error: the command saturates at T − M_bal, and the integrator stops
+    # while the error drives u further into the limit ...
+    w, u, u_sat, Mdot, Mt, dxw, _dxx, sat, _rate, _lim, integ = drive.evaluate(
+        0.0, 1.0, 0.0, 0.0, 0.0, -500.0, 0.0, 0.0)
+    assert sat and u > u_sat == pytest.approx(3500.0) and dxw == 0.0 and not integ
+    # ... but integrates again when the error would pull u out of the limit.
+    out = drive.evaluate(0.0, 0.0, 0.0, 1.0, 0.0, -500.0, 1.0, 0.0)
+    assert out[7] and out[5] == pytest.approx(-1.0)
+    # The torque on the rotor is clipped.
+    assert drive.evaluate(0.0, 0.0, 0.0, 0.0, 5000.0, 0.0, 0.0, 0.0)[4] == 3000.0
+    # Torque-rate limit.
+    q = P.replace({"drive.torque_rate_limit_N_m_s": 1e4})
+    assert DriveController.from_params(q, "thesis").evaluate(
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[3] == 1e4
+
+
+def test_pole_placement_design():
+    J = rigid_body_inertia_kg_m2(P, 0.0)
+    # J2 + r²·(m_c + m_cw + ρA(2 L0 + L_tot)) = 65 + 0.04·(1350 + 2070 + 12.252·59.7)
+    assert J == pytest.approx(65 + 0.04 * (3420 + P.rope.mass_per_length_kg_m * 59.7))
+    kp, ki = design_pi(J, 30.0, 0.7)
+    assert kp == pytest.approx(2 * 0.7 * 30 * J) and ki == pytest.approx(900 * J)
+    p = P.replace({"drive.speed_bandwidth_rad_s": 30.0})
+    drive = DriveController.from_params(p, "pi", 320.0)
+    assert (drive.kp, drive.ki) == pytest.approx(design_pi(rigid_body_inertia_kg_m2(P, 320.0),
+                                                           30.0, 0.7))
+
+
+def _closed_form_step(t: np.ndarray, wn: float, zeta: float) -> np.ndarray:
+    """Step response of (2ζωn·s + ωn²)/(s² + 2ζωn·s + ωn²), ζ < 1."""
+    sig, wd = zeta * wn, wn * math.sqrt(1 - zeta**2)
+    e = np.exp(-sig * t)
+    return 1 - e * (np.cos(wd * t) + sig / wd * np.sin(wd * t)) + 2 * sig / wd * e * np.sin(
+        wd * t)
+
+
+def _overshoot_settling(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    outside = np.flatnonzero(np.abs(y - 1.0) > 0.02)
+    return float(y.max() - 1.0), float(t[outside[-1] + 1])
+
+
+@pytest.mark.parametrize("zeta", [0.5, 0.7])
+@pytest.mark.parametrize("wn,motor_filter", [(20.0, False), (5.0, True)])
+def test_pi_step_response_on_the_rigid_body(zeta, wn, motor_filter):
+    """PI designed by pole placement on J_eq·ω̇ = M: overshoot and 2 % settling time of a
+    speed step within 2 % of the closed-form second-order response — on the rigid body with
+    the torque command applied directly, and with the thesis' motor filter τ = 1 ms in the
+    loop (ωn·τ = 0.005: the filter's lag stays below the 2 %; at ωn = 20 rad/s it is ~3 %)."""
+    p = P.replace({"drive.speed_bandwidth_rad_s": wn, "drive.speed_damping_ratio": zeta})
+    drive = DriveController.from_params(p, "pi", 0.0)
+    J = rigid_body_inertia_kg_m2(P, 0.0)
+    w_ref = 1.0  # rad/s step, as a car-speed reference r·ω_ref
+
+    def f(_t, y):
+        w, M, xi = y
+        out = drive.evaluate(0.0, w_ref * drive.sheave_radius_m, 0.0, w, M, 0.0, xi, 0.0)
+        if not motor_filter:
+            return [out[2] / J, 0.0, out[5]]
+        return [out[4] / J, out[3], out[5]]
+
+    t = np.linspace(0.0, 6.0 / (zeta * wn), 40001)
+    sol = solve_ivp(f, (0, t[-1]), [0.0, 0.0, 0.0], t_eval=t, rtol=1e-9, atol=1e-12,
+                    method="LSODA")
+    os_sim, ts_sim = _overshoot_settling(t, sol.y[0])
+    os_cf, ts_cf = _overshoot_settling(t, _closed_form_step(t, wn, zeta))
+    assert os_sim == pytest.approx(os_cf, rel=0.02)
+    assert ts_sim == pytest.approx(ts_cf, rel=0.02)
+
+
+def test_short_runs_both_backends_and_columns():
+    """pi and cascade run on both backends (0.4 s), with the controller columns."""
+    for controller in ("pi", "cascade"):
+        a = _run("case1", controller, duration=0.4)
+        m = _run("case1", controller, "mujoco", duration=0.4)
+        assert list(a.columns) == [*COLUMNS, *DRIVE_COLUMNS] == list(m.columns)
+        assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+        d = a.summary()["drive"]
+        assert d["controller"] == controller and d["peak_torque_N_m"] > 0
+    assert list(_run("case1", "thesis", duration=0.4).columns) == list(COLUMNS)
+
+
+@pytest.mark.slow
+def test_pi_removes_the_balance_torque_drift():
+    """Static reference, the thesis' −1194.7 N·m error: thesis loop −5.97e-3 rad at 50 s, the
+    PI loop below 1e-5 rad (the offset is ΔM/Ki)."""
+    r = _run("case1", "pi", profile="static", err=THESIS_BALANCE_ERROR_N_M)
+    assert abs(r["rotor_angle_rad"][-1]) < 1e-5
+    assert r["rotor_angle_rad"][-1] == pytest.approx(
+        THESIS_BALANCE_ERROR_N_M / P.drive.speed_integral_gain_N_m_per_rad, rel=0.02)
+    th = _run("case1", "thesis", profile="static", err=THESIS_BALANCE_ERROR_N_M)
+    assert th["rotor_angle_rad"][-1] == pytest.approx(-5.97e-3, rel=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
+@pytest.mark.parametrize("err", [0.0, THESIS_BALANCE_ERROR_N_M])
+def test_cascade_levels_the_car(case, err):
+    """Car-position error 1 s after each stop below 0.5 mm (rope stretch included)."""
+    r = _run(case, "cascade", err=err)
+    stops = r.summary()["drive"]["stops"]
+    assert len(stops) == 2
+    for s in stops:
+        assert abs(s["levelling_error_m"]) < 0.5e-3
+    # The thesis loop leaves the static rope stretch (3.3 mm at the bottom landing).
+    th = _run(case, "thesis", err=err).summary()["drive"]["stops"]
+    assert abs(th[0]["levelling_error_m"]) > 3e-3
+
+
+@pytest.mark.slow
+def test_torque_limit_is_respected_and_reported():
+    """A limit below the trip's peak torque (3.77e3 N·m): never exceeded, reported, and the
+    run completes with a larger levelling error."""
+    free = _run("case1", "cascade").summary()["drive"]
+    assert free["peak_torque_N_m"] > 3600.0 and "time_at_torque_limit_s" not in free
+    r = _run("case1", "cascade", limit=3500.0)
+    d = r.summary()["drive"]
+    assert np.max(np.abs(r["motor_torque_Nm"])) <= 3500.0 * (1 + 1e-12)
+    assert d["torque_limit_active"] and d["time_at_torque_limit_s"] > 0.1
+    assert r.time_s[-1] == 50.0
+    worst = max(abs(s["levelling_error_m"]) for s in d["stops"])
+    assert worst > max(abs(s["levelling_error_m"]) for s in free["stops"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["thesis", "pi", "cascade"])
+def test_mujoco_matches_analytic_with_each_controller(controller):
+    a = _run("case2", controller, err=THESIS_BALANCE_ERROR_N_M)
+    m = _run("case2", controller, "mujoco", err=THESIS_BALANCE_ERROR_N_M)
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+
+
+def _imbalance_response(speed_m_s: float, model: str = "analytic") -> tuple[float, float]:
+    """(measured, single-DOF) amplitude of the stator's vertical response to the imbalance
+    force during the cruise of trip 1 at ``speed_m_s``: the run with the imbalance minus the
+    same run without it, fitted as a·sin(q3) + b·cos(q3) + c."""
+    mu_e = 600.0 * 0.1  # kg·m: large, so the response (~1e-7 m) stands far above tolerances
+    limits = {"profile.speed_max_m_s": speed_m_s}
+    ref = ht.build_case(case="case1", overrides=limits).reference
+    trip = ref.trips[0]
+    t_end = round(math.floor(trip.decel_start_s / 0.005) * 0.005, 6)  # on the sample grid
+    base = ht.simulate(ht.build_case(case="case1", overrides=limits, duration_s=t_end), model)
+    imb = ht.simulate(ht.build_case(case="case1", duration_s=t_end, overrides={
+        **limits, "machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1}),
+        model)
+    t = imb.time_s
+    v_ref = np.abs(imb["car_speed_ref_m_s"])
+    cruise = np.flatnonzero(v_ref >= speed_m_s - 1e-12)
+    window = (t >= t[cruise[0]] + 0.2) & (t <= t_end - 0.05)
+    q3 = imb["rotor_angle_rad"][window]
+    dq1 = (imb["stator_vertical_m"] - base["stator_vertical_m"])[window]
+    A = np.column_stack([np.sin(q3), np.cos(q3), np.ones_like(q3)])
+    a, b, _c = np.linalg.lstsq(A, dq1, rcond=None)[0]
+    m = P.machine
+    w = speed_m_s / m.sheave_radius_m
+    H = 1.0 / abs(complex(m.support_stiffness_N_per_m - m.frame_mass_kg * w**2,
+                          m.support_damping_N_s_per_m * w))
+    return float(math.hypot(a, b)), mu_e * w**2 * H
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed", [4.0, 5.0, 6.0])
+def test_imbalance_matches_the_support_frequency_response(speed):
+    """Steady vertical stator response to m_u·e·ω² within 2 % of the single-DOF (k1, c1, m1)
+    frequency response, at three cruise speeds (ω = 20, 25, 30 rad/s)."""
+    measured, expected = _imbalance_response(speed)
+    assert measured == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.slow
+def test_imbalance_and_ripple_in_mujoco():
+    measured, expected = _imbalance_response(6.0, "mujoco")
+    assert measured == pytest.approx(expected, rel=0.02)
+    ov = {"machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1,
+          "drive.torque_ripple_amplitude_N_m": 80.0}
+    sc = ht.build_case(case="case2", controller="cascade", overrides=ov, duration_s=20.0)
+    a, m = ht.simulate(sc), ht.simulate(sc, "mujoco")
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+    assert np.max(np.abs(a["torque_ripple_Nm"])) == pytest.approx(80.0, rel=1e-3)
+
+
+def test_saved_cascade_run_reads_back(tmp_path):
+    from hoisttwin.io.runs import load_run
+
+    r = _run("case1", "cascade", duration=0.4)
+    r.save(tmp_path / "run")
+    back = load_run(tmp_path / "run")
+    assert back.scenario.controller == "cascade"
+    assert np.allclose(back["speed_integral_rad"], r["speed_integral_rad"], rtol=1e-9, atol=0)
+    assert back.summary()["drive"]["controller"] == "cascade"
+
+
+@pytest.mark.slow
+def test_report_shows_the_controller_states(tmp_path):
+    from hoisttwin.viz.report import build_report
+
+    r = _run("case1", "cascade", limit=3500.0)
+    build_report([r], tmp_path / "rep", simulate_static=False, thesis_setting=False)
+    md = (tmp_path / "rep" / "report.md").read_text(encoding="utf-8")
+    assert "Drive controller and its states" in md and "cascade" in md

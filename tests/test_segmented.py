@@ -1,0 +1,201 @@
+"""Segmented ropes (hoisttwin.plant.segmented): closed forms, the twin, the CLI.
+
+Tolerances (docs/ropes.md §3 gives the measured values):
+
+* rope alone, N ≥ 20 links: static stretch (M·g·L + ρ·A·g·L²/2)/(E·A) within 0.5 % (measured
+  1e-15: the half-node lumping makes each link carry its midpoint tension); first two
+  frequencies against β·tan β = ρ·A·L/M within 1 % (measured ≤ 1.2e-3), converging as 1/N²;
+* segmented twin: the rope modes at the twin's step within 0.1 % of those at h = 1e-6 s
+  (the nested chain keeps the implicit link damping exact, module docstring);
+* thesis trip (slow): energy balance 1e-3 of the gross motor work (measured 1e-5), and the
+  lumped-vs-segmented difference of the car-position error within 0.05 mm of the lumping
+  error ρ·A·(g + a)·L_car²/(2·E·A) (measured ≤ 0.026 mm, case 1).
+"""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+import hoisttwin as ht
+from hoisttwin.analysis import modes as md
+from hoisttwin.cli import main
+from hoisttwin.plant import segmented as sg
+from hoisttwin.plant.mujoco_twin import DEFAULT_TIMESTEP_S
+
+P = ht.thesis_params()
+EA, RHO_A, G = P.rope.axial_stiffness_N, P.rope.mass_per_length_kg_m, 9.81
+L0, LT = P.rope.length_beyond_travel_m, P.rope.travel_m
+#: (rope, free length at the top / middle / bottom of the travel, end mass)
+ROPES = [("car", L, P.car.car_mass_kg) for L in (L0, L0 + LT / 2, L0 + LT)] + \
+        [("cw", L, P.car.counterweight_mass_kg) for L in (L0 + LT, L0 + LT / 2, L0)]
+
+
+@pytest.mark.parametrize("side,length,mass", ROPES)
+def test_rope_alone_static_stretch_with_self_weight(side, length, mass):
+    model = sg.rope_only_model(length, mass, EA, RHO_A, 20, gravity_m_s2=G)
+    data, stretch = sg.rope_only_equilibrium(model)
+    assert np.max(np.abs(data.qacc)) < 1e-6, "not at rest"
+    assert np.all(data.ten_length > 0.0), "a link is slack"
+    exact = sg.static_stretch(length, mass, EA, RHO_A, G)
+    assert stretch == pytest.approx(exact, rel=5e-3)
+    # The lumped rope (all its mass at the end) is off by ρ·A·g·L²/(2EA): the check can fail.
+    lumped = (mass + RHO_A * length) * G * length / EA
+    assert lumped - exact == pytest.approx(RHO_A * G * length**2 / (2 * EA), rel=1e-9)
+
+
+@pytest.mark.parametrize("side,length,mass", ROPES)
+def test_rope_alone_frequencies_vs_closed_form(side, length, mass):
+    exact = sg.fixed_top_frequencies(length, mass, EA, RHO_A)
+    alpha = RHO_A * length / mass
+    beta = exact * 2 * np.pi * length / np.sqrt(EA / RHO_A)
+    assert beta * np.tan(beta) == pytest.approx([alpha, alpha], rel=1e-9)
+    errors = {}
+    for n in (20, 40):
+        model = sg.rope_only_model(length, mass, EA, RHO_A, n, gravity_m_s2=G)
+        data, _ = sg.rope_only_equilibrium(model)
+        f = sg.rope_only_frequencies(model, data)
+        errors[n] = np.abs(f / exact - 1.0)
+        assert np.all(errors[n] <= 1e-2), (n, f, exact)
+        # MuJoCo's chain is the discretisation chain_frequencies describes.
+        assert f == pytest.approx(sg.chain_frequencies(length, mass, EA, RHO_A, n), rel=1e-5)
+    # Second-order convergence: doubling N divides the error by ~4.
+    assert np.all(errors[40] < errors[20] / 3.0)
+
+
+def test_lumped_rope_lowers_the_counterweight_rope_frequency():
+    """The issue's ≈ 9 %: counterweight rope at the top (54.7 m, 2070 kg)."""
+    L, M = L0 + LT, P.car.counterweight_mass_kg
+    lumped = np.sqrt(EA / L / (M + RHO_A * L)) / (2 * np.pi)
+    exact = sg.fixed_top_frequencies(L, M, EA, RHO_A)[0]
+    assert lumped / exact - 1.0 == pytest.approx(-0.084, abs=0.005)
+
+
+@pytest.fixture(scope="module")
+def twin20():
+    return sg.SegmentedTwin(ht.build_case(case="case1"), 20)
+
+
+@pytest.mark.parametrize("q4", [None, -LT / 2, -LT])
+def test_twin_equilibrium_is_at_rest(twin20, q4):
+    qpos, q4_phys = twin20.equilibrium(q4)
+    twin20.set_full_state(qpos, np.zeros(twin20.model.nv), 0.0, q4_phys)
+    m2, m3 = twin20.side_masses(q4_phys)
+    twin20.data.ctrl[twin20.act_balance] = twin20.loop.balance_torque(m2, m3)
+    mujoco.mj_forward(twin20.model, twin20.data)
+    # Positions ~50 m and link stiffness up to 1.3e9 N/m on 3 kg nodes: round-off ~1e-5 m/s².
+    assert np.max(np.abs(twin20.data.qacc)) < 1e-4
+    stretch = float(twin20.ropes.static_elongations("car", q4_phys).sum())
+    L = L0 - q4_phys
+    assert stretch == pytest.approx(sg.static_stretch(L, P.car.car_mass_kg, EA, RHO_A, G),
+                                    rel=1e-12)
+    if q4 == -LT:  # the issue's 2.74 mm at the bottom (lumped: 3.29 mm)
+        assert stretch == pytest.approx(2.741e-3, abs=1e-6)
+
+
+def test_twin_rope_modes_at_its_step_equal_the_continuous_ones(twin20):
+    fine = sg.SegmentedTwin(ht.build_case(case="case1"), 20, timestep_s=1e-6)
+    for q4 in (0.0, -LT):
+        a, b = md.mujoco_modes(twin20, q4), md.mujoco_modes(fine, q4)
+        for fam in ("car_rope", "counterweight_rope"):
+            assert a.get(fam).frequency_Hz == pytest.approx(b.get(fam).frequency_Hz, rel=1e-3)
+            assert a.get(fam).damping_ratio == pytest.approx(b.get(fam).damping_ratio,
+                                                             rel=1e-2)
+        # The sheave is held by the speed loop: the rope modes are those of a fixed top.
+        L_car, L_cw = L0 - q4, L0 + LT + q4
+        for fam, L, M in (("car_rope", L_car, P.car.car_mass_kg),
+                          ("counterweight_rope", L_cw, P.car.counterweight_mass_kg)):
+            exact = sg.fixed_top_frequencies(L, M, EA, RHO_A)
+            assert a.get(fam, 1).undamped_frequency_Hz == pytest.approx(exact[0], rel=2e-3)
+
+
+def test_twin_holds_still_at_equilibrium():
+    sc = ht.build_case(case="case3", profile="static", duration_s=1.0)
+    r = sg.simulate_segmented(sc, segments=10)
+    assert np.max(np.abs(r["rotor_angle_rad"])) < 1e-8
+    assert np.ptp(r["car_position_m"]) < 1e-8
+    # Rope tension at the sheave: everything hanging on the car side.
+    m2 = sc.params.car.car_mass_kg + 665.0 + RHO_A * (L0 - r["car_position_m"][0])
+    assert r["rope_tension_car_N"][-1] == pytest.approx(m2 * G, rel=1e-6)
+    assert np.max(np.abs(r["car_accel_m_s2"])) < 1e-6
+
+
+@pytest.mark.parametrize("kwargs,words", [
+    ({"segments": 0}, "rope_segments = 0"),
+    ({"timestep_s": 3e-4}, "timestep_s = 0.0003"),
+])
+def test_twin_refuses_bad_settings(kwargs, words):
+    with pytest.raises(ht.ParameterError, match=words):
+        sg.SegmentedTwin(ht.build_case(case="case1"), **kwargs)
+
+
+def test_twin_refuses_slip_and_zero_start():
+    with pytest.raises(ht.ParameterError, match="no-slip"):
+        sg.SegmentedTwin(ht.build_case(case="case1", coupling="slip"), 5)
+    with pytest.raises(ht.ParameterError, match="equilibrium only"):
+        sg.simulate_segmented(ht.build_case(case="case1", start="zero", duration_s=0.1))
+
+
+def test_step_limit_is_the_wave_limit_without_damping():
+    p = P.replace({"rope.damping_per_stiffness_s": 0.0})
+    c = np.sqrt(EA / RHO_A)
+    assert sg.segment_step_limit(p, 20) == pytest.approx(L0 / 20 / c, rel=1e-12)
+    # With the thesis' damping every step below 2·d = 2e-4 s is stable, the default too.
+    assert sg.segment_step_limit(P, 20) > 2e-4 > DEFAULT_TIMESTEP_S
+
+
+def test_run_command_with_segments(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["run", "--case", "case2", "--duration", "2", "--model", "mujoco",
+                 "--rope", "segments", "--rope-segments", "5", "--quiet",
+                 "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["solver"]["rope"] == "segments" and s["solver"]["rope_segments"] == 5
+    assert s["solver"]["method"] == "implicitfast"
+    # The default is the thesis' lumped rope, with the lumped twin's solver record.
+    out2 = tmp_path / "l"
+    assert main(["run", "--case", "case2", "--duration", "2", "--model", "mujoco", "--quiet",
+                 "--out", str(out2)]) == 0
+    s2 = json.loads((out2 / "summary.json").read_text())
+    assert "rope" not in s2["solver"] and s2["solver"]["method"] == "Euler"
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--case", "case2", "--rope", "segments", "--quiet",
+              "--out", str(tmp_path / "x")])
+    assert exc.value.code == 2
+    assert "--model mujoco" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_modes_command_with_segments(tmp_path):
+    out = tmp_path / "m"
+    assert main(["modes", "--case", "case1", "--rope", "segments", "--rope-segments", "5",
+                 "--positions", "3", "--no-figures", "--quiet", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["settings"]["rope"] == "segments" and s["mujoco_check"] is None
+    top = {(m["mode"], m["order"]): m for m in s["modes_at"]["top"]["modes"]}
+    # Five links: five car-rope modes (the fifth is the car on the whole rope, order 1).
+    assert sum(1 for k in top if k[0] == "car_rope") == 5
+    assert top[("counterweight_rope", 1)]["frequency_Hz"] == pytest.approx(8.146, abs=0.01)
+
+
+@pytest.mark.slow
+def test_thesis_trip_energy_balance_and_lumping_error():
+    sc = ht.build_case(case="case1")
+    seg = sg.simulate_segmented(sc, segments=20, track_energy=True)
+    bal = seg.summary()["energy_balance"]
+    assert abs(bal["residual_rel_gross_motor_work"]) < 1e-3
+    assert abs(seg.solver["integrator_work"]["residual_with_it_rel"]) < 1e-4
+    lum = ht.simulate(sc, "mujoco")
+    delta = seg["car_position_error_m"] - lum["car_position_error_m"]
+    pred = RHO_A * (G + lum["car_accel_ref_m_s2"]) * lum["rope_length_car_m"] ** 2 / (2 * EA)
+    assert np.max(np.abs(delta - pred)) < 5e-5
+    # At the bottom landing the segmented car sits higher by the self-weight stretch error.
+    t = seg.time_s
+    stop = (t >= 16.6) & (t <= 17.6)
+    assert delta[stop].mean() == pytest.approx(RHO_A * G * (L0 + LT) ** 2 / (2 * EA), abs=2e-5)
+    # The car acceleration column is the car's (the bottom link on the car body).
+    dv = np.gradient(seg["car_speed_m_s"], t)
+    assert np.max(np.abs(dv - seg["car_accel_m_s2"])[5:-5]) < 0.05
