@@ -58,6 +58,11 @@ def naive(case: ht.Scenario, method: str, rtol: float, atol: float,
     return go
 
 
+#: Friction coefficient of the slip rows, and the name of the analytic slip row.
+SLIP_MU = 0.145
+SLIP_ANALYTIC = "hoisttwin analytic — rope slip on (capstan stick/slip), case1 at μ = 0.145"
+
+
 def ours(case: ht.Scenario, model: str, **opts: object) -> Callable[[], dict]:
     def go() -> dict:
         r = ht.simulate(case, model, **opts)
@@ -133,6 +138,9 @@ def main() -> int:
         print("\n".join(sweep_bench(args.sweep_cases, args.sweep_duration)))
         return 0
     case = ht.build_case(case=args.case)
+    # The slip coupling at a friction where the empty car slips and sticks again (13.9 mm).
+    slip = ht.build_case(case=args.case, coupling="slip",
+                         overrides={"traction.friction_coefficient": SLIP_MU})
     print("[bench] tight reference (Radau rtol 1e-10) ...", file=sys.stderr)
     ref = ht.simulate(case, settings=SolverSettings("radau", 1e-10, 0.01))
     rows: list[tuple[str, Callable[[], dict], int]] = [
@@ -144,6 +152,8 @@ def main() -> int:
          ours(case, "mujoco"), args.repeats),
         ("hoisttwin MuJoCo twin — same, with per-step energy tracking",
          ours(case, "mujoco", track_energy=True), 1),
+        (SLIP_ANALYTIC, ours(slip, "analytic"), args.repeats),
+        ("hoisttwin MuJoCo twin — rope slip on, same case", ours(slip, "mujoco"), args.repeats),
         ("naive: solve_ivp RK45 (ode45), default tolerances", naive(case, "RK45", 1e-3, 1e-6),
          1),
         ("naive: solve_ivp RK45 (ode45), rtol 1e-6 atol 1e-9", naive(case, "RK45", 1e-6, 1e-9),
@@ -156,6 +166,7 @@ def main() -> int:
          naive(case, "LSODA", 1e-6, 1e-9, 0.01), 1),
     ]
     table = []
+    slip_ref: dict = {}
     for name, fn, reps in rows:
         walls, out = [], None
         for k in range(reps):
@@ -170,9 +181,21 @@ def main() -> int:
         if "error" in out:
             table.append((name, wall, reps, float("nan"), float("nan"), out["error"]))
             continue
-        ec = float(np.max(np.abs(out["car"] - ref["car_position_m"])))
-        er = float(np.max(np.abs(out["rotor"] - ref["rotor_angle_rad"])))
-        table.append((name, wall, reps, ec, er, ""))
+        note = ""
+        if "rope slip" in name:
+            # A slip run against the analytic slip run (a tight slip reference is costly).
+            if name == SLIP_ANALYTIC:
+                slip_ref = out
+                table.append((name, wall, reps, float("nan"), float("nan"),
+                              f"μ = {SLIP_MU:g}: the reference of the next row"))
+                continue
+            against = (slip_ref["car"], slip_ref["rotor"])
+            note = "error against the analytic slip run"
+        else:
+            against = (ref["car_position_m"], ref["rotor_angle_rad"])
+        ec = float(np.max(np.abs(out["car"] - against[0])))
+        er = float(np.max(np.abs(out["rotor"] - against[1])))
+        table.append((name, wall, reps, ec, er, note))
 
     dur = case.duration_s
     head = (f"Case {args.case} (thesis profile, equilibrium start), {dur:g} s simulated, "

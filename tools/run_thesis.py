@@ -19,8 +19,8 @@ from pathlib import Path
 
 import hoisttwin as ht
 from hoisttwin.analysis.crosscheck import TOLERANCES
-from hoisttwin.analysis.replicate import replicate
 from hoisttwin.files import StagedOutput, write_atomic
+from hoisttwin.viz.replication import replicate
 from hoisttwin.viz.report import build_report
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"

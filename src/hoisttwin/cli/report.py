@@ -180,7 +180,7 @@ def register_replicate(sub: Any) -> None:
 
 def cmd_replicate(args: argparse.Namespace) -> int:
     """CLI handler of ``hoisttwin replicate``."""
-    from hoisttwin.analysis.replicate import replicate
+    from hoisttwin.viz.replication import replicate
 
     with staged_out(args) as folder:  # renamed to --out when complete
         res = replicate(folder, progress=not args.quiet)

@@ -171,6 +171,12 @@ class AnalyticModel:
         # either landing — into the machine or into the pit; buffers are not modelled yet).
         lim = limits_for(p)
         self.q4_max, self.q4_min = lim.car_max_m, lim.car_min_m
+        #: Raise ShaftLimitError from :meth:`rhs` when the car leaves the shaft. Set by
+        #: :func:`integrate` (our implicit solvers evaluate near the solution, so the first
+        #: such state is the car really leaving; past it the rope stiffness EA/L diverges and
+        #: the solver would crawl); off for other callers, e.g. explicit solvers whose trial
+        #: stages may leave the shaft before the step is rejected.
+        self.guard_shaft = False
         #: Stick/slip mode of the slip coupling (SlipCoupling.STICK / SLIDE_POS / SLIDE_NEG);
         #: set by :func:`integrate` at each switching event.
         self.mode = 0
@@ -203,7 +209,7 @@ class AnalyticModel:
         q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
         if self.slip is None:
             s = vs = 0.0
-        if not self.q4_min < q4 < self.q4_max:
+        if self.guard_shaft and not self.q4_min < q4 < self.q4_max:
             raise ShaftLimitError(self.shaft_message(t, q4))
         r, g = self.r, self.g
         kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
@@ -470,6 +476,7 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         raise ValueError(f"method = {settings.method!r}: expected one of {SOLVER_METHODS}")
     t_samples = np.asarray(t_samples, dtype=float)
     t_end = float(t_samples[-1])
+    model.guard_shaft = settings.method in ("lsoda", "lsoda-nojac", "radau", "bdf")
     x = model.initial_state()
     atol = BASE_ATOL * settings.atol_scale
     out = np.empty((t_samples.size, x.size))
