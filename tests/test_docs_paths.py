@@ -436,7 +436,7 @@ Generated: outputs/case{1,2,3}-analytic/. Old: src/hoisttwin/no_such_module.py a
 :class:`~hoisttwin.plant.ropes.RopeModel`, hoisttwin.plant.ropes.RopeModel.at,
 hoisttwin.ropes.RopeModel, hoisttwin.plant.ropes.RopeModel.nope, hoisttwin.build_case.
 Renamed: results.py; kept: analytic.py. Link: [x](docs/solvers.md), [y](docs/gone.md),
-[web](https://example.org/a.md). Escaping: ../../elsewhere/MODEL.md.
+[web](https://example.org/a.md). Escaping: ../../elsewhere/SPEC.md.
 Sections: docs/model.md §1–3 and §8, docs/model.md §99.
     from hoisttwin import sensors                  # old
     from hoisttwin.plant import (ropes,
@@ -454,7 +454,7 @@ def test_extractor_finds_and_rejects():
                      ("dotted", "hoisttwin.plant.ropes.RopeModel"),
                      ("dotted", "hoisttwin.plant.ropes.RopeModel.at"),
                      ("bare", "results.py"), ("link", "docs/solvers.md"),
-                     ("link", "docs/gone.md"), ("path", "../../elsewhere/MODEL.md"),
+                     ("link", "docs/gone.md"), ("path", "../../elsewhere/SPEC.md"),
                      ("section", "docs/model.md §1–3 and §8"),
                      ("section", "docs/model.md §99"), ("dotted", "hoisttwin.sensors"),
                      ("dotted", "hoisttwin.plant.ropes"), ("dotted", "hoisttwin.plant.controller")]:
@@ -464,7 +464,7 @@ def test_extractor_finds_and_rejects():
     bad = {r.text for r in refs if check(r) is not None}
     assert bad == {"src/hoisttwin/no_such_module.py", "tests/test_docs_paths.py::nope",
                    "hoisttwin.ropes.RopeModel", "hoisttwin.plant.ropes.RopeModel.nope",
-                   "results.py", "docs/gone.md", "../../elsewhere/MODEL.md",
+                   "results.py", "docs/gone.md", "../../elsewhere/SPEC.md",
                    "docs/model.md §99", "hoisttwin.sensors"}
     assert cited_sections("§1–3 and §6") == [1, 2, 3, 6]
 
