@@ -524,39 +524,47 @@ def resonance_crossings(mode_sets: Sequence[ModeSet], scenario: Scenario,
         rate: how long the resonance can build up) and ``half_power_cycles`` (the mode's
         cycles in that time; a resonance needs about Q = 1/(2ζ) cycles to build up fully).
     """
-    curves = mode_curves(mode_sets)
     out: list[dict[str, Any]] = []
-    for trip in trip_samples(scenario, dt_s):
+    for trip, fam, order, f_mode, z_mode in _modes_along_trips(mode_sets, scenario, dt_s):
         t, x, v = trip["time_s"], trip["car_position_m"], trip["car_speed_m_s"]
+        for exc in excitation_list:
+            f_exc = exc.order * trip["rotation_Hz"]
+            diff = f_exc - f_mode
+            sign = np.sign(diff)
+            hits = np.flatnonzero(sign[:-1] * sign[1:] < 0)
+            for i in hits:
+                s = diff[i] / (diff[i] - diff[i + 1])
+                f = float(f_mode[i] + s * (f_mode[i + 1] - f_mode[i]))
+                zeta = float(z_mode[i] + s * (z_mode[i + 1] - z_mode[i]))
+                rate = float((diff[i + 1] - diff[i]) / (t[i + 1] - t[i]))
+                dwell = 2.0 * zeta * f / abs(rate) if rate != 0.0 else math.inf
+                out.append({
+                    "trip": trip["trip"], "time_s": float(t[i] + s * (t[i + 1] - t[i])),
+                    "car_position_m": float(x[i] + s * (x[i + 1] - x[i])),
+                    "car_speed_m_s": float(v[i] + s * (v[i + 1] - v[i])),
+                    "excitation": exc.label, "source": exc.source, "order": exc.order,
+                    "frequency_Hz": f, "mode": fam, "mode_order": order,
+                    "damping_ratio": zeta, "sweep_rate_Hz_per_s": rate,
+                    "half_power_dwell_s": dwell, "half_power_cycles": dwell * f})
+    out.sort(key=lambda c: c["time_s"])
+    return out
+
+
+def _modes_along_trips(mode_sets: Sequence[ModeSet], scenario: Scenario, dt_s: float
+                       ) -> Any:
+    """Yield (trip samples, mode family, mode order, f_mode, ζ_mode) along every trip: each
+    mode's frequency (Hz) and damping ratio interpolated at the car positions of the trip."""
+    curves = mode_curves(mode_sets)
+    for trip in trip_samples(scenario, dt_s):
+        x = trip["car_position_m"]
         for (fam, order), c in curves.items():
             keep = np.isfinite(c["frequency_Hz"])
             if keep.sum() < 2:
                 continue
             xp = c["car_position_m"][keep]
             srt = np.argsort(xp)
-            f_mode = np.interp(x, xp[srt], c["frequency_Hz"][keep][srt])
-            z_mode = np.interp(x, xp[srt], c["damping_ratio"][keep][srt])
-            for exc in excitation_list:
-                f_exc = exc.order * trip["rotation_Hz"]
-                diff = f_exc - f_mode
-                sign = np.sign(diff)
-                hits = np.flatnonzero(sign[:-1] * sign[1:] < 0)
-                for i in hits:
-                    s = diff[i] / (diff[i] - diff[i + 1])
-                    f = float(f_mode[i] + s * (f_mode[i + 1] - f_mode[i]))
-                    zeta = float(z_mode[i] + s * (z_mode[i + 1] - z_mode[i]))
-                    rate = float((diff[i + 1] - diff[i]) / (t[i + 1] - t[i]))
-                    dwell = 2.0 * zeta * f / abs(rate) if rate != 0.0 else math.inf
-                    out.append({
-                        "trip": trip["trip"], "time_s": float(t[i] + s * (t[i + 1] - t[i])),
-                        "car_position_m": float(x[i] + s * (x[i + 1] - x[i])),
-                        "car_speed_m_s": float(v[i] + s * (v[i + 1] - v[i])),
-                        "excitation": exc.label, "source": exc.source, "order": exc.order,
-                        "frequency_Hz": f, "mode": fam, "mode_order": order,
-                        "damping_ratio": zeta, "sweep_rate_Hz_per_s": rate,
-                        "half_power_dwell_s": dwell, "half_power_cycles": dwell * f})
-    out.sort(key=lambda c: c["time_s"])
-    return out
+            yield (trip, fam, order, np.interp(x, xp[srt], c["frequency_Hz"][keep][srt]),
+                   np.interp(x, xp[srt], c["damping_ratio"][keep][srt]))
 
 
 #: A closest approach within this fraction of the mode's frequency is a near miss.
@@ -582,36 +590,27 @@ def near_misses(mode_sets: Sequence[ModeSet], scenario: Scenario,
         ``gap_fraction`` (|gap|/f_mode) and ``half_power_widths`` (|gap|/(ζ·f_mode): below
         1 the excitation is inside the mode's half-power band).
     """
-    curves = mode_curves(mode_sets)
     out: list[dict[str, Any]] = []
-    for trip in trip_samples(scenario, dt_s):
+    for trip, fam, order, f_mode, z_mode in _modes_along_trips(mode_sets, scenario, dt_s):
         t, x, v = trip["time_s"], trip["car_position_m"], trip["car_speed_m_s"]
-        for (fam, order), c in curves.items():
-            keep = np.isfinite(c["frequency_Hz"])
-            if keep.sum() < 2:
+        for exc in excitation_list:
+            gap = exc.order * trip["rotation_Hz"] - f_mode
+            sign = np.sign(gap)
+            if np.any(sign[:-1] * sign[1:] < 0):
+                continue  # it crosses: resonance_crossings reports it
+            j = int(np.argmin(np.abs(gap)))
+            frac = abs(gap[j]) / f_mode[j]
+            if frac > within:
                 continue
-            xp = c["car_position_m"][keep]
-            srt = np.argsort(xp)
-            f_mode = np.interp(x, xp[srt], c["frequency_Hz"][keep][srt])
-            z_mode = np.interp(x, xp[srt], c["damping_ratio"][keep][srt])
-            for exc in excitation_list:
-                gap = exc.order * trip["rotation_Hz"] - f_mode
-                sign = np.sign(gap)
-                if np.any(sign[:-1] * sign[1:] < 0):
-                    continue  # it crosses: resonance_crossings reports it
-                j = int(np.argmin(np.abs(gap)))
-                frac = abs(gap[j]) / f_mode[j]
-                if frac > within:
-                    continue
-                out.append({
-                    "trip": trip["trip"], "time_s": float(t[j]),
-                    "car_position_m": float(x[j]), "car_speed_m_s": float(v[j]),
-                    "excitation": exc.label, "source": exc.source, "order": exc.order,
-                    "excitation_Hz": float(gap[j] + f_mode[j]), "mode": fam,
-                    "mode_order": order, "frequency_Hz": float(f_mode[j]),
-                    "damping_ratio": float(z_mode[j]), "gap_Hz": float(gap[j]),
-                    "gap_fraction": float(frac),
-                    "half_power_widths": float(abs(gap[j]) / (z_mode[j] * f_mode[j]))})
+            out.append({
+                "trip": trip["trip"], "time_s": float(t[j]),
+                "car_position_m": float(x[j]), "car_speed_m_s": float(v[j]),
+                "excitation": exc.label, "source": exc.source, "order": exc.order,
+                "excitation_Hz": float(gap[j] + f_mode[j]), "mode": fam,
+                "mode_order": order, "frequency_Hz": float(f_mode[j]),
+                "damping_ratio": float(z_mode[j]), "gap_Hz": float(gap[j]),
+                "gap_fraction": float(frac),
+                "half_power_widths": float(abs(gap[j]) / (z_mode[j] * f_mode[j]))})
     out.sort(key=lambda c: c["time_s"])
     return out
 
