@@ -10,7 +10,7 @@ Structure (see ``models/README.md``):
   torque from the current masses, and the rope update (stiffness E·A/L, damping 1e-4·E·A/L,
   lumped rope masses ρ·A·L on the car and counterweight bodies). With the slip coupling
   (:class:`~hoisttwin.plant.ropes.SlipCoupling`: joint ``rope_slip``) the callback also runs
-  the stick/slide friction law on the slip joint (:meth:`MujocoTwin.make_slip_callback`).
+  the stick/slide friction law on the slip joint (:meth:`MujocoTwin.make_callback`).
 * :func:`simulate_mujoco` runs a scenario and returns the common RunResult.
 
 Why the rope update happens inside the control callback: MuJoCo evaluates spring forces and
@@ -401,17 +401,41 @@ class MujocoTwin:
         It runs once per step (four times under RK4), so it works on memoryviews of MuJoCo's
         arrays (indexing one yields a Python float, ~3x cheaper than a numpy scalar) and
         inlines :meth:`RopeModel.at <hoisttwin.plant.ropes.RopeModel.at>`; ``tests`` check both
-        against the reference implementations. With the slip coupling it is
-        :meth:`make_slip_callback` (decided once here, so a slip-free run pays nothing).
+        against the reference implementations. With the slip coupling the
+        same function also runs the hybrid stick/slide law on the slip joint (below).
+
+        **Rope slip** (:class:`~hoisttwin.plant.ropes.SlipCoupling`, joint ``rope_slip``, in
+        the mode :attr:`mode`, updated as the run switches):
+
+        MuJoCo has computed the passive forces (the rope tendons' spring and damper, with the
+        stiffness and damping set by the previous call) when it calls this, and adds
+        ``qfrc_applied`` in the acceleration stage. The slip joint's mass is diagonal (a body
+        of its own on the world) and nothing else acts on it, so:
+
+        * **stick**: ``qfrc_applied = −qfrc_passive`` on the slip dof gives s̈ = 0 exactly;
+          ṡ stays exactly 0. The friction is −qfrc_passive = T_cw − T_car. The rope starts
+          to slide when |T_cw − T_car| > F_s = T_low·(e^(f·α) − 1): then this same step
+          applies the kinetic force, towards the heavier side (``mode_after``).
+        * **slide** σ: ``qfrc_applied = −σ·F_k``, F_k = T_low·(e^(f_k·α) − 1). When a step
+          finds σ·ṡ ≤ 0 the slide has stopped: ṡ is set to 0, the velocity-dependent forces
+          are evaluated again (``mj_fwdVelocity``) and the law continues from ṡ = 0 as from
+          a stick (stick if F_s holds, else slide towards the heavier side) — the analytic
+          model's ``mode_after``.
+
+        T_car, T_cw are MuJoCo's own tendon forces of this evaluation, k·max(e, 0) + c·ė with
+        the stiffness and damping in force, so the switching sees the forces MuJoCo applies.
+        Energy (``track_energy``): W_friction += h·(−F·ṡ).
         """
-        if self.slip is not None:
-            return self.make_slip_callback()
         d, mdl = self.data, self.model
         qpos, qvel = memoryview(d.qpos), memoryview(d.qvel)
         ctrl, act = memoryview(d.ctrl), memoryview(d.act)
         tstiff, tdamp = memoryview(mdl.tendon_stiffness), memoryview(mdl.tendon_damping)
+        # The tendon lengths are the rope elongations (slip included), computed by MuJoCo's
+        # position stage before it calls this.
+        tlen, tvel = memoryview(d.ten_length), memoryview(d.ten_velocity)
+        passive, applied = memoryview(d.qfrc_passive), memoryview(d.qfrc_applied)
         bmass = memoryview(mdl.body_mass)
-        i1, i2, i3, i4, i5 = self.qadr
+        i3, i4 = self.qadr[2], self.qadr[3]
         j1, j2, j3, j4, j5 = self.dadr
         tc, tw, bc, bw = self.tendon_car, self.tendon_cw, self.body_car, self.body_cw
         am, ab, aa = self.act_motor, self.act_balance, self.act_adr
@@ -440,10 +464,45 @@ class MujocoTwin:
         drive_step = None if plain else self._drive_step(t_shift)
         imb, ripA, ripn = self._excitations()
         excite = imb != 0.0 or ripA != 0.0
-        applied = memoryview(d.qfrc_applied)
         sin = math.sin
+        slip = self.slip is not None
+        js = self.slip_dadr
+        gain_s, gain_k = (self.slip.static_gain, self.slip.kinetic_gain) if slip else (0, 0)
+        fwd_velocity = mujoco.mj_fwdVelocity
+        twin = self
+        mode = self.mode
 
         def callback(_m: Any, _d: Any) -> None:
+            nonlocal mode
+            F = vs = 0.0
+            if slip:  # -- rope slip (SlipCoupling's hybrid law) ------------------------------
+                before = mode
+                vs = qvel[js]
+                if mode != 0 and mode * vs <= 0.0:
+                    # The slide stopped within the last step: ṡ = 0 and the tendon velocities
+                    # and passive forces again for it; then the law as from a stick, below.
+                    qvel[js] = 0.0
+                    vs = 0.0
+                    fwd_velocity(mdl, d)
+                    mode = 0
+                ec, ew = tlen[tc], tlen[tw]
+                Tc = (tstiff[tc] * ec if ec > 0.0 else 0.0) + tdamp[tc] * tvel[tc]
+                Tw = (tstiff[tw] * ew if ew > 0.0 else 0.0) + tdamp[tw] * tvel[tw]
+                low = Tc if Tc < Tw else Tw
+                if low < 0.0:
+                    low = 0.0
+                if mode == 0:
+                    F = -passive[js]  # T_cw − T_car: what holds the rope
+                    if F > low * gain_s or -F > low * gain_s:
+                        mode = 1 if F < 0.0 else -1  # slide towards the heavier side
+                        F = -mode * low * gain_k
+                else:
+                    F = -mode * low * gain_k
+                applied[js] = F
+                if mode != before:
+                    twin.mode = mode
+                    twin.switches += 1
+            # -- speed loop (or controller block), balance torque, excitations -------------
             v3 = qvel[j3]
             q4 = qpos[i4]
             v4 = qvel[j4]
@@ -463,14 +522,13 @@ class MujocoTwin:
                     rip = ripA * sin(ripn * q3e)
                     ctrl[ab] += rip
                 applied[j1] = imb * v3 * v3 * sin(q3e)
+            ec, ew = tlen[tc], tlen[tw]
             if track:
                 v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
-                ecd = v1 + r * v3 - v4
-                ewd = v1 - r * v3 + v5
-                q1, q3 = qpos[i1], qpos[i3]
-                ec = q1 + r * q3 - q4
-                ew = q1 - r * q3 + qpos[i5]
+                ecd, ewd = tvel[tc], tvel[tw]
                 L_car, L_cw = L0 - q4, L0 + Ltot + q4
+                ecp = ec if ec > 0.0 else 0.0
+                ewp = ew if ew > 0.0 else 0.0
                 M = act[aa]
                 # actearly: the force this step uses is the updated filter state.
                 p_motor = (((M + (u - M) * filt + Mbal) if plain else Mt) + rip) * (v3 - v2)
@@ -478,9 +536,10 @@ class MujocoTwin:
                 W[1] += h * g * (m3 * v5 - m2 * v4)
                 W[2] += h * (c1 * v1 * v1 + c2 * v2 * v2 + tdamp[tc] * ecd * ecd
                              + tdamp[tw] * ewd * ewd)
-                W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ec * ec
-                                        - EA / L_cw**2 * ew * ew)
-                W[5] += h * abs(p_motor)  # W[4] is W_friction: 0 without slip
+                W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ecp * ecp
+                                        - EA / L_cw**2 * ewp * ewp)
+                W[4] -= h * F * vs  # friction work: 0 without slip and while sticking
+                W[5] += h * abs(p_motor)
             # Rope properties for the next evaluation, at the predicted car position
             # (RopeModel.at inlined: k = EA/L, c = d·k, rope mass ρA·L).
             qn = q4 + h * v4
@@ -492,151 +551,6 @@ class MujocoTwin:
             tstiff[tw] = kw
             # Tension-only ropes: the spring has a dead band below zero elongation
             # (NoSlipCoupling.install); the damping acts only while the rope is taut.
-            q1, q3 = qpos[i1], qpos[i3]
-            tdamp[tc] = dps * kc if q1 + r * q3 - q4 > 0.0 else 0.0
-            tdamp[tw] = dps * kw if q1 - r * q3 + qpos[i5] > 0.0 else 0.0
-            bmass[bc] = m2_fix + rhoA * L_car
-            bmass[bw] = m3_fix + rhoA * L_cw
-
-        return callback
-
-    def make_slip_callback(self) -> Any:
-        """The ``mjcb_control`` function with the slip coupling: :meth:`make_callback`'s work
-        plus the hybrid stick/slide law of :class:`~hoisttwin.plant.ropes.SlipCoupling` on the
-        slip joint ``rope_slip``, in the mode :attr:`mode` (updated as the run switches).
-
-        MuJoCo has computed the passive forces (the rope tendons' spring and damper, with the
-        stiffness and damping set by the previous call) when it calls this, and adds
-        ``qfrc_applied`` in the acceleration stage. The slip joint's mass is diagonal (a body
-        of its own on the world) and nothing else acts on it, so:
-
-        * **stick**: ``qfrc_applied = −qfrc_passive`` on the slip dof gives s̈ = 0 exactly;
-          ṡ stays exactly 0. The friction is −qfrc_passive = T_cw − T_car. The rope starts
-          to slide when |T_cw − T_car| > F_s = T_low·(e^(f·α) − 1): then this same step
-          applies the kinetic force, towards the heavier side (``mode_after``).
-        * **slide** σ: ``qfrc_applied = −σ·F_k``, F_k = T_low·(e^(f_k·α) − 1). When a step
-          finds σ·ṡ ≤ 0 the slide has stopped: ṡ is set to 0, the velocity-dependent forces
-          are evaluated again (``mj_fwdVelocity``) and the law continues from ṡ = 0 as from
-          a stick (stick if F_s holds, else slide towards the heavier side) — the analytic
-          model's ``mode_after``.
-
-        T_car, T_cw are MuJoCo's own tendon forces of this evaluation, k·max(e, 0) + c·ė with
-        the stiffness and damping in force, so the switching sees the forces MuJoCo applies.
-        Energy (``track_energy``): W_friction += h·(−F·ṡ).
-        """
-        assert self.slip is not None
-        d, mdl = self.data, self.model
-        qpos, qvel = memoryview(d.qpos), memoryview(d.qvel)
-        ctrl, act = memoryview(d.ctrl), memoryview(d.act)
-        tstiff, tdamp = memoryview(mdl.tendon_stiffness), memoryview(mdl.tendon_damping)
-        tlen, tvel = memoryview(d.ten_length), memoryview(d.ten_velocity)
-        passive, applied = memoryview(d.qfrc_passive), memoryview(d.qfrc_applied)
-        bmass = memoryview(mdl.body_mass)
-        i4 = self.qadr[3]
-        j1, j2, j3, j4, j5 = self.dadr
-        js = self.slip_dadr
-        tc, tw, bc, bw = self.tendon_car, self.tendon_cw, self.body_car, self.body_cw
-        am, ab, aa = self.act_motor, self.act_balance, self.act_adr
-        speed_at = self.scenario.reference.speed_at
-        loop = self.loop
-        Km, r, g = loop.gain_N_m_s, loop.sheave_radius_m, loop.gravity_m_s2
-        rg = r * g
-        err = loop.balance_torque_error_N_m
-        h = self.timestep_s
-        c1 = self.params.machine.support_damping_N_s_per_m
-        c2 = self.params.machine.support_rotational_damping_N_m_s_per_rad
-        ro = self.ropes
-        rhoA, EA, dps = ro.rho_A_kg_m, ro.EA_N, ro.damping_per_stiffness_s
-        L0, Ltot = ro.L0_m, ro.travel_m
-        m2_fix, m3_fix = ro.car_side_fixed_kg, ro.cw_side_fixed_kg
-        filt = 1.0 - math.exp(-h / loop.time_constant_s)
-        W = self.energy
-        track = self.track_energy
-        t_shift = 0.5 * h  # semi-implicit Euler (the only integrator with slip)
-        plain = self.drive.plain
-        drive_step = None if plain else self._drive_step(t_shift)
-        imb, ripA, ripn = self._excitations()
-        excite = imb != 0.0 or ripA != 0.0
-        i3 = self.qadr[2]
-        sin = math.sin
-        gain_s, gain_k = self.slip.static_gain, self.slip.kinetic_gain
-        fwd_velocity = mujoco.mj_fwdVelocity
-        twin = self
-        mode = self.mode
-
-        def callback(_m: Any, _d: Any) -> None:
-            nonlocal mode
-            # -- rope slip (SlipCoupling's hybrid law) ---------------------------------------
-            before = mode
-            vs = qvel[js]
-            if mode != 0 and mode * vs <= 0.0:
-                # The slide stopped within the last step: ṡ = 0 and the tendon velocities and
-                # passive forces again for it; then the law as from a stick, below.
-                qvel[js] = 0.0
-                vs = 0.0
-                fwd_velocity(mdl, d)
-                mode = 0
-            ec, ew = tlen[tc], tlen[tw]
-            ecd, ewd = tvel[tc], tvel[tw]
-            Tc = (tstiff[tc] * ec if ec > 0.0 else 0.0) + tdamp[tc] * ecd
-            Tw = (tstiff[tw] * ew if ew > 0.0 else 0.0) + tdamp[tw] * ewd
-            low = Tc if Tc < Tw else Tw
-            if low < 0.0:
-                low = 0.0
-            if mode == 0:
-                F = -passive[js]  # T_cw − T_car: what holds the rope
-                if F > low * gain_s or -F > low * gain_s:
-                    mode = 1 if F < 0.0 else -1  # slide towards the heavier side
-                    F = -mode * low * gain_k
-            else:
-                F = -mode * low * gain_k
-            applied[js] = F
-            if mode != before:
-                twin.mode = mode
-                twin.switches += 1
-            # -- speed loop, balance torque (as make_callback) -------------------------------
-            v3 = qvel[j3]
-            q4 = qpos[i4]
-            v4 = qvel[j4]
-            m2, m3 = bmass[bc], bmass[bw]
-            if plain:
-                u = Km * (speed_at(d.time - t_shift) / r - v3)
-                ctrl[am] = u
-                Mbal = rg * (m2 - m3) + err
-                ctrl[ab] = Mbal
-            else:  # the controller block (docs/control.md)
-                Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
-            rip = 0.0
-            if excite:  # docs/control.md §6
-                q3e = qpos[i3]
-                if ripA != 0.0:
-                    rip = ripA * sin(ripn * q3e)
-                    ctrl[ab] += rip
-                applied[j1] = imb * v3 * v3 * sin(q3e)
-            if track:
-                v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
-                L_car, L_cw = L0 - q4, L0 + Ltot + q4
-                ecp = ec if ec > 0.0 else 0.0
-                ewp = ew if ew > 0.0 else 0.0
-                M = act[aa]
-                p_motor = (((M + (u - M) * filt + Mbal) if plain else Mt) + rip) * (v3 - v2)
-                W[0] += h * p_motor
-                W[1] += h * g * (m3 * v5 - m2 * v4)
-                W[2] += h * (c1 * v1 * v1 + c2 * v2 * v2 + tdamp[tc] * ecd * ecd
-                             + tdamp[tw] * ewd * ewd)
-                W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ecp * ecp
-                                        - EA / L_cw**2 * ewp * ewp)
-                W[4] -= h * F * vs
-                W[5] += h * abs(p_motor)
-            # -- rope properties for the next evaluation (as make_callback; the elongations
-            # are the tendon lengths, slip included) --------------------------------------
-            qn = q4 + h * v4
-            L_car = L0 - qn
-            L_cw = L0 + Ltot + qn
-            kc = EA / L_car
-            kw = EA / L_cw
-            tstiff[tc] = kc
-            tstiff[tw] = kw
             tdamp[tc] = dps * kc if ec > 0.0 else 0.0
             tdamp[tw] = dps * kw if ew > 0.0 else 0.0
             bmass[bc] = m2_fix + rhoA * L_car
