@@ -83,12 +83,7 @@ def thesis_setting_scenario_for(result: RunResult) -> Scenario:
     Scenario
         Ready for :func:`hoisttwin.plant.simulate`.
     """
-    sc = result.scenario
-    case = sc.case_name if sc.case_name in sc.params.cases else None
-    return build_case(load_kg=None if case else sc.load_kg, case=case, params=sc.params,
-                      profile=sc.profile_name, start="zero", duration_s=float(sc.duration_s),
-                      balance_torque_error_N_m=thesis_balance_torque_error_N_m(sc.params),
-                      sample_interval_s=sc.sample_interval_s)
+    return _thesis_setting(result, result.scenario.profile_name, result.scenario.duration_s)
 
 
 def static_scenario_for(result: RunResult, duration_s: float | None = None) -> Scenario:
@@ -110,11 +105,16 @@ def static_scenario_for(result: RunResult, duration_s: float | None = None) -> S
     Scenario
         Ready for :func:`hoisttwin.plant.simulate`.
     """
+    return _thesis_setting(result, "static", duration_s or result.scenario.duration_s)
+
+
+def _thesis_setting(result: RunResult, profile: str, duration_s: float) -> Scenario:
+    """``result``'s machine, load and sample interval in the thesis' setting (zero start and
+    its balance-torque error) with ``profile`` and ``duration_s`` (s)."""
     sc = result.scenario
     case = sc.case_name if sc.case_name in sc.params.cases else None
     return build_case(load_kg=None if case else sc.load_kg, case=case, params=sc.params,
-                      profile="static", start="zero",
-                      duration_s=float(duration_s or sc.duration_s),
+                      profile=profile, start="zero", duration_s=float(duration_s),
                       balance_torque_error_N_m=thesis_balance_torque_error_N_m(sc.params),
                       sample_interval_s=sc.sample_interval_s)
 
