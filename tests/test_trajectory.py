@@ -412,3 +412,22 @@ def test_negative_start_and_non_finite_trip_rejected() -> None:
         s_curve_trip(math.nan)
     with pytest.raises(ValueError, match="start_s = inf"):
         s_curve_trip(1.0, start_s=math.inf)
+
+
+def test_scenario_explicit_trips_build_the_reference_and_refuse_bad_lists():
+    """build_case(trips=...) gives the trip_sequence reference; bad lists name the field."""
+    from hoisttwin.params import ParameterError
+    from hoisttwin.plant.scenario import build_case
+
+    sc = build_case(case="case1", trips=[(1.0, -10.0), (12.0, 4.0)], duration_s=20.0)
+    ref = trip_sequence([(1.0, -10.0), (12.0, 4.0)], limits=sc.params.profile)
+    t = np.linspace(0.0, 20.0, 401)
+    assert sc.profile_name == "trips"
+    assert np.array_equal(sc.reference.position_m(t), ref.position_m(t))
+    assert sc.reference.position_at(20.0) == pytest.approx(-6.0, abs=1e-12)
+    for trips, field in (([(-1.0, -10.0)], "trips[0].start_s"),
+                         ([(1.0, float("nan"))], "trips[0].distance_m"),
+                         ([(1.0, -10.0), (3.0, 5.0)], "trips:"),
+                         ([(1.0, -100.0)], "rope.travel_m")):
+        with pytest.raises(ParameterError, match=field.replace("[", r"\[").replace("]", r"\]")):
+            build_case(case="case1", trips=trips)

@@ -97,7 +97,9 @@ def _scenario(summary: dict[str, Any], json_path: Path, where: str) -> Any:
                               balance_torque_error_N_m=sc["balance_torque_error_N_m"],
                               sample_interval_s=sc["sample_interval_s"],
                               coupling=sc.get("coupling", "noslip"),
-                              controller=sc.get("controller", "thesis"))
+                              controller=sc.get("controller", "thesis"),
+                              trips=([(t["start_s"], t["distance_m"]) for t in sc["trips"]]
+                                     if sc["profile"] == "trips" else None))
     except ParameterError as exc:
         raise _bad(where, f"summary.json: {exc}") from None
     except TypeError as exc:  # a value of the wrong JSON type where the code needs another

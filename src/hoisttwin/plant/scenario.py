@@ -7,6 +7,7 @@ everything downstream may assume a valid :class:`Scenario`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ from hoisttwin.constants import (
     THESIS_DURATION_S,
 )
 from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_params
-from hoisttwin.plant.trajectory import Profile, static_profile, thesis_profile
+from hoisttwin.plant.trajectory import Profile, static_profile, thesis_profile, trip_sequence
 
 __all__ = ["Scenario", "build_case", "PROFILES", "STARTS", "THESIS_DURATION_S",
            "DEFAULT_SAMPLE_INTERVAL_S"]
@@ -53,6 +54,9 @@ class Scenario:
         Rope–sheave coupling (:data:`hoisttwin.plant.ropes.COUPLINGS`).
     controller : {"thesis", "pi", "cascade"}
         Drive controller block (:mod:`hoisttwin.plant.controller`, docs/control.md).
+    trips : tuple of (start_s, distance_m), optional
+        Explicit trips (profile ``"trips"``): start time in s and signed distance in m (up
+        positive) of each jerk-limited trip, instead of the named profile.
     """
 
     params: HoistParams
@@ -65,11 +69,16 @@ class Scenario:
     sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S
     coupling: str = "noslip"
     controller: str = "thesis"
+    trips: tuple[tuple[float, float], ...] | None = None
     reference: Profile = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        ref = thesis_profile(self.params.profile) if self.profile_name == "thesis" \
-            else static_profile()
+        if self.trips is not None:
+            ref = trip_sequence(self.trips, limits=self.params.profile)
+        elif self.profile_name == "thesis":
+            ref = thesis_profile(self.params.profile)
+        else:
+            ref = static_profile()
         object.__setattr__(self, "reference", ref)
 
     @property
@@ -114,7 +123,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                duration_s: float = THESIS_DURATION_S,
                balance_torque_error_N_m: float = 0.0,
                sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
-               coupling: str = "noslip", controller: str = "thesis") -> Scenario:
+               coupling: str = "noslip", controller: str = "thesis",
+               trips: Sequence[tuple[float, float]] | None = None) -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -142,6 +152,9 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     controller : {"thesis", "pi", "cascade"}
         Drive controller block: the thesis' P speed loop, a PI speed loop, or a car-position
         loop around the PI speed loop (docs/control.md).
+    trips : sequence of (start_s, distance_m), optional
+        Explicit jerk-limited trips (start in s ≥ 0, signed distance in m, up positive)
+        instead of ``profile``; the scenario's profile is then ``"trips"``.
 
     Raises
     ------
@@ -161,7 +174,21 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         load = p.case_load(case)
     else:
         load = p.check_load(load_kg)
-    if profile not in PROFILES:
+    trip_list = None
+    if trips is not None:
+        trip_list = tuple(
+            (_finite(f"trips[{i}].start_s", tr[0], "s"), _finite(f"trips[{i}].distance_m",
+                                                               tr[1], "m"))
+            for i, tr in enumerate(trips))
+        for i, (start_s, _) in enumerate(trip_list):
+            if start_s < 0.0:
+                raise ParameterError(f"trips[{i}].start_s = {start_s!r}: expected ≥ 0 s")
+        try:
+            trip_sequence(trip_list, limits=p.profile)
+        except ValueError as exc:
+            raise ParameterError(f"trips: {' '.join(str(exc).split())}") from None
+        profile = "trips"
+    elif profile not in PROFILES:
         raise ParameterError(f"profile = {profile!r}: expected one of {', '.join(PROFILES)}")
     if start not in STARTS:
         raise ParameterError(f"start = {start!r}: expected one of {', '.join(STARTS)}")
@@ -178,7 +205,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     try:
         scenario = Scenario(params=p, load_kg=load, case_name=case, profile_name=profile,
                             start=start, duration_s=duration, balance_torque_error_N_m=err,
-                            sample_interval_s=dt, coupling=coupling, controller=controller)
+                            sample_interval_s=dt, coupling=coupling, controller=controller,
+                            trips=trip_list)
     except ValueError as exc:  # the reference cannot be built from these motion limits
         if isinstance(exc, ParameterError):
             raise
