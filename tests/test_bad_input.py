@@ -277,6 +277,54 @@ case("params-case-overload", [*PAR, "{in}/m.toml"], 2, ["cases.case3 = 5000"],
 case("params-stiff-combination", [*PAR, "{in}/m.toml"], 2, ["c2/J1"],
      setup=lambda c: c.params("stator_inertia_kg_m2 = 175.0", "stator_inertia_kg_m2 = 0.01"))
 
+# ---- run: --scenario (scenario files, docs/events.md) --------------------------------------
+SC = "{in}/s.toml"
+SC_OK = '[scenario]\ncase = "case1"\nduration_s = 1.0\n'
+for sid, text, words in [
+    ("empty", "", ["no [scenario]"]),
+    ("not-toml", "[scenario\n", ["not valid TOML"]),
+    ("unknown-section", SC_OK + "[wheels]\nx = 1\n", ["[wheels]", "unknown section"]),
+    ("unknown-key", SC_OK.replace("case1\"", "case1\"\nspeed = 3"), ["scenario.speed",
+                                                                         "unknown key"]),
+    ("no-load", '[scenario]\nduration_s = 1.0\n', ["no load", "load_kg"]),
+    ("two-loads", SC_OK + "load_kg = 5\n", ["both load_kg and case", "exactly one"]),
+    ("no-duration", '[scenario]\ncase = "case1"\n', ["scenario.duration_s", "missing"]),
+    ("duration-text", SC_OK.replace("1.0", '"1 s"'), ["scenario.duration_s", "finite number"]),
+    ("duration-zero", SC_OK.replace("1.0", "0"), ["duration_s = 0"]),
+    ("coupling", SC_OK + 'coupling = "glue"\n', ["scenario.coupling = 'glue'", "noslip"]),
+    ("overload", '[scenario]\nload_fraction_of_rated = 1.5\nduration_s = 1.0\n',
+     ["load_fraction_of_rated = 1.5", "1.25"]),
+    ("load-beyond-125", '[scenario]\nload_kg = 1800\nduration_s = 1.0\n',
+     ["load_kg = 1800", "1.25"]),
+    ("set-list", SC_OK + '[set]\n"rope.count" = [1, 2]\n', ["set.rope.count", "number"]),
+    ("set-unknown", SC_OK + '[set]\n"rope.nope" = 1\n', ["rope.nope", "unknown parameter"]),
+    ("trip-no-start", SC_OK + "[[trips]]\ndistance_m = -5\n", ["trips[0].start_s",
+                                                                "missing"]),
+    ("trip-negative-start", SC_OK + "[[trips]]\nstart_s = -1\ndistance_m = -5\n",
+     ["trips[0].start_s = -1", "≥ 0"]),
+    ("trip-both", SC_OK + "[[trips]]\nstart_s = 0\ndistance_m = -5\nfrom_floor = 1\n",
+     ["trips[0]", "either distance_m"]),
+    ("trip-beyond-travel", SC_OK + "[[trips]]\nstart_s = 0\ndistance_m = -80\n",
+     ["rope.travel_m", "-80"]),
+    ("trip-overlap", SC_OK + "[[trips]]\nstart_s = 0\ndistance_m = -5\n"
+     "[[trips]]\nstart_s = 0.5\ndistance_m = 5\n", ["trips", "before trips[0] ends"]),
+    ("trips-and-profile", SC_OK + 'profile = "static"\n[[trips]]\nstart_s = 0\n'
+     "distance_m = -5\n", ["scenario.profile", "not with [[trips]]"]),
+    ("event-no-kind", SC_OK + "[[events]]\ntime_s = 0.5\n", ["events[0].kind", "missing"]),
+    ("event-time-nan", SC_OK + '[[events]]\ntime_s = nan\nkind = "brake"\n',
+     ["events[0].time_s", "finite"]),
+    ("machine-missing", SC_OK + 'machine = "nomachine.toml"\n', ["nomachine.toml",
+                                                                  "cannot read"]),
+]:
+    # No --duration on the command line: it would override the file's.
+    case(f"scenario-{sid}", ["run", "--quiet", "--out", OUT, "--scenario", SC], 2, words,
+         setup=lambda c, text=text: c.file("s.toml", text))
+case("scenario-missing-file", [*RUN, "--scenario", "{in}/none.toml"], 2,
+     ["none.toml", "cannot read", "thesis_trips"])
+case("scenario-folder", [*RUN, "--scenario", "{in}"], 2, ["is a folder"])
+case("scenario-copy-exists", ["scenarios", "--copy", "{in}"], 2, ["--copy", "--overwrite"],
+     setup=lambda c: c.file("x.txt", "mine"))
+
 # ---- run: the output name ----------------------------------------------------------------------
 OUTC = ["run", "--quiet", "--duration", "1", "--case", "case1", "--out"]
 case("out-empty", [*OUTC, ""], 2, ["--out ''", "empty name"])

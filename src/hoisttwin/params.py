@@ -406,10 +406,17 @@ class HoistParams:
             self.check_load(load, f"cases.{name}")
         check_time_scales(self)
 
-    def check_load(self, load_kg: Any, name: str = "load_kg") -> float:
-        """Return ``load_kg`` as float, or raise naming the field and the allowed range."""
-        hi = self.car.max_load_kg
-        expected = f"expected a load from 0 to {hi:g} kg (car.max_load_kg)"
+    def check_load(self, load_kg: Any, name: str = "load_kg", max_fraction: float = 1.0
+                   ) -> float:
+        """Return ``load_kg`` as float, or raise naming the field and the allowed range.
+
+        ``max_fraction`` > 1 admits an overload (EN 81-20's car-loading test: 1.25 times the
+        rated load ``car.max_load_kg``).
+        """
+        hi = self.car.max_load_kg * max_fraction
+        expected = (f"expected a load from 0 to {hi:g} kg (car.max_load_kg)" if max_fraction == 1
+                    else f"expected a load from 0 to {hi:g} kg ({max_fraction:g} × "
+                         "car.max_load_kg)")
         if isinstance(load_kg, bool) or not isinstance(load_kg, (int, float)):
             raise ParameterError(f"{name} = {short_repr(load_kg)}: {expected}")
         try:
@@ -644,32 +651,40 @@ def load_params(path: str | Path) -> HoistParams:
         return HoistParams.from_dict(tomllib.loads(machine_params_text(name)),
                                      source=f"shipped machine {name}")
     p = Path(path)
-    where = f"params file {str(p)!r}"
+    data = read_toml(p, f"params file {str(p)!r}",
+                     hint=f"shipped machines: {', '.join(shipped_machines())}",
+                     layout="a machine file in the layout of 'hoisttwin params'")
+    return HoistParams.from_dict(data, source=str(p))
+
+
+def read_toml(p: Path, where: str, *, hint: str, layout: str) -> dict[str, Any]:
+    """Read a TOML file of at most :data:`MAX_PARAMS_FILE_BYTES`, one-line errors.
+
+    ``where`` names the file in messages (e.g. ``params file 'x.toml'``), ``hint`` is added to
+    a read error (what could be meant instead) and ``layout`` says what was expected.
+    """
     if p.is_dir():
-        raise ParameterError(f"{where}: is a folder: expected a TOML file (hoisttwin params "
-                             "prints one)")
+        raise ParameterError(f"{where}: is a folder: expected a TOML file ({layout})")
     try:
         with open(p, "rb") as fh:  # not read_text: a device (/dev/zero) never ends
             raw = fh.read(MAX_PARAMS_FILE_BYTES + 1)
     except (OSError, ValueError) as exc:  # ValueError: a NUL in the name
         raise ParameterError(f"{where}: cannot read "
-                             f"({getattr(exc, 'strerror', None) or exc}; shipped machines: "
-                             f"{', '.join(shipped_machines())})") from None
+                             f"({getattr(exc, 'strerror', None) or exc}; {hint})") from None
     if len(raw) > MAX_PARAMS_FILE_BYTES:
         raise ParameterError(f"{where}: larger than {MAX_PARAMS_FILE_BYTES // 1000} kB: "
-                             "expected a machine file in the layout of 'hoisttwin params'")
+                             f"expected {layout}")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ParameterError(f"{where}: not UTF-8 text (byte {exc.start}): expected a TOML "
                              "file in UTF-8") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{where}: not valid TOML ({' '.join(str(exc).split())})") from None
     except RecursionError:
         raise ParameterError(f"{where}: not valid TOML (nested too deeply)") from None
-    return HoistParams.from_dict(data, source=str(p))
 
 
 def thesis_params_text() -> str:

@@ -24,7 +24,7 @@ from hoisttwin.constants import (
 __all__ = ["EXIT_USAGE", "Parser", "fail", "number", "override", "add_case_group",
            "add_machine_options", "add_run_options", "add_out", "add_quiet",
            "scenario_from_args", "add_force", "add_overwrite", "staged_out", "check_output_size",
-           "MAX_OUTPUT_BYTES"]
+           "MAX_OUTPUT_BYTES", "SCENARIO_OPTIONS", "defer_scenario_defaults"]
 
 #: Exit code of every user error (bad option, bad file, bad value).
 EXIT_USAGE = 2
@@ -75,18 +75,48 @@ def override(text: str) -> tuple[str, Any]:
 
 
 def add_case_group(p: argparse.ArgumentParser, *, run_dir: bool = False,
-                   simulate_verb: str = "") -> None:
+                   simulate_verb: str = "", scenario: bool = False) -> None:
     """The required choice of what to simulate: ``--load KG`` or ``--case NAME``.
 
-    With ``run_dir=True`` a third choice, ``--run RUN_DIR`` (a saved run), is offered.
+    With ``run_dir=True`` a third choice, ``--run RUN_DIR`` (a saved run), is offered. With
+    ``scenario=True`` a scenario file (``--scenario FILE``, :mod:`hoisttwin.io.scenario_file`)
+    may give the load instead, and ``--load``/``--case`` then override it.
     """
-    g = p.add_mutually_exclusive_group(required=True)
+    g = p.add_mutually_exclusive_group(required=not scenario)
     g.add_argument("--load", type=number("--load", "kg"), metavar="KG",
                    help=f"{simulate_verb}load in the car, kg")
     g.add_argument("--case", metavar="NAME",
                    help=f"{simulate_verb}named load case (see 'hoisttwin cases')")
     if run_dir:
         g.add_argument("--run", metavar="RUN_DIR", help="a folder written by 'hoisttwin run'")
+    if scenario:
+        p.add_argument("--scenario", metavar="FILE",
+                       help="scenario file (TOML: load, machine, trips, events) or a shipped "
+                            "scenario's name ('hoisttwin scenarios'); options given here "
+                            "override the file")
+
+
+#: Options a scenario file also sets: (argparse dest, build_case keyword). Under
+#: ``--scenario`` only the ones given on the command line override the file.
+SCENARIO_OPTIONS = (("start", "start"), ("balance_torque_error", "balance_torque_error_N_m"),
+                    ("coupling", "coupling"), ("controller", "controller"),
+                    ("profile", "profile"), ("duration", "duration_s"),
+                    ("sample_interval", "sample_interval_s"), ("load", "load_kg"),
+                    ("case", "case"), ("params", "params"))
+
+
+def defer_scenario_defaults(p: argparse.ArgumentParser) -> None:
+    """Make :data:`SCENARIO_OPTIONS` default to None and keep their real defaults aside.
+
+    Then a value that is not None was given on the command line (it overrides a scenario
+    file); :func:`scenario_from_args` puts the real defaults back when there is no file.
+    """
+    real = {}
+    for action in p._actions:  # noqa: SLF001 - argparse offers no public list of actions
+        if action.dest in dict(SCENARIO_OPTIONS):
+            real[action.dest] = action.default
+            action.default = None
+    p.set_defaults(scenario_defaults=real)
 
 
 def add_machine_options(p: argparse.ArgumentParser, *, coupling: bool = True) -> None:
@@ -239,6 +269,24 @@ def scenario_from_args(args: argparse.Namespace, **overrides: Any) -> Any:
     """
     from hoisttwin.plant.scenario import build_case
 
+    deferred = getattr(args, "scenario_defaults", None)
+    if getattr(args, "scenario", None):
+        from hoisttwin.io.scenario_file import build_scenario, load_scenario_file
+
+        given = {key: getattr(args, dest) for dest, key in SCENARIO_OPTIONS
+                 if getattr(args, dest, None) is not None}
+        if getattr(args, "set", None):
+            given["overrides"] = dict(args.set)
+        given.update(overrides)
+        return build_scenario(load_scenario_file(args.scenario), **given)
+    if deferred:
+        if getattr(args, "load", None) is None and getattr(args, "case", None) is None:
+            from hoisttwin.params import ParameterError
+
+            raise ParameterError("load: give --load KG, --case NAME or --scenario FILE")
+        for dest, value in deferred.items():
+            if getattr(args, dest, None) is None:
+                setattr(args, dest, value)
     kwargs: dict[str, Any] = {
         "load_kg": getattr(args, "load", None), "case": getattr(args, "case", None),
         "params": getattr(args, "params", None), "overrides": dict(getattr(args, "set", [])),

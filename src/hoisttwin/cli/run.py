@@ -17,6 +17,7 @@ from hoisttwin.cli.options import (
     add_quiet,
     add_run_options,
     check_output_size,
+    defer_scenario_defaults,
     scenario_from_args,
     staged_out,
 )
@@ -39,7 +40,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         raise ParameterError("--rope segments: the segmented ropes exist in the MuJoCo twin "
                              "only (add --model mujoco)")
-    with staged_out(args, inputs=[args.params], expected_bytes=size) as folder:
+    with staged_out(args, inputs=[args.params, args.scenario], expected_bytes=size) as folder:
         if args.rope == "segments":  # docs/ropes.md
             from hoisttwin.plant.segmented import simulate_segmented
 
@@ -48,6 +49,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         else:
             result = simulate(scenario, args.model, progress=not args.quiet)
         result.save(folder)
+        if args.scenario:  # the run folder says what it ran: the scenario file beside it
+            from hoisttwin.io.scenario_file import scenario_source_text
+
+            (folder / "scenario.toml").write_text(scenario_source_text(args.scenario), "utf-8")
     kf = result.summary()["key_figures"]
     err = kf["car_position_error_m"]
     print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
@@ -87,15 +92,17 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     return 0 if report["pass"] else 1
 
 
-def _case_options(p: argparse.ArgumentParser) -> None:
-    add_case_group(p)
+def _case_options(p: argparse.ArgumentParser, scenario: bool = False) -> None:
+    add_case_group(p, scenario=scenario)
     add_run_options(p)
     add_machine_options(p)
+    if scenario:
+        defer_scenario_defaults(p)
 
 
 def register_run(sub: Any) -> None:  # noqa: D103
     p = sub.add_parser("run", help=HELP["run"])
-    _case_options(p)
+    _case_options(p, scenario=True)
     add_out(p)
     add_overwrite(p)
     add_quiet(p)

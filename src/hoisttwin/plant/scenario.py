@@ -124,7 +124,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                balance_torque_error_N_m: float = 0.0,
                sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
                coupling: str = "noslip", controller: str = "thesis",
-               trips: Sequence[tuple[float, float]] | None = None) -> Scenario:
+               trips: Sequence[tuple[float, float]] | None = None,
+               max_load_fraction: float = 1.0) -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -155,6 +156,9 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     trips : sequence of (start_s, distance_m), optional
         Explicit jerk-limited trips (start in s ≥ 0, signed distance in m, up positive)
         instead of ``profile``; the scenario's profile is then ``"trips"``.
+    max_load_fraction : float
+        Largest load as a fraction of ``car.max_load_kg`` (1.25 for EN 81-20's car-loading
+        test with 125 % of the rated load).
 
     Raises
     ------
@@ -173,7 +177,7 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     if case is not None:
         load = p.case_load(case)
     else:
-        load = p.check_load(load_kg)
+        load = p.check_load(load_kg, max_fraction=max_load_fraction)
     trip_list = None
     if trips is not None:
         trip_list = tuple(
