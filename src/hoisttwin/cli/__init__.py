@@ -14,7 +14,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoisttwin.cli import boundary, compare, modes, render, report, run, scenarios, sweep
+from hoisttwin.cli import (
+    boundary,
+    compare,
+    modes,
+    render,
+    report,
+    run,
+    scenarios,
+    sweep,
+    traction,
+)
 from hoisttwin.cli.options import EXIT_USAGE, Parser
 
 __all__ = ["build_parser", "main", "EXIT_USAGE"]
@@ -22,7 +32,8 @@ __all__ = ["build_parser", "main", "EXIT_USAGE"]
 #: Sub-command registrations in the order ``--help`` lists them.
 REGISTRY = (run.register_run, run.register_cases, run.register_params,
             report.register_replicate, compare.register, report.register, render.register,
-            run.register_crosscheck, sweep.register, modes.register, scenarios.register)
+            run.register_crosscheck, sweep.register, modes.register, scenarios.register,
+            traction.register)
 
 
 def build_parser() -> argparse.ArgumentParser:

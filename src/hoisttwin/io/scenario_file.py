@@ -65,7 +65,9 @@ _CHOICES = {"coupling": COUPLINGS, "controller": CONTROLLERS, "start": STARTS,
 _TRIP_KEYS = ("start_s", "distance_m", "from_floor", "to_floor")
 _EVENT_KEYS = ("time_s", "kind", "value")
 _SECTIONS = ("scenario", "set", "trips", "events", "traction_test")
-_TRACTION_TEST_KEYS = ("check", "friction", "slip_tolerance_m")
+_TRACTION_TEST_KEYS = ("check", "friction", "tolerance_m")
+#: ``[traction_test].friction``: the standard's μ for the check, or the machine file's.
+TRACTION_FRICTION = ("en81-50", "file")
 
 
 @dataclass(frozen=True)
@@ -272,6 +274,16 @@ def parse_scenario(data: dict[str, Any], where: str, *, name: str,
     if bad:
         raise _bad(where, f"traction_test.{bad[0]}: unknown key: expected one of "
                           f"{', '.join(_TRACTION_TEST_KEYS)}")
+    if tt and not isinstance(tt.get("check"), str):
+        raise _bad(where, f"traction_test.check = {short_repr(tt.get('check'))}: expected the "
+                          "name of an EN 81-50 check (e.g. 'car loading')")
+    if tt.get("friction", "en81-50") not in TRACTION_FRICTION:
+        raise _bad(where, f"traction_test.friction = {short_repr(tt['friction'])}: expected "
+                          f"one of {', '.join(TRACTION_FRICTION)}")
+    if "tolerance_m" in tt:
+        tt = {**tt, "tolerance_m": _number(where, "traction_test.tolerance_m",
+                                           tt["tolerance_m"], "m", low=0.0,
+                                           low_inclusive=False)}
     return ScenarioFile(name=str(settings.pop("name", name)),
                         description=str(settings.pop("description", "")),
                         source=where, machine=machine, settings=settings, overrides=overrides,

@@ -35,6 +35,9 @@ from hoisttwin.plant.result import RunResult
 
 __all__ = [
     "slip_figure",
+    "event_figure",
+    "mark_events",
+    "EVENT_COLOUR",
     "FIGURE_SIZE_PX",
     "DPI",
     "RESPONSES",
@@ -702,6 +705,89 @@ def motion_sensors_figure(result: RunResult) -> Figure:
     _time_axis(c, result)
     fig.suptitle(f"Virtual sensors: acceleration, jerk and frame load\n{run_title(result)}",
                  fontsize=12)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Events (brake, power loss, buffers, stalled car; docs/events.md)
+# --------------------------------------------------------------------------------------------
+#: Colour of the event markers (every figure with events draws them the same way).
+EVENT_COLOUR = "#8e44ad"
+
+
+def mark_events(ax: Axes, result: RunResult, label: bool = False) -> None:
+    """A dashed vertical line at each event of the run, named at the top of the panel.
+
+    Parameters
+    ----------
+    ax : Axes
+        A panel with time in s on its x axis.
+    result : RunResult
+        The run (its scenario's ``events``; none: nothing is drawn).
+    label : bool
+        Write the event kinds above the lines (once per figure, on the top panel).
+    """
+    for ev in getattr(result.scenario, "events", ()):
+        ax.axvline(ev.time_s, color=EVENT_COLOUR, ls="--", lw=0.9, alpha=0.8)
+        if label:
+            ax.annotate(ev.kind.replace("_", " "), (ev.time_s, 1.0),
+                        xycoords=("data", "axes fraction"), xytext=(2, -2),
+                        textcoords="offset points", va="top", ha="left", fontsize=7,
+                        color=EVENT_COLOUR, rotation=90)
+
+
+def event_figure(result: RunResult, title: str | None = None) -> Figure:
+    """Car and sheave speed (a), rope slip (b), rope tensions and buffer forces (c), and the
+    brake torque (d) over a run with events; a dashed line marks each event.
+
+    Parameters
+    ----------
+    result : RunResult
+        Any run; panels for columns the run does not have (no slip coupling, no brake or
+        buffer columns) show what there is.
+    title : str, optional
+        Figure title (the run's description by default).
+
+    Returns
+    -------
+    Figure
+        Four panels against time.
+    """
+    t = result.time_s
+    cols = result.columns
+    r = result.scenario.params.machine.sheave_radius_m
+    fig, (a, b, c, d) = _figure(4)
+    for ax in (a, b, c, d):
+        mark_events(ax, result, label=ax is a)
+    a.plot(t, cols["car_speed_m_s"], color=_SIM, lw=1.2, label="car speed")
+    # Sheave rim speed in the car's sign convention (car up = rim moving car side up).
+    a.plot(t, -r * np.asarray(cols["rotor_speed_rad_s"]), color=_REF, lw=0.9, ls="--",
+           label="sheave rim speed (car side)")
+    a.set_ylabel("speed (m/s)")
+    a.legend(loc="best", fontsize=8)
+    a.set_title(title or run_title(result), loc="left", fontsize=10)
+    if "rope_slip_m" in cols:
+        b.plot(t, 1e3 * np.asarray(cols["rope_slip_m"]), color=_ERR, lw=1.2)
+    b.set_ylabel("rope slip s (mm)")
+    c.plot(t, 1e-3 * np.asarray(cols["rope_tension_car_N"]), color=_SIM, lw=1.0,
+           label="rope tension, car side")
+    c.plot(t, 1e-3 * np.asarray(cols["rope_tension_cw_N"]), color="#d35400", lw=1.0,
+           label="rope tension, counterweight side")
+    for key, colour, name in (("car_buffer_force_N", "#27ae60", "car buffer force"),
+                              ("counterweight_buffer_force_N", "#7f8c8d",
+                               "counterweight buffer force")):
+        if key in cols and np.any(np.asarray(cols[key]) != 0.0):
+            c.plot(t, 1e-3 * np.asarray(cols[key]), color=colour, lw=1.0, label=name)
+    c.set_ylabel("force (kN)")
+    c.legend(loc="best", fontsize=8)
+    if "brake_torque_N_m" in cols:
+        d.plot(t, 1e-3 * np.asarray(cols["brake_torque_N_m"]), color=EVENT_COLOUR, lw=1.2,
+               label="brake torque on the sheave")
+    d.plot(t, 1e-3 * np.asarray(cols["motor_torque_Nm"]), color=_SIM, lw=0.9,
+           label="motor torque")
+    d.set_ylabel("torque (kN·m)")
+    d.legend(loc="best", fontsize=8)
+    _time_axis(d, result)
     return fig
 
 

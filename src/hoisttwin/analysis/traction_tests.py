@@ -1,0 +1,258 @@
+"""The EN 81-50 traction tests as simulations (``hoisttwin traction-tests``, docs/events.md).
+
+Each test is a shipped scenario file with a ``[traction_test]`` table naming the EN 81-50
+check it simulates (:func:`hoisttwin.analysis.sensors.en81_50_checks`: ``car loading``,
+``emergency braking, empty car up``, ``emergency braking, rated load down``, ``car stalled``).
+The runner sets the friction coefficient of the slip coupling to the standard's μ for that
+condition (``friction = "en81-50"``: 0.1, 0.1/(1 + v/10), 0.2), runs the scenario with the
+slip coupling, and judges the simulated motion:
+
+* **must hold** (car loading, emergency braking): the rope slip on the sheave from the
+  decisive event (the last ``emergency_stop``/``power_loss``) to the end stays within the
+  test's ``tolerance_m``; emergency braking also needs the car to stop, with a mean
+  deceleration of at least :data:`MIN_EMERGENCY_DECEL_M_S2` and a peak of at most
+  :data:`MAX_DECEL_M_S2` (1 gn, the buffers' average);
+* **must slip** (car stalled): once the counterweight rests on its buffer (its buffer force
+  first reaches the counterweight's weight), the car must not be lifted by more than
+  ``tolerance_m`` while the drive keeps turning upwards — the ropes slip instead.
+
+Beside each simulated verdict stands the hand formula of the standard (T1/T2 against
+e^(f·α)) for the same machine, so a difference between them is a finding about dynamics
+(rope masses, inertia, oscillation), not about the friction model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hoisttwin.analysis.sensors import en81_50_checks
+from hoisttwin.io.scenario_file import ScenarioFile, build_scenario, load_scenario_file
+from hoisttwin.io.scenario_file import shipped_scenarios as _shipped
+from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.plant.result import RunResult
+
+__all__ = ["TractionTestResult", "TractionTestReport", "traction_test_scenarios",
+           "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
+           "MAX_DECEL_M_S2", "STOPPED_SPEED_M_S"]
+
+#: Smallest mean car deceleration of an emergency stop, m/s² (EN 81-50 §5.11.2: the
+#: emergency-braking condition is computed with at least 0.5 m/s²).
+MIN_EMERGENCY_DECEL_M_S2 = 0.5
+#: Largest car deceleration, m/s²: 1 gn, the average the buffers may impose (EN 81-20).
+MAX_DECEL_M_S2 = 9.81
+#: Below this car speed (m/s, held to the end of the run) the car has stopped.
+STOPPED_SPEED_M_S = 0.01
+#: The events after which a "must hold" test is judged (the drive is off from then on).
+_STOP_EVENTS = ("emergency_stop", "power_loss")
+
+#: Columns of the table (``traction_tests.csv``), with units in the names.
+TABLE_COLUMNS = (
+    "test", "scenario", "model", "check", "must", "friction_coefficient",
+    "hand_ratio", "hand_available_ratio", "hand_met", "simulated_met", "verdict_reason",
+    "slip_distance_m", "stopping_distance_m", "stopping_time_s", "mean_decel_m_s2",
+    "peak_decel_m_s2", "car_lift_m", "peak_tension_car_N", "peak_tension_cw_N",
+    "min_tension_N", "slack", "counterweight_buffer_peak_force_N", "wall_time_s",
+)
+
+
+@dataclass(frozen=True)
+class TractionTestResult:
+    """One simulated traction test: the run, the hand check and the verdict.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name.
+    scenario_file : ScenarioFile
+        What was run.
+    result : RunResult
+        The simulation (slip coupling).
+    hand : dict
+        The standard's hand check for this condition (:func:`en81_50_checks` entry).
+    row : dict
+        The table row (:data:`TABLE_COLUMNS`).
+    """
+
+    name: str
+    scenario_file: ScenarioFile
+    result: RunResult
+    hand: dict[str, Any]
+    row: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class TractionTestReport:
+    """All traction tests of one machine and model."""
+
+    machine: str
+    model: str
+    tests: list[TractionTestResult] = field(default_factory=list)
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        """The table, one dict per test."""
+        return [t.row for t in self.tests]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary: machine, model, the rows and the hand checks."""
+        return {"machine": self.machine, "model": self.model,
+                "columns": list(TABLE_COLUMNS), "tests": self.rows,
+                "hand_checks": [t.hand for t in self.tests],
+                "all_simulated_met": all(t.row["simulated_met"] for t in self.tests),
+                "criteria": {"min_emergency_decel_m_s2": MIN_EMERGENCY_DECEL_M_S2,
+                             "max_decel_m_s2": MAX_DECEL_M_S2,
+                             "stopped_speed_m_s": STOPPED_SPEED_M_S}}
+
+
+def traction_test_scenarios() -> tuple[str, ...]:
+    """Names of the shipped scenarios that carry a ``[traction_test]`` table."""
+    return tuple(n for n in _shipped() if load_scenario_file(n).traction_test)
+
+
+def _decisive_time(sf: ScenarioFile) -> float | None:
+    times = [ev["time_s"] for ev in sf.events if ev["kind"] in _STOP_EVENTS]
+    return max(times) if times else None
+
+
+def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str, Any]:
+    """The simulated verdict and the table row of one traction test (see the module text)."""
+    tt = sf.traction_test
+    tol = float(tt.get("tolerance_m", 1e-3))
+    t = result.time_s
+    slip = result["rope_slip_m"] if "rope_slip_m" in result.columns else np.zeros_like(t)
+    x, v = result["car_position_m"], result["car_speed_m_s"]
+    tc, tw = result["rope_tension_car_N"], result["rope_tension_cw_N"]
+    buf = result.columns.get("counterweight_buffer_force_N")
+    row: dict[str, Any] = {
+        "test": hand["name"], "scenario": sf.name, "model": result.model, "check": hand["name"],
+        "must": hand["must"], "friction_coefficient": hand["friction_coefficient"],
+        "hand_ratio": hand["ratio"], "hand_available_ratio": hand["available_ratio"],
+        "hand_met": hand["met"], "peak_tension_car_N": float(np.max(tc)),
+        "peak_tension_cw_N": float(np.max(tw)),
+        "min_tension_N": float(min(np.min(tc), np.min(tw))),
+        "slack": bool(min(np.min(tc), np.min(tw)) <= 0.0),
+        "counterweight_buffer_peak_force_N": float(np.max(buf)) if buf is not None else None,
+        "wall_time_s": result.wall_time_s,
+        "stopping_distance_m": None, "stopping_time_s": None, "mean_decel_m_s2": None,
+        "peak_decel_m_s2": None, "car_lift_m": None,
+    }
+    if hand["must"] == "hold":
+        t0 = _decisive_time(sf)
+        if t0 is None:
+            raise ParameterError(f"{sf.source}: traction_test.check = {hand['name']!r}: "
+                                 "expected an emergency_stop or power_loss event")
+        i0 = int(np.searchsorted(t, t0))
+        s_win = slip[i0:]
+        row["slip_distance_m"] = float(np.max(np.abs(s_win - s_win[0])))
+        held = row["slip_distance_m"] <= tol
+        reasons = [] if held else [f"ropes slipped {1e3 * row['slip_distance_m']:.1f} mm "
+                                   f"(> {1e3 * tol:g} mm)"]
+        met = held
+        if hand["name"].startswith("emergency braking"):
+            v0 = float(v[i0])
+            moving = np.abs(v[i0:]) >= STOPPED_SPEED_M_S
+            stopped_at = None
+            if not moving[-1]:
+                last = np.flatnonzero(moving)
+                stopped_at = i0 + (int(last[-1]) + 1 if last.size else 0)
+            if stopped_at is None:
+                met = False
+                reasons.append("the car did not stop within the run")
+            else:
+                dt = float(t[stopped_at] - t0)
+                row["stopping_time_s"] = dt
+                row["stopping_distance_m"] = float(abs(x[stopped_at] - x[i0]))
+                row["mean_decel_m_s2"] = abs(v0) / dt if dt > 0 else float("inf")
+                acc = result["car_accel_m_s2"][i0:stopped_at + 1]
+                row["peak_decel_m_s2"] = float(np.max(-np.sign(v0) * acc))
+                if row["mean_decel_m_s2"] < MIN_EMERGENCY_DECEL_M_S2:
+                    met = False
+                    reasons.append(f"mean deceleration {row['mean_decel_m_s2']:.2f} m/s² < "
+                                   f"{MIN_EMERGENCY_DECEL_M_S2:g}")
+                if row["peak_decel_m_s2"] > MAX_DECEL_M_S2:
+                    met = False
+                    reasons.append(f"peak deceleration {row['peak_decel_m_s2']:.2f} m/s² > "
+                                   f"{MAX_DECEL_M_S2:g} (1 gn)")
+        row["simulated_met"] = bool(met)
+        row["verdict_reason"] = "; ".join(reasons) or "ropes held" + (
+            ", car stopped within the deceleration limits" if "braking" in hand["name"] else "")
+    else:  # must slip: car stalled
+        if buf is None:
+            raise ParameterError(f"{sf.source}: traction_test.check = {hand['name']!r}: the "
+                                 "run has no counterweight buffer force (machine [buffers])")
+        w_cw = (result.scenario.params.car.counterweight_mass_kg
+                * result.scenario.params.environment.gravity_m_s2)
+        on = np.flatnonzero(buf >= w_cw)
+        if on.size == 0:
+            row.update(simulated_met=False, slip_distance_m=float(np.max(np.abs(slip))),
+                       verdict_reason="the counterweight never came to rest on its buffer "
+                                      "(extend the upward trip)")
+        else:
+            i0 = int(on[0])
+            lift = float(np.max(x[i0:]) - x[i0])
+            row["car_lift_m"] = lift
+            row["slip_distance_m"] = float(np.max(np.abs(slip[i0:] - slip[i0])))
+            met = lift <= tol and row["slip_distance_m"] > tol
+            row["simulated_met"] = bool(met)
+            row["verdict_reason"] = (
+                f"car not lifted ({1e3 * lift:.1f} mm ≤ {1e3 * tol:g} mm), ropes slipped "
+                f"{1e3 * row['slip_distance_m']:.0f} mm" if met else
+                f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
+                f"buffer (> {1e3 * tol:g} mm)")
+    return {k: row.get(k) for k in TABLE_COLUMNS}
+
+
+def run_traction_tests(params: HoistParams | str | None = None, *, model: str = "analytic",
+                       overrides: dict[str, Any] | None = None,
+                       names: tuple[str, ...] | None = None,
+                       progress: Any = None) -> TractionTestReport:
+    """Run every shipped traction-test scenario (or ``names``) on one machine.
+
+    Parameters
+    ----------
+    params : HoistParams or path, optional
+        The machine; each scenario's own ``machine`` by default.
+    model : {"analytic", "mujoco"}
+        Backend.
+    overrides : dict, optional
+        Dotted machine-file keys applied before μ is set for each condition.
+    names : tuple of str, optional
+        Scenario names; all of :func:`traction_test_scenarios` by default.
+    progress : callable, optional
+        ``progress(i, n, name)`` before each test.
+    """
+    from hoisttwin.params import load_params
+    from hoisttwin.plant.simulate import simulate
+
+    names = names or traction_test_scenarios()
+    tests = []
+    machine = "per scenario"
+    for i, name in enumerate(names):
+        if progress is not None:
+            progress(i, len(names), name)
+        sf = load_scenario_file(name)
+        base = params if params is not None else sf.machine
+        p = base if isinstance(base, HoistParams) else (
+            load_params(base) if base is not None else None)
+        if p is None:
+            from hoisttwin.params import thesis_params
+
+            p = thesis_params()
+        p = p.replace(dict(sf.overrides)).replace(overrides or {})
+        machine = p.source if params is not None else machine
+        checks = {c["name"]: c for c in en81_50_checks(p)}
+        check = sf.traction_test.get("check")
+        if check not in checks:
+            raise ParameterError(f"{sf.source}: traction_test.check = {check!r}: expected one "
+                                 f"of {', '.join(checks)}")
+        hand = checks[check]
+        mu = {}
+        if sf.traction_test.get("friction", "en81-50") == "en81-50":
+            mu = {"traction.friction_coefficient": hand["friction_coefficient"]}
+        scenario = build_scenario(sf, params=p.replace(mu), overrides={}, coupling="slip")
+        result = simulate(scenario, model)
+        tests.append(TractionTestResult(sf.name, sf, result, hand, judge(result, hand, sf)))
+    return TractionTestReport(machine=machine, model=model, tests=tests)
