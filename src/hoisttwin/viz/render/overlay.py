@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hoisttwin.viz.figures import EVENT_COLOUR
+
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
@@ -144,6 +146,9 @@ class TracePanel:
         from matplotlib.figure import Figure
 
         self.width, self.height = width, height
+        #: The run's events (brake, power loss, …), shown as lines and as a live caption.
+        self.events = tuple(sorted(getattr(result.scenario, "events", ()),
+                                   key=lambda ev: ev.time_s))
         s = height / 720.0  # every size below is for a 720 px tall frame
         t = result.time_s
         t0, t1 = float(times_s[0]), float(times_s[-1])
@@ -170,6 +175,8 @@ class TracePanel:
                     traces.append(_Trace(legend, unit, scale, col, _rgb(colour),
                                          values=scale * np.interp(times_s, t, result[col])))
                 ax.set_xlim(t0 - pad, t1 + pad)
+                for ev in self.events:  # a dashed line at each event (docs/events.md)
+                    ax.axvline(ev.time_s, color=EVENT_COLOUR, ls="--", lw=1.0 * s)
                 ax.set_title(f"{name} ({unit})", loc="left", fontsize=10.5 * s, pad=4 * s)
                 ax.grid(True, lw=0.5 * s, alpha=0.5)
                 ax.margins(y=0.12)
@@ -226,6 +233,12 @@ class TracePanel:
         self.font.draw(out, readout, self.axes_px[0][2],
                        self.header_y + self.big.cell_h - self.font.cell_h, color=(60, 60, 60),
                        anchor="right")
+        past = [ev for ev in self.events if ev.time_s <= time_s]
+        if past:  # the latest event, named under the time line
+            ev = past[-1]
+            self.font.draw(out, f"{ev.kind.replace('_', ' ')} at {ev.time_s:.2f} s",
+                           int(0.05 * self.width), self.header_y + self.big.cell_h + 2,
+                           color=_rgb(EVENT_COLOUR))
 
 
 def _rgb(colour: str) -> tuple[int, int, int]:
