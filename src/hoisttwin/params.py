@@ -28,6 +28,8 @@ __all__ = [
     "CarParams",
     "DriveParams",
     "TractionParams",
+    "LandingParams",
+    "APPROACHES",
     "GROOVES",
     "UNDERCUT_ANGLE_MAX_DEG",
     "GROOVE_ANGLE_MIN_DEG",
@@ -51,15 +53,18 @@ class ParameterError(ValueError):
 
 def _spec(unit: str, doc: str, low: float = 0.0, low_inclusive: bool = False,
           high: float = math.inf, choices: tuple[str, ...] = (),
-          plausible: tuple[float, float] | None = None) -> Any:
+          plausible: tuple[float, float] | None = None, sequence: bool = False) -> Any:
     """Field metadata: unit, one-line doc and the bounds (or text choices) the validator uses.
+
+    ``sequence=True``: the value is a list of such numbers (each checked; stored as a tuple).
 
     ``low``/``high`` are what the equations need (a mass > 0); ``plausible`` is the range of
     real elevator machines (with a wide margin), beyond which the model's assumptions and
     the solvers' tolerances no longer hold (``docs/reliability.md`` lists every range).
     """
     return field(metadata={"unit": unit, "doc": doc, "low": low, "low_inclusive": low_inclusive,
-                           "high": high, "choices": choices, "plausible": plausible})
+                           "high": high, "choices": choices, "plausible": plausible,
+                           "sequence": sequence})
 
 
 class _Validated:
@@ -75,6 +80,9 @@ class _Validated:
                 if value not in f.metadata["choices"]:
                     raise ParameterError(f"{name} = {value!r}: expected one of "
                                          f"{', '.join(f.metadata['choices'])}")
+                continue
+            if f.metadata.get("sequence"):
+                object.__setattr__(self, f.name, _check_sequence(name, value, f.metadata))
                 continue
             _check_number(name, value, f.metadata["unit"], f.metadata["low"],
                           f.metadata["low_inclusive"], f.metadata["high"],
@@ -101,6 +109,22 @@ def _check_number(name: str, value: Any, unit: str, low: float, low_inclusive: b
         raise ParameterError(f"{name} = {short_repr(value)}: {expected}")
 
 
+#: Most elements of a list-valued machine-file key (e.g. drive.torque_ripple_orders).
+MAX_LIST_LENGTH = 64
+
+
+def _check_sequence(name: str, value: Any, md: dict[str, Any]) -> tuple[float, ...]:
+    """A list of numbers, each within the bounds of ``md``, as a tuple of floats."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) \
+            or len(value) > MAX_LIST_LENGTH:
+        raise ParameterError(f"{name} = {short_repr(value)}: expected a list of at most "
+                             f"{MAX_LIST_LENGTH} numbers in {md['unit'] or '1'}")
+    for i, item in enumerate(value):
+        _check_number(f"{name}[{i}]", item, md["unit"], md["low"], md["low_inclusive"],
+                      md["high"], md["plausible"])
+    return tuple(float(x) for x in value)
+
+
 def short_repr(value: Any, limit: int = 40) -> str:
     """``repr(value)`` for a message, cut to ``limit`` characters (a TOML integer may have
     thousands of digits)."""
@@ -110,6 +134,13 @@ def short_repr(value: Any, limit: int = 40) -> str:
 
 #: Plausibility bounds of the reference motion (the fastest lifts reach ~21 m/s, ~1.5 m/s²).
 _PROFILE_HIGH = {"jerk_max_m_s3": 100.0, "accel_max_m_s2": 20.0, "speed_max_m_s": 25.0}
+#: Landing approaches of the reference (MotionLimits.approach, docs/control.md §7).
+APPROACHES = ("none", "creep")
+#: Bounds of the approach keys: unit, low, low inclusive, high (creep speeds of traction lifts
+#: are a few cm/s to ~0.3 m/s; 2 m/s and 5 m leave a wide margin).
+_APPROACH_BOUNDS = {"creep_speed_m_s": ("m/s", 0.0, False, 2.0),
+                    "creep_distance_m": ("m", 0.0, True, 5.0),
+                    "approach_jerk_m_s3": ("m/s^3", 0.0, True, 100.0)}
 
 
 @dataclass(frozen=True)
@@ -124,21 +155,39 @@ class MotionLimits:
         Largest acceleration magnitude, m/s^2. Default 1.0 (Table 2).
     speed_max_m_s : float
         Largest speed magnitude (rated speed), m/s. Default 6.0 (Table 2).
+    approach : {"none", "creep"}
+        Landing approach (not in the thesis; docs/control.md §7). ``"none"``: the time-optimal
+        S-curve, the car decelerates straight to rest (the thesis). ``"creep"``: it
+        decelerates to ``creep_speed_m_s``, travels ``creep_distance_m`` at that speed, then
+        stops with the softer jerk ``approach_jerk_m_s3``. The three keys below are read only
+        with ``"creep"``.
+    creep_speed_m_s : float
+        Creep speed v_c, m/s (> 0, below ``speed_max_m_s``, ≤ 2 m/s). Default 0.1.
+    creep_distance_m : float
+        Distance travelled at the creep speed, m (≥ 0, ≤ 5 m). Default 0.05.
+    approach_jerk_m_s3 : float
+        Jerk of the final stop from the creep speed, m/s³ (≥ 0, ≤ ``jerk_max_m_s3``; 0: use
+        ``jerk_max_m_s3``). Default 0.5.
 
     Raises
     ------
     ParameterError
         (a ValueError) If a limit is not a finite number > 0 and within its plausibility
-        bound (jerk ≤ 100 m/s³, acceleration ≤ 20 m/s², speed ≤ 25 m/s); the message names
-        the field, its value and the expected range.
+        bound (jerk ≤ 100 m/s³, acceleration ≤ 20 m/s², speed ≤ 25 m/s), or an approach key
+        is out of its range; the message names the field, its value and the expected range.
     """
 
     jerk_max_m_s3: float = 1.84
     accel_max_m_s2: float = 1.0
     speed_max_m_s: float = 6.0
+    approach: str = "none"
+    creep_speed_m_s: float = 0.1
+    creep_distance_m: float = 0.05
+    approach_jerk_m_s3: float = 0.5
 
     def __post_init__(self) -> None:
         """Validate the limits."""
+        self._check_approach()
         for name, unit in (
             ("jerk_max_m_s3", "m/s^3"),
             ("accel_max_m_s2", "m/s^2"),
@@ -159,6 +208,29 @@ class MotionLimits:
             if value > high:
                 raise ParameterError(f"{name} = {value!r}: expected a finite value > 0 and "
                                      f"≤ {high:g} {unit}")
+        if self.approach == "creep":
+            if self.creep_speed_m_s >= self.speed_max_m_s:
+                raise ParameterError(
+                    f"creep_speed_m_s = {self.creep_speed_m_s!r}: expected a creep speed below "
+                    f"speed_max_m_s = {self.speed_max_m_s:g} m/s")
+            if self.approach_jerk_m_s3 > self.jerk_max_m_s3:
+                raise ParameterError(
+                    f"approach_jerk_m_s3 = {self.approach_jerk_m_s3!r}: expected ≤ "
+                    f"jerk_max_m_s3 = {self.jerk_max_m_s3:g} m/s^3 (0: jerk_max_m_s3)")
+
+    def _check_approach(self) -> None:
+        """Validate the approach keys' own ranges (relations to the limits: __post_init__)."""
+        if not isinstance(self.approach, str) or self.approach not in APPROACHES:
+            raise ParameterError(f"approach = {short_repr(self.approach)}: expected one of "
+                                 f"{', '.join(APPROACHES)}")
+        for name, (unit, low, low_inclusive, high) in _APPROACH_BOUNDS.items():
+            _check_number(name, getattr(self, name), unit, low, low_inclusive, high)
+
+    @property
+    def stop_jerk_m_s3(self) -> float:
+        """Jerk of the final stop of a creep approach, m/s³ (``approach_jerk_m_s3`` or, for
+        0, ``jerk_max_m_s3``)."""
+        return self.approach_jerk_m_s3 or self.jerk_max_m_s3
 
 
 @dataclass(frozen=True)
@@ -285,6 +357,29 @@ class DriveParams(_Validated):
         True, plausible=(0.0, 1e6))
     torque_ripple_order: float = _spec("", "order n of the ripple (per revolution)", 0.0, True,
                                        plausible=(0.0, 1000.0))
+    # Ripple at several orders: Σ A_k·sin(n_k·q3), added to the single-order term above.
+    torque_ripple_orders: tuple[float, ...] = _spec(
+        "", "orders n_k of further ripple terms (list)", 0.0, False, plausible=(0.0, 1000.0),
+        sequence=True)
+    torque_ripple_amplitudes_N_m: tuple[float, ...] = _spec(
+        "N·m", "amplitudes A_k of those terms (list, as long as the orders)", 0.0, True,
+        plausible=(0.0, 1e6), sequence=True)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        n, a = len(self.torque_ripple_orders), len(self.torque_ripple_amplitudes_N_m)
+        if n != a:
+            raise ParameterError(
+                f"drive.torque_ripple_amplitudes_N_m = {list(self.torque_ripple_amplitudes_N_m)}"
+                f": expected {n} amplitude(s) in N·m, one per drive.torque_ripple_orders entry")
+
+    def ripple_terms(self) -> tuple[tuple[float, float], ...]:
+        """The torque-ripple terms ``(A in N·m, n)`` with A ≠ 0: the single-order key first,
+        then the lists (the ripple torque is Σ A·sin(n·q3), docs/control.md §6)."""
+        terms = [(self.torque_ripple_amplitude_N_m, self.torque_ripple_order),
+                 *zip(self.torque_ripple_amplitudes_N_m, self.torque_ripple_orders,
+                      strict=True)]
+        return tuple((a, n) for a, n in terms if a != 0.0)
 
 
 #: Groove shapes of the traction sheave (formulas in :mod:`hoisttwin.plant.traction`):
@@ -361,6 +456,57 @@ class TractionParams(_Validated):
         check_groove(self.groove, self.undercut_angle_deg, self.groove_angle_deg)
 
 
+@dataclass(frozen=True)
+class LandingParams:
+    """The landings (floors) of the shaft: heights above the lowest landing, and names.
+
+    Not in the thesis (it drives the whole travel). An empty table means the two terminal
+    landings, ``bottom`` at 0 m and ``top`` at ``rope.travel_m``. Otherwise ``heights_m``
+    starts at 0, rises strictly and ends at ``rope.travel_m`` (checked by
+    :class:`HoistParams`); ``names`` is empty (floors by index, 0 = lowest) or names each
+    landing. The car position of a landing is ``height − rope.travel_m`` (0 = top landing,
+    down negative; :mod:`hoisttwin.plant.landings`).
+
+    Attributes
+    ----------
+    heights_m : tuple of float
+        Landing heights above the lowest landing, m.
+    names : tuple of str
+        Landing names (letters, digits, ``_-.``), or empty.
+    """
+
+    heights_m: tuple[float, ...] = ()
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        md = {"unit": "m", "low": 0.0, "low_inclusive": True, "high": 1e4, "plausible": None}
+        heights = _check_sequence("landings.heights_m", self.heights_m, md)
+        if heights and (len(heights) < 2 or heights[0] != 0.0 or any(
+                b <= a for a, b in zip(heights, heights[1:], strict=False))):
+            raise ParameterError(f"landings.heights_m = {short_repr(list(heights), 80)}: "
+                                 "expected at least two heights in m, the first 0 (the lowest "
+                                 "landing), strictly rising to rope.travel_m; or [] for the two "
+                                 "terminal landings")
+        names = self.names
+        if isinstance(names, (str, bytes)) or not isinstance(names, (list, tuple)):
+            raise ParameterError(f"landings.names = {short_repr(names)}: expected a list of "
+                                 "landing names")
+        for i, name in enumerate(names):
+            if not isinstance(name, str) or not name or len(name) > 64 or not all(
+                    c.isalnum() or c in "_-." for c in name):
+                raise ParameterError(f"landings.names[{i}] = {short_repr(name)}: expected a "
+                                     "name of letters, digits, '_', '-' or '.' (1 to 64)")
+        if len(set(names)) != len(names):
+            raise ParameterError(f"landings.names = {short_repr(list(names), 80)}: expected "
+                                 "unique names")
+        if names and len(names) != max(len(heights), 2):
+            raise ParameterError(
+                f"landings.names = {short_repr(list(names), 80)}: expected "
+                f"{max(len(heights), 2)} names, one per landing, or [] (floors by index)")
+        object.__setattr__(self, "heights_m", heights)
+        object.__setattr__(self, "names", tuple(names))
+
+
 _SECTIONS: dict[str, type] = {
     "environment": EnvironmentParams,
     "rope": RopeParams,
@@ -369,7 +515,9 @@ _SECTIONS: dict[str, type] = {
     "drive": DriveParams,
     "traction": TractionParams,
 }
-_PROFILE_KEYS = ("jerk_max_m_s3", "accel_max_m_s2", "speed_max_m_s")
+_PROFILE_KEYS = ("jerk_max_m_s3", "accel_max_m_s2", "speed_max_m_s", "approach",
+                 "creep_speed_m_s", "creep_distance_m", "approach_jerk_m_s3")
+_LANDING_KEYS = ("heights_m", "names")
 
 
 @dataclass(frozen=True)
@@ -383,9 +531,11 @@ class HoistParams:
     traction : TractionParams
         Rope–groove friction (not in the thesis; EN 81-50 design values by default).
     profile : MotionLimits
-        Reference-trajectory limits (Table 2).
+        Reference-trajectory limits (Table 2) and the landing approach.
     cases : dict[str, float]
         Named load cases, load in kg.
+    landings : LandingParams
+        The floor table (default: the two terminal landings).
     source : str
         Where the values came from (file path or "thesis default"), for summaries.
     """
@@ -398,6 +548,7 @@ class HoistParams:
     traction: TractionParams
     profile: MotionLimits
     cases: dict[str, float]
+    landings: LandingParams = field(default_factory=LandingParams)
     source: str = "thesis default"
 
     def __post_init__(self) -> None:
@@ -405,6 +556,11 @@ class HoistParams:
             check_case_name(name)
             self.check_load(load, f"cases.{name}")
         check_time_scales(self)
+        top, travel = (self.landings.heights_m or (0.0,))[-1], self.rope.travel_m
+        if self.landings.heights_m and abs(top - travel) > 1e-9 * max(travel, 1.0):
+            heights = short_repr(list(self.landings.heights_m), 80)
+            raise ParameterError(f"landings.heights_m = {heights}: expected the top landing "
+                                 f"at rope.travel_m = {travel:g} m (it is at {top:g} m)")
 
     def check_load(self, load_kg: Any, name: str = "load_kg") -> float:
         """Return ``load_kg`` as float, or raise naming the field and the allowed range."""
@@ -433,9 +589,11 @@ class HoistParams:
         out: dict[str, dict[str, Any]] = {}
         for sec in _SECTIONS:
             obj = getattr(self, sec)
-            out[sec] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+            out[sec] = {f.name: list(v) if isinstance(v := getattr(obj, f.name), tuple) else v
+                        for f in dataclasses.fields(obj)}
         out["profile"] = {k: getattr(self.profile, k) for k in _PROFILE_KEYS}
         out["cases"] = dict(self.cases)
+        out["landings"] = {k: list(getattr(self.landings, k)) for k in _LANDING_KEYS}
         return out
 
     @classmethod
@@ -443,7 +601,7 @@ class HoistParams:
         """Build from a nested dict; every key required, unknown keys rejected."""
         if not isinstance(data, dict):
             raise ParameterError(f"{source}: expected a table of sections")
-        expected = [*_SECTIONS, "profile", "cases"]
+        expected = [*_SECTIONS, "profile", "cases", "landings"]
         for sec in data:
             if sec not in expected:
                 raise ParameterError(
@@ -462,6 +620,8 @@ class HoistParams:
         if not isinstance(cases, dict) or not cases:
             raise ParameterError(f"{source}: [cases] must name at least one load case")
         kwargs["cases"] = dict(cases)
+        kwargs["landings"] = LandingParams(**_section_values(data, "landings",
+                                                             list(_LANDING_KEYS), source))
         return cls(**kwargs, source=source)
 
     def replace(self, overrides: dict[str, Any] | None = None) -> HoistParams:
@@ -554,10 +714,20 @@ def bounds_table(skip: tuple[str, ...] = ("traction",)) -> str:
                                             else "")
             pl = md["plausible"]
             rng = f"{pl[0]:g} … {pl[1]:g}" if pl else ""
+            if md.get("sequence"):
+                req = f"list of ≤ {MAX_LIST_LENGTH}, each {req}"
             rows.append(f"| `{sec}.{f.name}` | {md['unit']} | {req} | {rng} |")
     for name, high in _PROFILE_HIGH.items():
         unit = {"jerk_max_m_s3": "m/s^3", "accel_max_m_s2": "m/s^2"}.get(name, "m/s")
         rows.append(f"| `profile.{name}` | {unit} | > 0 | ≤ {high:g} |")
+    rows.append(f"| `profile.approach` | | one of {', '.join(APPROACHES)} | |")
+    for name, (unit, low, low_inclusive, high) in _APPROACH_BOUNDS.items():
+        rows.append(f"| `profile.{name}` | {unit} | {'≥' if low_inclusive else '>'} {low:g}, "
+                    f"≤ {high:g} | |")
+    rows.append("| `landings.heights_m` | m | [] or from 0, strictly rising, to "
+                "`rope.travel_m` | |")
+    rows.append("| `landings.names` | | [] or one unique name per landing (letters, digits, "
+                "`_-.`) | |")
     rows.append("| `cases.NAME` | kg | 0 … `car.max_load_kg`; NAME of letters, digits, `_-.` | |")
     return "\n".join(rows)
 

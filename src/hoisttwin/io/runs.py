@@ -312,6 +312,13 @@ _CONTROL_KEYS_ADDED = {
               "torque_ripple_order": 6.0},
     "machine": {"imbalance_mass_kg": 0.0, "imbalance_eccentricity_m": 0.0},
 }
+#: Keys added with the landing approach, the floor table and the ripple lists (issue 13), with
+#: the values that reproduce runs saved before them (no approach, no extra ripple terms).
+_APPROACH_KEYS_ADDED = {
+    "drive": {"torque_ripple_orders": [], "torque_ripple_amplitudes_N_m": []},
+    "profile": {"approach": "none", "creep_speed_m_s": 0.1, "creep_distance_m": 0.05,
+                "approach_jerk_m_s3": 0.5},
+}
 
 
 def _with_control_defaults(parameters: Any) -> Any:
@@ -320,8 +327,10 @@ def _with_control_defaults(parameters: Any) -> Any:
     if not isinstance(parameters, dict):
         return parameters
     out = dict(parameters)
-    for sec, keys in _CONTROL_KEYS_ADDED.items():
-        body = out.get(sec)
-        if isinstance(body, dict) and not any(k in body for k in keys):
-            out[sec] = {**body, **keys}
+    for added in (_CONTROL_KEYS_ADDED, _APPROACH_KEYS_ADDED):
+        for sec, keys in added.items():
+            body = out.get(sec)
+            if isinstance(body, dict) and not any(k in body for k in keys):
+                out[sec] = {**body, **keys}
+    out.setdefault("landings", {"heights_m": [], "names": []})
     return out

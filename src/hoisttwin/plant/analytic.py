@@ -157,10 +157,9 @@ class AnalyticModel:
         #: The controller block (docs/control.md); ``plain`` = eq. (13) exactly.
         self.drive = DriveController.from_params(p, scenario.controller, scenario.load_kg)
         self.plain = self.drive.plain
-        # Excitations (docs/control.md §6): imbalance m_u·e (kg·m), ripple A·sin(n·q3).
+        # Excitations (docs/control.md §6): imbalance m_u·e (kg·m), ripple Σ A·sin(n·q3).
         self.imb = m.imbalance_mass_kg * m.imbalance_eccentricity_m
-        self.rip_A = p.drive.torque_ripple_amplitude_N_m
-        self.rip_n = p.drive.torque_ripple_order
+        self.ripple = p.drive.ripple_terms()  # ((A in N·m, n), ...), A ≠ 0
         self._ixw, self._ixx = STATE_INDEX["xi_speed"], STATE_INDEX["xi_position"]
         # The rope–sheave coupling: None without slip; with slip the friction law and the
         # inertia of the slip coordinate (the rope on the sheave arc, SlipCoupling).
@@ -233,8 +232,8 @@ class AnalyticModel:
             out = self.drive.evaluate(ref.position_at(t), ref.speed_at(t), q4, v3, M, Mbal,
                                       float(x[self._ixw]), float(x[self._ixx]))
             Mdot, Mt, dxw, dxx = out[3], out[4], out[5], out[6]
-        if self.rip_A != 0.0:
-            Mt += self.rip_A * math.sin(self.rip_n * q3)
+        for rip_A, rip_n in self.ripple:
+            Mt += rip_A * math.sin(rip_n * q3)
         # Rotor imbalance: vertical force m_u·e·ω²·sin(q3) on the stator (0 when off).
         Fi = self.imb * v3 * v3 * math.sin(q3) if self.imb != 0.0 else 0.0
         L_car = self.ropes.L0_m - q4
@@ -318,9 +317,9 @@ class AnalyticModel:
             xw_x = xx_x = None
         else:
             Mt, Mt_x, Mdot_x, xw_x, xx_x = self._drive_jac(t, x, q4, v3, M, Mt, Mbal_x)
-        if self.rip_A != 0.0:
-            Mt += self.rip_A * math.sin(self.rip_n * q3)
-            Mt_x = Mt_x + self.rip_A * self.rip_n * math.cos(self.rip_n * q3) * unit("q3")
+        for rip_A, rip_n in self.ripple:
+            Mt += rip_A * math.sin(rip_n * q3)
+            Mt_x = Mt_x + rip_A * rip_n * math.cos(rip_n * q3) * unit("q3")
 
         J = np.zeros((_N, _N))
         for k in range(1, 6):

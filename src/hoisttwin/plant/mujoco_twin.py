@@ -335,15 +335,15 @@ class MujocoTwin:
         return self.slip.friction_force(mode, *self.rope_tensions())
 
     # -- the per-step callback ------------------------------------------------------------
-    def _excitations(self) -> tuple[float, float, float]:
-        """(m_u·e in kg·m, ripple amplitude A in N·m, ripple order n) — docs/control.md §6.
+    def _excitations(self) -> tuple[float, tuple[tuple[float, float], ...]]:
+        """(m_u·e in kg·m, ripple terms ((A in N·m, n), ...)) — docs/control.md §6.
 
         The callbacks apply the imbalance force m_u·e·ω²·sin(q3) to the stator's vertical
-        joint (``qfrc_applied``) and add the ripple A·sin(n·q3) to the balance actuator (same
-        transmission as the motor: on the rotor, reversed on the stator)."""
-        m, dr = self.params.machine, self.params.drive
+        joint (``qfrc_applied``) and add the ripple Σ A·sin(n·q3) to the balance actuator
+        (same transmission as the motor: on the rotor, reversed on the stator)."""
+        m = self.params.machine
         return (m.imbalance_mass_kg * m.imbalance_eccentricity_m,
-                dr.torque_ripple_amplitude_N_m, dr.torque_ripple_order)
+                self.params.drive.ripple_terms())
 
     def _drive_step(self, t_shift: float) -> Any:
         """The controller block for the callbacks (not used by the plain thesis loop).
@@ -462,8 +462,8 @@ class MujocoTwin:
         t_shift = 0.0 if self.integrator == "RK4" else 0.5 * h
         plain = self.drive.plain
         drive_step = None if plain else self._drive_step(t_shift)
-        imb, ripA, ripn = self._excitations()
-        excite = imb != 0.0 or ripA != 0.0
+        imb, ripple = self._excitations()
+        excite = imb != 0.0 or bool(ripple)
         sin = math.sin
         slip = self.slip is not None
         js = self.slip_dadr
@@ -518,8 +518,9 @@ class MujocoTwin:
             rip = 0.0
             if excite:  # docs/control.md §6
                 q3e = qpos[i3]
-                if ripA != 0.0:
-                    rip = ripA * sin(ripn * q3e)
+                if ripple:
+                    for ripA, ripn in ripple:
+                        rip += ripA * sin(ripn * q3e)
                     ctrl[ab] += rip
                 applied[j1] = imb * v3 * v3 * sin(q3e)
             ec, ew = tlen[tc], tlen[tw]

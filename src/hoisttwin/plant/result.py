@@ -260,10 +260,12 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         }
     mach = p.machine
     imb = mach.imbalance_mass_kg * mach.imbalance_eccentricity_m
-    rip_a, rip_n = p.drive.torque_ripple_amplitude_N_m, p.drive.torque_ripple_order
+    rip_terms = p.drive.ripple_terms()
     exc_cols: dict[str, np.ndarray] = {}
-    if imb != 0.0 or rip_a != 0.0:
-        ripple = rip_a * np.sin(rip_n * q[:, 2])
+    if imb != 0.0 or rip_terms:
+        ripple = np.zeros_like(q[:, 2])
+        for rip_a, rip_n in rip_terms:  # the same sum, term by term, as both backends
+            ripple = ripple + rip_a * np.sin(rip_n * q[:, 2])
         torque = torque + ripple
         exc_cols = {"imbalance_force_N": imb * v[:, 2] ** 2 * np.sin(q[:, 2]),
                     "torque_ripple_Nm": ripple}

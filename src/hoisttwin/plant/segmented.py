@@ -421,7 +421,7 @@ class SegmentedTwin:
                                  "(docs/control.md)")
         mach, drv = scenario.params.machine, scenario.params.drive
         if mach.imbalance_mass_kg * mach.imbalance_eccentricity_m != 0.0 \
-                or drv.torque_ripple_amplitude_N_m != 0.0:
+                or drv.ripple_terms():
             raise ParameterError("machine.imbalance_mass_kg / drive.torque_ripple_amplitude_N_m: "
                                  "the segmented ropes run without rotor imbalance and torque "
                                  "ripple (docs/control.md §6): expected 0")

@@ -25,6 +25,22 @@ ODE solver (``tcrit``) so that it does not step across a discontinuity of the th
 derivative. :meth:`Profile.speed_at` is a pure-Python scalar path for use inside an ODE
 right-hand side.
 
+With a **creep approach** (``MotionLimits.approach = "creep"``, docs/control.md §7) the
+deceleration ends at the creep speed v_c instead of at rest, and four segments follow:
+
+====  ============  =========================================
+seg   jerk (up)     what happens
+====  ============  =========================================
+7     0             creep at v_c over ``creep_distance_m``
+8     -j_stop       deceleration ramps up (softer jerk)
+9     0             constant deceleration (only if a_max is reached)
+10    +j_stop       deceleration ramps down, car at rest
+====  ============  =========================================
+
+The trip keeps its seven *phases* (:attr:`Trip.segment_times_s`, the eight phase boundaries
+that ride quality and the comparisons read): phase 6 then runs from the end of the constant
+deceleration through the creep to rest, so the creep counts as deceleration.
+
 Sign convention: positive distance, speed and acceleration point **up**. Positions are the
 car displacement from where it stood at t = 0.
 """
@@ -44,6 +60,7 @@ from hoisttwin.params import MotionLimits
 
 __all__ = [
     "DEFAULT_LIMITS",
+    "SEGMENTS_PER_CREEP_TRIP",
     "SEGMENTS_PER_TRIP",
     "THESIS_TRIPS",
     "MotionLimits",
@@ -172,6 +189,105 @@ def _advance(p: float, v: float, a: float, j: float, tau: float) -> tuple[float,
     )
 
 
+def _speed_change(dv: float, j: float, a: float) -> tuple[float, float]:
+    """``(t_jerk, t_hold)`` of the time-optimal jerk-limited speed change by ``dv >= 0`` m/s
+    between two instants of zero acceleration: ramps of ``t_jerk`` at jerk ``j`` around a hold
+    at ``a`` of ``t_hold`` (zero when ``dv <= a^2 / j``, then ``t_jerk = sqrt(dv / j)``)."""
+    if dv <= 0.0:
+        return 0.0, 0.0
+    if dv > a * a / j:
+        return a / j, dv / a - a / j
+    return math.sqrt(dv / j), 0.0
+
+
+@dataclass(frozen=True)
+class _CreepPlan:
+    """Timing of a trip with a creep approach (internal; see :func:`_plan_creep_trip`)."""
+
+    durations_s: tuple[float, ...]  # the eleven constant-jerk segments
+    peak_speed_m_s: float
+    peak_accel_m_s2: float
+    stop_distance_m: float  # covered by the final stop from the creep speed
+    reaches_speed_max: bool
+    reaches_accel_max: bool
+
+
+def _creep_main_distance(vp: float, vc: float, j: float, a: float) -> float:
+    """Distance, m, of accelerating from rest to ``vp`` and decelerating from ``vp`` to ``vc``.
+
+    Each speed change is point-symmetric about its midpoint, so it covers its mean speed
+    times its duration: ``vp / 2 · T(vp) + (vp + vc) / 2 · T(vp − vc)``, ``T = 2 t_j + t_h``.
+    """
+    tj1, th1 = _speed_change(vp, j, a)
+    tj2, th2 = _speed_change(vp - vc, j, a)
+    return 0.5 * vp * (2.0 * tj1 + th1) + 0.5 * (vp + vc) * (2.0 * tj2 + th2)
+
+
+def _plan_creep_trip(d: float, limits: MotionLimits) -> _CreepPlan:
+    """Segment durations of a trip of length ``d > 0`` m with a creep approach.
+
+    The car accelerates to a peak speed ``vp`` (limits j, a, v), cruises if ``vp = v``,
+    decelerates to the creep speed ``vc`` (j, a), creeps over ``d_c`` and stops with the
+    approach jerk ``j_s`` (a). The stop covers ``vc · T_s / 2``; the main part
+    :func:`_creep_main_distance` grows with ``vp``, so ``vp`` is ``v`` with a cruise of the
+    remaining distance, or the root of ``main(vp) = d − d_c − vc·T_s/2`` on ``[vc, v]``
+    (bisection to the last bit: the pieces switch between closed forms at a^2/j).
+
+    Raises
+    ------
+    ValueError
+        If ``d`` is shorter than the approach needs (accelerating only to ``vc``).
+    """
+    j, a, v = limits.jerk_max_m_s3, limits.accel_max_m_s2, limits.speed_max_m_s
+    vc, dc, js = limits.creep_speed_m_s, limits.creep_distance_m, limits.stop_jerk_m_s3
+    tj3, th3 = _speed_change(vc, js, a)
+    stop_m = 0.5 * vc * (2.0 * tj3 + th3)
+    rest = d - dc - stop_m
+    shortest = _creep_main_distance(vc, vc, j, a)
+    if rest < shortest:
+        raise ValueError(
+            f"distance_m = {d!r}: a trip with the creep approach needs at least "
+            f"{shortest + dc + stop_m:.6g} m (profile.creep_speed_m_s = {vc:g} m/s, "
+            f"creep_distance_m = {dc:g} m, approach_jerk_m_s3 = {js:g} m/s^3): expected a "
+            "longer trip, a lower creep speed or a shorter creep distance, or "
+            "profile.approach = 'none'")
+    cruise = 0.0
+    if rest >= _creep_main_distance(v, vc, j, a):
+        vp = v
+        cruise = (rest - _creep_main_distance(v, vc, j, a)) / v
+    else:
+        lo, hi = vc, v
+        while True:
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            if _creep_main_distance(mid, vc, j, a) < rest:
+                lo = mid
+            else:
+                hi = mid
+        vp = lo
+    tj1, th1 = _speed_change(vp, j, a)
+    tj2, th2 = _speed_change(vp - vc, j, a)
+    creep_s = dc / vc
+    peaks = [j * tj1, j * tj2, js * tj3]
+    return _CreepPlan(
+        durations_s=(tj1, th1, tj1, cruise, tj2, th2, tj2, creep_s, tj3, th3, tj3),
+        peak_speed_m_s=vp,
+        peak_accel_m_s2=max(peaks),
+        stop_distance_m=stop_m,
+        reaches_speed_max=vp == v,
+        reaches_accel_max=th1 > 0.0 or th2 > 0.0 or th3 > 0.0,
+    )
+
+
+# Jerk of the four segments after the S-curve's seven in an upward creep trip (creep, stop),
+# in units of the approach jerk (module docstring).
+_UP_STOP_PATTERN = (0.0, -1.0, 0.0, 1.0)
+
+#: Constant-jerk segments of a trip with the creep approach.
+SEGMENTS_PER_CREEP_TRIP = 11
+
+
 @dataclass(frozen=True)
 class Segment:
     """One constant-jerk piece of a profile, valid for ``t0_s <= t < t1_s``.
@@ -220,7 +336,15 @@ class Trip:
     Attributes
     ----------
     durations_s : tuple of float
-        Durations of the seven constant-jerk segments, s (some may be zero).
+        Durations of the seven phases, s (some may be zero): without an approach the seven
+        constant-jerk segments; with the creep approach phase 6 lasts from the end of the
+        constant deceleration to rest (jerk-out to the creep speed, creep, final stop).
+    jerk_durations_s : tuple of float
+        Durations of every constant-jerk segment, s: the seven phases, or eleven segments
+        with the creep approach (module docstring).
+    creep_start_s, stop_start_s : float or None
+        Start of the creep at ``creep_speed_m_s`` and of the final stop, s (None without the
+        creep approach).
     peak_speed_m_s : float
         Largest speed magnitude reached, m/s.
     peak_accel_m_s2 : float
@@ -231,13 +355,17 @@ class Trip:
     Raises
     ------
     ValueError
-        If ``start_s`` or ``distance_m`` is not finite.
+        If ``start_s`` or ``distance_m`` is not finite, or the trip is too short for the
+        creep approach of ``limits``.
     """
 
     start_s: float
     distance_m: float
     limits: MotionLimits = DEFAULT_LIMITS
     durations_s: tuple[float, ...] = field(init=False)
+    jerk_durations_s: tuple[float, ...] = field(init=False, repr=False)
+    creep_start_s: float | None = field(init=False, repr=False)
+    stop_start_s: float | None = field(init=False, repr=False)
     peak_speed_m_s: float = field(init=False)
     peak_accel_m_s2: float = field(init=False)
     reaches_speed_max: bool = field(init=False)
@@ -249,10 +377,33 @@ class Trip:
             value = getattr(self, name)
             if not math.isfinite(value):
                 raise ValueError(f"{name} = {value!r}: expected a finite value in {unit}")
+        set_ = object.__setattr__  # frozen dataclass: derived fields are set once, here
+        set_(self, "creep_start_s", None)
+        set_(self, "stop_start_s", None)
+        if self.limits.approach == "creep" and self.distance_m != 0.0:
+            creep = _plan_creep_trip(abs(self.distance_m), self.limits)
+            local = [0.0]
+            for duration in creep.durations_s:
+                local.append(local[-1] + duration)
+            phases = (*local[:SEGMENTS_PER_TRIP], local[-1])
+            set_(self, "durations_s", tuple(b - a for a, b in itertools.pairwise(phases)))
+            set_(self, "jerk_durations_s", creep.durations_s)
+            set_(self, "creep_start_s", self.start_s + local[SEGMENTS_PER_TRIP])
+            set_(self, "stop_start_s", self.start_s + local[SEGMENTS_PER_TRIP + 1])
+            set_(self, "_phase_times", tuple(self.start_s + tau for tau in phases))
+            set_(self, "_jerk_times", tuple(self.start_s + tau for tau in local))
+            set_(self, "peak_speed_m_s", creep.peak_speed_m_s)
+            set_(self, "peak_accel_m_s2", creep.peak_accel_m_s2)
+            set_(self, "reaches_speed_max", creep.reaches_speed_max)
+            set_(self, "reaches_accel_max", creep.reaches_accel_max)
+            set_(self, "_stop_distance_m", creep.stop_distance_m)
+            return
         plan = _plan_trip(abs(self.distance_m), self.limits)
         tj, ta, tv = plan.jerk_time_s, plan.hold_accel_time_s, plan.cruise_time_s
-        set_ = object.__setattr__  # frozen dataclass: derived fields are set once, here
         set_(self, "durations_s", (tj, ta, tj, tv, tj, ta, tj))
+        set_(self, "jerk_durations_s", self.durations_s)
+        set_(self, "_phase_times", None)
+        set_(self, "_jerk_times", None)
         set_(self, "peak_speed_m_s", plan.peak_speed_m_s)
         set_(self, "peak_accel_m_s2", plan.peak_accel_m_s2)
         set_(self, "reaches_speed_max", plan.reaches_speed_max)
@@ -271,7 +422,12 @@ class Trip:
 
     @property
     def segment_times_s(self) -> tuple[float, ...]:
-        """The eight segment boundary times, s: start, six inner boundaries, end."""
+        """The eight phase boundary times, s: start, six inner boundaries, end.
+
+        Without an approach these are the segment boundaries; with the creep approach the
+        last phase ends at rest, after the creep and the final stop (module docstring)."""
+        if self._phase_times is not None:
+            return self._phase_times
         local = [0.0]
         for duration in self.durations_s:
             local.append(local[-1] + duration)
@@ -292,8 +448,15 @@ class Trip:
         """Time the speed magnitude starts to fall (start of segment 4), s."""
         return self.segment_times_s[_DECEL_SEGMENT]
 
+    @property
+    def jerk_segment_times_s(self) -> tuple[float, ...]:
+        """Boundary times of every constant-jerk segment, s (8, or 12 with the creep
+        approach): where the reference's jerk may jump."""
+        return self._jerk_times if self._jerk_times is not None else self.segment_times_s
+
     def segments(self, position_offset_m: float = 0.0) -> tuple[Segment, ...]:
-        """Return the seven constant-jerk segments, zero-duration ones included.
+        """Return the constant-jerk segments (seven, or eleven with the creep approach),
+        zero-duration ones included.
 
         Initial states are propagated in closed form through the acceleration half (segments
         0-2). The deceleration half is its mirror image about the trip midpoint:
@@ -308,11 +471,19 @@ class Trip:
         position_offset_m : float
             Position of the car at the trip start, m; added to every segment's ``p0_m``.
 
+        With the creep approach the S-curve part (segments 0-6) is propagated forward from
+        rest and the creep and the stop backward from the target: the stop starts at
+        ``d − σ·v_c·T_s/2``, the creep ``creep_distance_m`` before it. The forward end of
+        segment 6 meets the creep start to the rounding of the peak-speed root (~1e-14 m);
+        the last segment lands on ``(d, 0, 0)`` to rounding.
+
         Returns
         -------
         tuple of Segment
             Segments in time order.
         """
+        if self._jerk_times is not None:
+            return self._creep_segments(position_offset_m)
         times = self.segment_times_s
         jerks = self.jerks_m_s3
         d = self.distance_m
@@ -336,6 +507,38 @@ class Trip:
                 j_m_s3=jerks[k],
             )
             for k in range(SEGMENTS_PER_TRIP)
+        )
+
+    def _creep_segments(self, position_offset_m: float) -> tuple[Segment, ...]:
+        """The eleven segments of a creep trip (see :meth:`segments`)."""
+        sigma = self.direction
+        times = self._jerk_times
+        lim = self.limits
+        jerks = [sigma * lim.jerk_max_m_s3 * k + 0.0 for k in _UP_JERK_PATTERN]
+        jerks += [sigma * lim.stop_jerk_m_s3 * k + 0.0 for k in _UP_STOP_PATTERN]
+        durations = self.jerk_durations_s
+        vc = sigma * lim.creep_speed_m_s
+        states = [(0.0, 0.0, 0.0)]
+        for k in range(SEGMENTS_PER_TRIP):
+            p, v, a = _advance(*states[k], jerks[k], durations[k])
+            if k == 2:  # end of the acceleration: exactly the peak speed, no acceleration
+                v, a = sigma * self.peak_speed_m_s, 0.0
+            states.append((p, v, a))
+        stop_p0 = self.distance_m - sigma * self._stop_distance_m
+        states[SEGMENTS_PER_TRIP] = (stop_p0 - sigma * lim.creep_distance_m, vc, 0.0)
+        states.append((stop_p0, vc, 0.0))
+        for k in range(SEGMENTS_PER_TRIP + 1, SEGMENTS_PER_CREEP_TRIP - 1):
+            states.append(_advance(*states[k], jerks[k], durations[k]))
+        return tuple(
+            Segment(
+                t0_s=times[k],
+                t1_s=times[k + 1],
+                p0_m=position_offset_m + states[k][0],
+                v0_m_s=states[k][1],
+                a0_m_s2=states[k][2],
+                j_m_s3=jerks[k],
+            )
+            for k in range(SEGMENTS_PER_CREEP_TRIP)
         )
 
 
