@@ -245,6 +245,7 @@ class Sweep:
     sample: int | None
     seed: int
     cases: tuple[dict[str, Any], ...]
+    controller: str = "thesis"
 
     @property
     def numeric_axes(self) -> tuple[Axis, ...]:
@@ -283,6 +284,8 @@ class Sweep:
             "parameters": self.params.to_dict(),
             "params_source": self.params.source,
             "cases": len(self.cases),
+            # only when set, so that the definition of an earlier thesis-loop sweep still matches
+            **({"controller": self.controller} if self.controller != "thesis" else {}),
         })
 
     def task(self, case: Mapping[str, Any]) -> dict[str, Any]:
@@ -291,7 +294,7 @@ class Sweep:
                 "params": self.params, "overrides": dict(self.overrides), "start": self.start,
                 "balance_torque_error_N_m": self.balance_torque_error_N_m,
                 "duration_s": self.duration_s, "sample_interval_s": self.sample_interval_s,
-                "vary": [a.key for a in self.vary]}
+                "vary": [a.key for a in self.vary], "controller": self.controller}
 
     def scenario(self, case: Mapping[str, Any]) -> Scenario:
         """The scenario of one case (as ``hoisttwin run`` would build it)."""
@@ -317,7 +320,7 @@ def build_sweep(loads: Axis | float | Sequence[float],
                 overrides: Mapping[str, Any] | None = None, start: str = "equilibrium",
                 balance_torque_error_N_m: float = 0.0, duration_s: float = THESIS_DURATION_S,
                 sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
-                sample: int | None = None, seed: int = 0) -> Sweep:
+                sample: int | None = None, seed: int = 0, controller: str = "thesis") -> Sweep:
     """Validate a sweep and list its cases.
 
     Parameters
@@ -341,6 +344,8 @@ def build_sweep(loads: Axis | float | Sequence[float],
         with every coupling and scenario).
     seed : int
         Seed of the sample (numpy ``default_rng``), so a sample is reproducible.
+    controller : {"thesis", "pi", "cascade"}
+        Drive controller of every case (as :func:`hoisttwin.build_case`).
 
     Raises
     ------
@@ -399,7 +404,7 @@ def build_sweep(loads: Axis | float | Sequence[float],
     # The settings every case shares are checked once, on a case with no load.
     build_case(load_kg=0.0, params=fixed, start=start, duration_s=duration_s,
                balance_torque_error_N_m=balance_torque_error_N_m,
-               sample_interval_s=sample_interval_s, coupling=couplings[0])
+               sample_interval_s=sample_interval_s, coupling=couplings[0], controller=controller)
     numeric = [load_axis, *axes]
     if sample is None:
         n_points = math.prod(a.count or 0 for a in numeric)
@@ -433,7 +438,7 @@ def build_sweep(loads: Axis | float | Sequence[float],
                  model=model, params=base, overrides=overrides, start=start,
                  balance_torque_error_N_m=float(balance_torque_error_N_m),
                  duration_s=float(duration_s), sample_interval_s=float(sample_interval_s),
-                 sample=sample, seed=seed, cases=tuple(cases))
+                 sample=sample, seed=seed, cases=tuple(cases), controller=controller)
 
 
 # --------------------------------------------------------------------------------------------
@@ -449,7 +454,8 @@ def _case_scenario(task: Mapping[str, Any]) -> Scenario:
     kwargs.update(SCENARIOS[inputs["scenario"]])
     overrides = {**task["overrides"], **{k: inputs[k] for k in task["vary"]}}
     return build_case(load_kg=inputs[LOAD_KEY], params=task["params"], overrides=overrides,
-                      coupling=inputs["coupling"], **kwargs)
+                      coupling=inputs["coupling"], controller=task.get("controller", "thesis"),
+                      **kwargs)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -53,7 +53,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
           f"{result.wall_time_s:.2f} s; car position error {1e3 * err['min']:+.3f} … "
           f"{1e3 * err['max']:+.3f} mm -> {args.out}")
+    print(drive_lines(result.summary()["drive"]))
     return 0
+
+
+def drive_lines(drive: dict[str, Any]) -> str:
+    """Peak motor torque (and time at the torque limit), then the levelling error 1 s after
+    each stop, one short line each (docs/control.md §3)."""
+    limit = (f", {drive['time_at_torque_limit_s']:.2f} s at the "
+             f"{drive['torque_limit_N_m']:g} N·m limit" if "time_at_torque_limit_s" in drive
+             else "")
+    lines = [f"{drive['controller']}: peak motor torque {drive['peak_torque_N_m']:.0f} N·m at "
+             f"{drive['peak_torque_t_s']:.2f} s{limit}"]
+    lines += [f"stop {s['index']} (car at {s['car_position_ref_m']:+.3f} m): levelling error "
+              f"{1e3 * s['levelling_error_m']:+.3f} mm at {s['t_s']:.2f} s"
+              for s in drive["stops"]]
+    return "\n".join(lines)
 
 
 def cmd_cases(args: argparse.Namespace) -> int:

@@ -13,7 +13,7 @@ from hoisttwin.cli.options import (
     add_run_options,
     fail,
 )
-from hoisttwin.constants import COUPLINGS, PROFILES
+from hoisttwin.constants import CONTROLLERS, COUPLINGS, PROFILES
 
 __all__ = ["register", "cmd_sweep"]
 
@@ -60,6 +60,8 @@ def register(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--profile", action="append", choices=PROFILES, metavar="NAME",
                    help=f"scenario: reference profile, repeatable ({', '.join(PROFILES)}; "
                         "default thesis)")
+    p.add_argument("--controller", choices=CONTROLLERS, default="thesis",
+                   help="drive controller of every case (default thesis; docs/control.md)")
     add_run_options(p, profile=False)
     add_machine_options(p, coupling=False)
     add_model_option(p)
@@ -98,7 +100,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                         params=args.params, overrides=dict(args.set), start=args.start,
                         balance_torque_error_N_m=args.balance_torque_error,
                         duration_s=args.duration, sample_interval_s=args.sample_interval,
-                        sample=args.sample, seed=args.seed)
+                        sample=args.sample, seed=args.seed, controller=args.controller)
     from hoisttwin.analysis.sweep import run_sweep
 
     summary = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,

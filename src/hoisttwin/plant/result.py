@@ -85,7 +85,7 @@ DRIVE_COLUMNS: dict[str, tuple[str, str]] = {
 #: Columns added when an excitation is on (rotor imbalance or torque ripple; docs/control.md §6).
 EXCITATION_COLUMNS: dict[str, tuple[str, str]] = {
     "imbalance_force_N": ("N", "m_u·e·ω²·sin(q3), rotor-imbalance force on the stator, up +"),
-    "torque_ripple_Nm": ("N·m", "A·sin(n·q3), torque ripple (included in motor_torque_Nm)"),
+    "torque_ripple_Nm": ("N·m", "Σ A·sin(n·q3), torque ripple (included in motor_torque_Nm)"),
 }
 ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS}
 
@@ -414,7 +414,12 @@ def drive_summary(result: RunResult) -> dict[str, Any]:
     """The controller block, its peak torque, time at the torque limit and the levelling error.
 
     The levelling error of a stop is the car-position error :data:`LEVELLING_DELAY_S` after the
-    end of the trip (or at the last sample, if the run ends earlier).
+    end of the trip (or at the last sample, if the run ends earlier). Keys: the block's gains
+    and limits (:meth:`DriveController.describe`), ``peak_torque_N_m`` (largest |M + M_bal|
+    on the rotor, ripple included) and ``peak_torque_t_s`` (when), ``stops`` (per trip:
+    ``index``, ``t_s``, ``levelling_error_m``, ``car_position_ref_m`` — the landing), and with
+    a torque limit ``torque_limit_active``, ``time_at_torque_limit_s`` and
+    ``torque_limit_intervals_s``.
     """
     sc = result.scenario
     drive = DriveController.from_params(sc.params, sc.controller, sc.load_kg)
@@ -424,16 +429,20 @@ def drive_summary(result: RunResult) -> dict[str, Any]:
     at_limit = np.asarray(result.columns["torque_at_limit"]) > 0.5 \
         if "torque_at_limit" in result.columns else np.zeros(t.size, dtype=bool)
     err = np.asarray(result["car_position_error_m"])
+    ref_pos = np.asarray(result["car_position_ref_m"])
     stops = []
     for i, tr in enumerate(sc.reference.trips):
         if tr.start_s >= t[-1]:
             continue  # the run ends before this trip starts
         t_read = min(tr.end_s + LEVELLING_DELAY_S, float(t[-1]))
         k = min(int(np.searchsorted(t, t_read - 1e-12)), t.size - 1)
-        stops.append({"index": i + 1, "t_s": float(t[k]), "levelling_error_m": float(err[k])})
+        stops.append({"index": i + 1, "t_s": float(t[k]), "levelling_error_m": float(err[k]),
+                      "car_position_ref_m": float(ref_pos[k])})
+    k_peak = int(np.argmax(np.abs(torque))) if torque.size else 0
     out: dict[str, Any] = {
         **drive.describe(),
         "peak_torque_N_m": float(np.max(np.abs(torque))) if torque.size else 0.0,
+        "peak_torque_t_s": float(t[k_peak]) if torque.size else 0.0,
         "stops": stops,
     }
     if drive.torque_limit_N_m > 0.0:

@@ -15,6 +15,7 @@ function                           thesis figure
 :func:`torque_stator_figure`       Fig. 23, motor torque and stator motion
 :func:`traction_figure`            (new) rope tensions and traction margin
 :func:`motion_sensors_figure`      (new) car/counterweight acceleration, jerk, frame load
+:func:`controller_figure`          (new) controller states of a pi/cascade/limited drive
 =================================  ==========================================================
 """
 
@@ -48,6 +49,7 @@ __all__ = [
     "torque_stator_figure",
     "traction_figure",
     "motion_sensors_figure",
+    "controller_figure",
     "png_bytes",
     "save_png",
 ]
@@ -701,6 +703,108 @@ def motion_sensors_figure(result: RunResult) -> Figure:
     c.legend(loc="best", fontsize=8)
     _time_axis(c, result)
     fig.suptitle(f"Virtual sensors: acceleration, jerk and frame load\n{run_title(result)}",
+                 fontsize=12)
+    return fig
+
+
+def controller_figure(result: RunResult) -> Figure:
+    """The controller block's states (docs/control.md §1): what the drive commands and does.
+
+    Panels: a) speed command ω_cmd against the rotor speed ω and the reference v_ref/r;
+    b) the torque command u + M_bal against the torque acting on the rotor M + M_bal (ripple
+    included), with the torque-limit lines ±T_max when a limit is set and the time at it
+    shaded; c) the integrators ξ_ω (rad) and ξ_x (m·s); d) the position loop's speed command
+    ω_cmd − v_ref/r = (Kx·e_x + Kxi·ξ_x)/r beside the car-position error.
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with the controller-state columns (``controller`` pi or cascade, or a torque
+        limit; :data:`hoisttwin.plant.result.DRIVE_COLUMNS`).
+
+    Returns
+    -------
+    Figure
+        Four panels against time.
+
+    Raises
+    ------
+    ValueError
+        For a run of the plain thesis loop (it has no controller states).
+    """
+    cols = result.columns
+    if "speed_command_rad_s" not in cols:
+        raise ValueError("controller_figure: the run has no controller-state columns (the "
+                         "plain thesis loop); expected controller pi or cascade or a limit")
+    t = result.time_s
+    sc = result.scenario
+    drive = result.summary()["drive"]
+    r_m = sc.params.machine.sheave_radius_m
+    w_cmd = np.asarray(cols["speed_command_rad_s"])
+    w_ref = np.asarray(result["car_speed_ref_m_s"]) / r_m
+    fig, (a, b, c, d) = _figure(4)
+    _shade_trips(a, result, label=True)
+    for ax in (b, c, d):
+        _shade_trips(ax, result)
+    a.plot(t, w_ref, color=_REF, lw=1.0, ls=":", label="reference v_ref/r")
+    a.plot(t, w_cmd, color="#d35400", lw=1.4, label="speed command ω_cmd")
+    a.plot(t, result["rotor_speed_rad_s"], color=_SIM, lw=0.9, label="rotor speed ω")
+    a.set_ylabel("speed (rad/s)")
+    a.set_title(f"a) speed loop ({drive['controller']}: Kp = {drive['Kp_N_m_s']:.3g} N·m·s, "
+                f"Ki = {drive['Ki_N_m_per_rad']:.3g} N·m/rad)", loc="left", fontsize=10)
+    _legend_on_top(a, 4)
+    applied = np.asarray(result["motor_torque_Nm"])
+    command = np.asarray(cols["torque_command_Nm"]) + np.asarray(result["balance_torque_Nm"])
+    b.plot(t, applied, color=_SIM, lw=1.2, label="on the rotor M + M_bal")
+    b.plot(t, command, color="#d35400", lw=0.7, label="command u + M_bal")
+    limit = drive.get("torque_limit_N_m")
+    ncol = 2
+    if limit:
+        for sign in (1.0, -1.0):
+            b.axhline(sign * limit, color=_ERR, lw=1.0, ls="--",
+                      label=f"limit ±{limit:g} N·m" if sign > 0 else None)
+        for k, (t0, t1) in enumerate(drive.get("torque_limit_intervals_s", [])):
+            b.axvspan(t0, t1, color=_ERR, alpha=0.12, lw=0,
+                      label="at the limit" if k == 0 else None)
+        ncol = 4
+    # The command jumps by orders of magnitude in a stiff loop; show the applied range.
+    lo, hi = float(np.min(applied)), float(np.max(applied))
+    span = max(hi - lo, abs(limit or 0.0) * 0.1, 1.0)
+    top, bottom = max(hi, limit or hi), min(lo, -(limit or -lo))
+    b.set_ylim(bottom - 0.1 * span, top + 0.1 * span)
+    b.set_ylabel("torque (N·m)")
+    at_limit = (f"; {drive['time_at_torque_limit_s']:.2f} s at the limit"
+                if "time_at_torque_limit_s" in drive else "")
+    b.set_title(f"b) torque: peak {drive['peak_torque_N_m']:.0f} N·m at "
+                f"{drive['peak_torque_t_s']:.2f} s{at_limit} (axis: the applied range)",
+                loc="left", fontsize=10)
+    _legend_on_top(b, ncol)
+    c.plot(t, 1e3 * np.asarray(cols["speed_integral_rad"]), color=_SIM, lw=1.2,
+           label="ξ_ω speed-loop integral (mrad)")
+    c.set_ylabel("ξ_ω (mrad)")
+    c2 = c.twinx()
+    c2.plot(t, 1e3 * np.asarray(cols["position_integral_m_s"]), color="#27ae60", lw=1.2,
+            label="ξ_x position-loop integral (mm·s)")
+    c2.set_ylabel("ξ_x (mm·s)")
+    handles = c.get_legend_handles_labels()[0] + c2.get_legend_handles_labels()[0]
+    c.legend(handles=handles, loc="best", fontsize=8)
+    c.set_title("c) integrators (anti-windup: frozen while the command is clipped)",
+                loc="left", fontsize=10)
+    d.plot(t, 1e3 * (w_cmd - w_ref), color="#d35400", lw=1.2,
+           label="position-loop command ω_cmd − v_ref/r (mrad/s)")
+    d.set_ylabel("ω_cmd − v_ref/r (mrad/s)")
+    d2 = d.twinx()
+    d2.plot(t, 1e3 * np.asarray(result["car_position_error_m"]), color=_ERR, lw=0.9,
+            label="car-position error x_car − x_ref (mm)")
+    d2.set_ylabel("car-position error (mm)")
+    handles = d.get_legend_handles_labels()[0] + d2.get_legend_handles_labels()[0]
+    d.legend(handles=handles, loc="best", fontsize=8)
+    levels = "; ".join(f"{1e3 * s['levelling_error_m']:+.3f}" for s in drive["stops"])
+    d.set_title(f"d) position loop (Kx = {drive['Kx_1_s']:.3g} 1/s, Kxi = "
+                f"{drive['Kxi_1_s2']:.3g} 1/s²); levelling error 1 s after each stop: "
+                f"{levels or '–'} mm", loc="left", fontsize=10)
+    _time_axis(d, result)
+    fig.suptitle(f"Drive controller states ({drive['controller']})\n{run_title(result)}",
                  fontsize=12)
     return fig
 

@@ -682,6 +682,14 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
         save(f"{name}_motion_sensors", figures.motion_sensors_figure(r),
              "Car and counterweight acceleration, car jerk and the vertical load on the "
              "machine frame.", bucket)
+        # Only with controller states: the plain thesis loop has none (its command is
+        # Km·(ω_ref − ω), shown by the speed and torque figures), and its report stays as it is.
+        if "speed_command_rad_s" in r.columns:
+            save(f"{name}_controller", figures.controller_figure(r),
+                 "Controller states: speed command vs rotor speed, torque command vs the "
+                 "torque on the rotor with the torque limit, the integrators ξ_ω and ξ_x, "
+                 "and the position loop's command beside the car-position error "
+                 "(docs/control.md).", bucket)
         sections.append((f"Run {name}: {figures.run_title(r)}", bucket))
     if cases:
         say("figure: car-position error of all runs (Fig. 21)")
