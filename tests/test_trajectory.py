@@ -431,3 +431,257 @@ def test_scenario_explicit_trips_build_the_reference_and_refuse_bad_lists():
                          ([(1.0, -100.0)], "rope.travel_m")):
         with pytest.raises(ParameterError, match=field.replace("[", r"\[").replace("]", r"\]")):
             build_case(case="case1", trips=trips)
+
+
+# ---------------------------------------------------------------------------------------------
+# Landing approach: creep speed, creep distance, softer final stop (docs/control.md §7)
+# ---------------------------------------------------------------------------------------------
+CREEP = MotionLimits(approach="creep", creep_speed_m_s=0.1, creep_distance_m=0.05,
+                     approach_jerk_m_s3=0.5)
+
+
+def _creep_minimum_m(lim: MotionLimits) -> float:
+    """Shortest creep trip, closed form: accelerate to v_c and back to 0 acceleration
+    (covers v_c·T/2), creep d_c, stop from v_c at the approach jerk (v_c·T_s/2)."""
+    def duration(dv: float, j: float, a: float) -> float:
+        return 2.0 * math.sqrt(dv / j) if dv <= a * a / j else dv / a + a / j
+    vc = lim.creep_speed_m_s
+    return (0.5 * vc * duration(vc, lim.jerk_max_m_s3, lim.accel_max_m_s2)
+            + lim.creep_distance_m
+            + 0.5 * vc * duration(vc, lim.stop_jerk_m_s3, lim.accel_max_m_s2))
+
+
+@pytest.mark.parametrize("limits", [
+    CREEP,
+    MotionLimits(approach="creep", creep_speed_m_s=0.3, creep_distance_m=0.2,
+                 approach_jerk_m_s3=0.0),  # 0: the stop uses jerk_max
+    MotionLimits(approach="creep", creep_speed_m_s=1.5, creep_distance_m=0.0,
+                 approach_jerk_m_s3=1.0),  # the stop from 1.5 m/s holds a_max (1.5 > 1²/1)
+])
+@pytest.mark.parametrize("distance", [-49.7, 49.7, 39.26, 12.0, -3.5, 1.0, 0.35])
+def test_creep_trip_lands_exactly_and_respects_the_limits(limits, distance):
+    """End position = distance within 1e-12 m; position, speed and acceleration continuous
+    at every breakpoint (1e-12); |jerk| ≤ jerk_max, the final stop at the approach jerk;
+    |a| ≤ a_max, |v| ≤ v_max; creep at exactly v_c over exactly d_c; the car never reverses."""
+    if abs(distance) < _creep_minimum_m(limits):
+        with pytest.raises(ValueError, match="creep approach needs at least"):
+            s_curve_trip(distance, limits=limits)
+        return
+    trip = s_curve_trip(distance, limits=limits, start_s=0.5)
+    prof = Profile([trip])
+    segs = prof.segments
+    assert len(segs) == 2 + 11 - sum(d == 0.0 for d in trip.jerk_durations_s)
+    # continuity: each segment's polynomial at its end equals the next one's start
+    for seg, nxt in zip(segs[:-1], segs[1:], strict=True):
+        p, v, a = seg.state_at(nxt.t0_s)
+        assert abs(p - nxt.p0_m) < 1e-12 and abs(v - nxt.v0_m_s) < 1e-12
+        assert abs(a - nxt.a0_m_s2) < 1e-12
+    last_moving = segs[-2]
+    p_end, v_end, a_end = last_moving.state_at(trip.end_s)
+    assert abs(p_end - distance) < 1e-12 and abs(v_end) < 1e-12 and abs(a_end) < 1e-12
+    assert prof.position_m(trip.end_s + 1.0) == distance
+    t = _grid(prof, trip.end_s + 1.0)
+    _assert_within_limits(prof, t, limits)
+    s = prof.sample(t)
+    sigma = math.copysign(1.0, distance)
+    assert np.min(sigma * s["speed_m_s"]) >= -1e-12  # no reversal
+    stop = (t >= trip.stop_start_s) & (t < trip.end_s)
+    assert np.max(np.abs(s["jerk_m_s3"][stop])) == pytest.approx(limits.stop_jerk_m_s3,
+                                                                 rel=1e-12)
+    creep = (t >= trip.creep_start_s) & (t < trip.stop_start_s)
+    if limits.creep_distance_m > 0.0:
+        np.testing.assert_allclose(sigma * s["speed_m_s"][creep], limits.creep_speed_m_s,
+                                   rtol=1e-12)
+    crept = prof.position_m(trip.stop_start_s) - prof.position_m(trip.creep_start_s)
+    assert sigma * crept == pytest.approx(limits.creep_distance_m, abs=1e-12)
+    # phases: eight boundaries, the creep and the stop inside the last (decelerating) phase
+    times = trip.segment_times_s
+    assert len(times) == SEGMENTS_PER_TRIP + 1 and times[-1] == trip.end_s
+    assert times[4] == trip.decel_start_s <= times[6] <= trip.creep_start_s
+    assert trip.duration_s == pytest.approx(sum(trip.jerk_durations_s), rel=1e-14)
+    # the approach costs time: longer than the time-optimal trip
+    assert trip.duration_s > s_curve_trip(distance).duration_s
+
+
+def test_creep_trip_peak_speed_solves_the_distance():
+    """Without a cruise the peak speed is the root of the distance equation; a long trip
+    cruises at v_max; the duration is the sum of the closed-form speed changes."""
+    long_trip = s_curve_trip(-49.7, limits=CREEP)
+    assert long_trip.peak_speed_m_s == V and long_trip.reaches_speed_max
+    short = s_curve_trip(3.5, limits=CREEP)
+    assert short.peak_speed_m_s < V and short.jerk_durations_s[3] == 0.0
+    # Closed-form duration of a trip that holds a_max in both main speed changes.
+    d = 30.0
+    trip = s_curve_trip(d, limits=CREEP)
+    vp, vc = trip.peak_speed_m_s, CREEP.creep_speed_m_s
+    dist = (vp / 2 * (vp / A + A / J) + (vp + vc) / 2 * ((vp - vc) / A + A / J)
+            + CREEP.creep_distance_m + vc / 2 * 2 * math.sqrt(vc / CREEP.approach_jerk_m_s3))
+    assert dist == pytest.approx(d, rel=1e-14)
+
+
+def test_no_approach_keeps_the_time_optimal_profile_bit_identical():
+    """approach = "none" ignores the creep keys: the profile equals the default's bit for bit."""
+    other = MotionLimits(creep_speed_m_s=0.5, creep_distance_m=1.0, approach_jerk_m_s3=0.1)
+    a, b = thesis_profile(), thesis_profile(other)
+    t = _grid(a, THESIS_DURATION_S)
+    for key, value in a.sample(t).items():
+        assert np.array_equal(value, b.sample(t)[key]), key
+    assert all(tr.creep_start_s is None for tr in b.trips)
+    assert [len(tr.segments()) for tr in b.trips] == [SEGMENTS_PER_TRIP] * 2
+
+
+@pytest.mark.parametrize("key,value,words", [
+    ("approach", "glide", ["profile.approach = 'glide'", "none, creep"]),
+    ("creep_speed_m_s", 0.0, ["profile.creep_speed_m_s = 0.0", "> 0", "m/s"]),
+    ("creep_speed_m_s", 1.5, ["profile.creep_speed_m_s = 1.5", "speed_max_m_s = 1 m/s"]),
+    ("creep_distance_m", -0.1, ["profile.creep_distance_m = -0.1", "≥ 0", "m"]),
+    ("approach_jerk_m_s3", 2.0, ["profile.approach_jerk_m_s3 = 2.0", "jerk_max_m_s3"]),
+])
+def test_approach_keys_are_validated_with_one_line(key, value, words):
+    from hoisttwin.params import ParameterError
+    from hoisttwin.plant.scenario import build_case
+
+    over = {"profile.approach": "creep", "profile.speed_max_m_s": 1.0, f"profile.{key}": value}
+    with pytest.raises(ParameterError) as exc:
+        build_case(case="case1", overrides=over)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_too_short_trip_for_the_creep_is_refused_naming_the_keys():
+    from hoisttwin.params import ParameterError
+    from hoisttwin.plant.scenario import build_case
+
+    with pytest.raises(ParameterError, match=r"trips: .*creep_speed_m_s.*approach = 'none'"):
+        build_case(case="case1", trips=[(1.0, -0.05)], overrides={"profile.approach": "creep"})
+
+
+def test_ride_quality_and_comparison_phases_read_creep_trips():
+    """MotionPhases of a creep trip: its deceleration phase runs from the start of the
+    deceleration to rest, creep included; the comparison's windows follow the same phases."""
+    from hoisttwin.analysis.compare import phase_windows
+    from hoisttwin.analysis.ridequality import MotionPhases
+    from hoisttwin.plant.scenario import build_case
+
+    sc = build_case(case="case1", overrides={"profile.approach": "creep"})
+    for tr in sc.reference.trips:
+        ph = MotionPhases.from_trip(tr)
+        start, end = ph.deceleration_phase_s
+        assert start == tr.decel_start_s and end == tr.end_s > tr.stop_start_s
+        c0, c1 = ph.constant_deceleration_s
+        assert c0 < c1 <= tr.creep_start_s  # the plateau at a_max, before the creep
+        assert np.all(np.abs(sc.reference.accel_m_s2(np.linspace(c0, c1, 50)[1:-1])) == A)
+    windows = [w for w in phase_windows(sc) if w.phase == "decelerating"]
+    assert [(w.start_s, w.end_s) for w in windows] == [
+        (tr.decel_start_s, tr.end_s) for tr in sc.reference.trips]
+
+
+# ---------------------------------------------------------------------------------------------
+# Floor table ([landings]) and trips between floors
+# ---------------------------------------------------------------------------------------------
+FLOORS = {"landings.heights_m": [0.0, 4.5, 8.0, 11.5, 49.7],
+          "landings.names": ["B", "1", "2", "3", "PH"]}
+
+
+def _params(**over):
+    import hoisttwin as ht
+
+    return ht.thesis_params().replace(over or None)
+
+
+def test_empty_floor_table_is_the_two_terminal_landings():
+    from hoisttwin.plant.landings import floor_position_m, floor_trips, landings
+
+    p = _params()
+    assert [(f.name, f.height_m, f.position_m) for f in landings(p)] == [
+        ("bottom", 0.0, -49.7), ("top", 49.7, 0.0)]
+    assert floor_position_m(p, "bottom") == -p.rope.travel_m == floor_position_m(p, 0)
+    assert floor_trips(p, [(1.75, "top", "bottom"), (23.75, "bottom", "top")]) == \
+        list(THESIS_TRIPS)
+
+
+def test_floor_trips_build_the_reference_between_landings():
+    """Each trip stops at its landing: the reference position after it is the landing's car
+    position height − travel (1e-12 m), by name or by index, up and down."""
+    from hoisttwin.plant.landings import floor_trips, landings
+    from hoisttwin.plant.scenario import build_case
+
+    p = _params(**FLOORS)
+    plan = [(1.0, "PH", "2"), (16.0, 2, "B"), (26.0, "B", 3), (36.0, "3", "3"),
+            (37.0, "3", "PH")]
+    trips = floor_trips(p, plan)
+    assert trips[0] == (1.0, 8.0 - 49.7) and trips[3] == (36.0, 0.0)
+    sc = build_case(case="case2", params=p, trips=trips, duration_s=70.0)
+    pos = {f.name: f.position_m for f in landings(p)}
+    for (_start, _src, dst), tr in zip(plan, sc.reference.trips, strict=True):
+        name = dst if isinstance(dst, str) else p.landings.names[dst]
+        assert sc.reference.position_at(tr.end_s + 0.1) == pytest.approx(pos[name], abs=1e-12)
+    # with the creep approach the stops are the same landings
+    creep = build_case(case="case2", params=p, trips=trips, duration_s=70.0,
+                       overrides={"profile.approach": "creep"})
+    assert creep.reference.position_at(69.0) == pytest.approx(0.0, abs=1e-12)
+    assert creep.reference.position_at(creep.reference.trips[1].end_s) == \
+        pytest.approx(-49.7, abs=1e-12)
+
+
+@pytest.mark.parametrize("plan,words", [
+    ([(1.0, "PH", "7")], ["trips[0].to_floor = '7'", "B, 1, 2, 3, PH", "0 … 4"]),
+    ([(1.0, "PH", 5)], ["trips[0].to_floor = 5", "index 0 … 4"]),
+    ([(1.0, "PH", True)], ["trips[0].to_floor = True"]),
+    ([(1.0, "roof", "B")], ["trips[0].from_floor = 'roof'", "B, 1, 2, 3, PH"]),
+    ([(1.0, "B", "PH")], ["trips[0].from_floor = 'B'", "'PH'", "top landing",
+                          "initial car position"]),
+    ([(1.0, "PH", "2"), (9.0, "3", "B")], ["trips[1].from_floor = '3'", "'2'",
+                                           "where trips[0] stops"]),
+    ([(1.0, "PH")], ["trips[0] = (1.0, 'PH')", "(start_s, from_floor, to_floor)"]),
+])
+def test_bad_floors_name_the_field_and_the_valid_floors(plan, words):
+    from hoisttwin.params import ParameterError
+    from hoisttwin.plant.landings import floor_trips
+
+    with pytest.raises(ParameterError) as exc:
+        floor_trips(_params(**FLOORS), plan)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+@pytest.mark.parametrize("over,words", [
+    ({"landings.heights_m": [1.0, 49.7]}, ["landings.heights_m = [1.0, 49.7]", "first 0"]),
+    ({"landings.heights_m": [0.0, 9.0, 8.0, 49.7]}, ["landings.heights_m", "strictly"]),
+    ({"landings.heights_m": [0.0, 40.0]}, ["landings.heights_m", "rope.travel_m = 49.7",
+                                           "40"]),
+    ({"landings.heights_m": [0.0, "x", 49.7]}, ["landings.heights_m[1] = 'x'", "m"]),
+    ({"landings.heights_m": [0.0, 49.7], "landings.names": ["a", "a"]},
+     ["landings.names", "unique"]),
+    ({"landings.heights_m": [0.0, 3.0, 49.7], "landings.names": ["a", "b"]},
+     ["landings.names", "3 names"]),
+    ({"landings.names": ["a b", "c"]}, ["landings.names[0] = 'a b'", "letters"]),
+])
+def test_floor_table_is_validated_with_one_line(over, words):
+    from hoisttwin.params import ParameterError
+
+    with pytest.raises(ParameterError) as exc:
+        _params(**over)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_floor_table_round_trips_through_the_machine_file(tmp_path):
+    """to_dict → TOML-like dict → from_dict keeps the table; a file without [landings] is
+    refused naming the section (every section is required)."""
+    import hoisttwin as ht
+    from hoisttwin.params import HoistParams, ParameterError
+
+    p = _params(**FLOORS)
+    back = HoistParams.from_dict(p.to_dict())
+    assert back.landings == p.landings and back.to_dict() == p.to_dict()
+    data = ht.thesis_params().to_dict()
+    del data["landings"]
+    with pytest.raises(ParameterError, match=r"missing section \[landings\]"):
+        HoistParams.from_dict(data)
