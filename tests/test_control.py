@@ -290,3 +290,221 @@ def test_report_shows_the_controller_states(tmp_path):
     build_report([r], tmp_path / "rep", simulate_static=False, thesis_setting=False)
     md = (tmp_path / "rep" / "report.md").read_text(encoding="utf-8")
     assert "Drive controller and its states" in md and "cascade" in md
+    pngs = [p.name for p in (tmp_path / "rep").iterdir() if p.name.endswith("_controller.png")]
+    assert len(pngs) == 1 and pngs[0] in md
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 13: levelling with the creep approach, ripple at several orders, outputs
+# ---------------------------------------------------------------------------------------------
+CREEP = {"profile.approach": "creep"}
+
+
+@functools.cache
+def _creep_run(case: str, model: str = "analytic", err: float = 0.0):
+    sc = ht.build_case(case=case, controller="cascade", balance_torque_error_N_m=err,
+                       overrides=CREEP)
+    return ht.simulate(sc, model)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
+@pytest.mark.parametrize("err", [0.0, THESIS_BALANCE_ERROR_N_M])
+def test_cascade_levels_the_car_with_the_creep_approach(case, err):
+    """Creep approach (0.1 m/s over 0.05 m, stop at 0.5 m/s³): car-position error 1 s after
+    each stop below 0.5 mm (measured ≤ 0.08 mm), at the landings of the thesis trips."""
+    r = _creep_run(case, err=err)
+    d = r.summary()["drive"]
+    assert [s["car_position_ref_m"] for s in d["stops"]] == [-49.7, 0.0]
+    for s in d["stops"]:
+        assert abs(s["levelling_error_m"]) < 0.5e-3
+    # the summary's peak torque is the largest |M + M_bal| of the run, at its time
+    k = int(np.argmax(np.abs(r["motor_torque_Nm"])))
+    assert d["peak_torque_N_m"] == abs(r["motor_torque_Nm"][k])
+    assert d["peak_torque_t_s"] == r.time_s[k]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
+def test_mujoco_matches_analytic_with_the_creep_approach(case):
+    a, m = _creep_run(case), _creep_run(case, "mujoco")
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+    for s in m.summary()["drive"]["stops"]:
+        assert abs(s["levelling_error_m"]) < 0.5e-3
+
+
+RIPPLE = {"drive.torque_ripple_orders": [6.0, 12.0],
+          "drive.torque_ripple_amplitudes_N_m": [4000.0, 2000.0]}
+
+
+def _ripple_speed_response(model: str, controller: str) -> list[tuple[float, float]]:
+    """(measured, linear model) rotor-speed amplitude for each ripple order during the cruise
+    of trip 1 at 6 m/s (ω0 = 30 rad/s): the run with the ripple minus the same run without
+    it, fitted as c + Σ a_k·sin(n_k·q3) + b_k·cos(n_k·q3).
+
+    Linear model: the rotor (J2) on its speed loop, the motor filter and both rope branches
+    (the car and the counterweight on their ropes at the mean car position of the window),
+    ω/T = 1 / Z with Z(s) = J2·s + (Kp + Ki/s)/(1 + τ·s) + Σ r²·(k + c·s)·m / (m·s² + c·s + k).
+    At n·ω0 = 180 and 360 rad/s the loop dominates: 1/Km alone is 1.6 % and 6 % off (the
+    filter), the rope branches 0.01 %.
+    """
+    from hoisttwin.plant.ropes import RopeModel
+
+    ref = ht.build_case(case="case1").reference
+    t_end = round(math.floor(ref.trips[0].decel_start_s / 0.005) * 0.005, 6)
+    kw = {"case": "case1", "controller": controller, "duration_s": t_end}
+    base = ht.simulate(ht.build_case(**kw), model)
+    rip = ht.simulate(ht.build_case(**kw, overrides=RIPPLE), model)
+    t = rip.time_s
+    cruise = np.flatnonzero(np.abs(rip["car_speed_ref_m_s"]) >= 6.0 - 1e-12)
+    window = (t >= t[cruise[0]] + 0.2) & (t <= t_end - 0.05)
+    q3 = rip["rotor_angle_rad"][window]
+    dw = (rip["rotor_speed_rad_s"] - base["rotor_speed_rad_s"])[window]
+    orders = RIPPLE["drive.torque_ripple_orders"]
+    amps = RIPPLE["drive.torque_ripple_amplitudes_N_m"]
+    basis = [np.ones_like(q3)]
+    for n in orders:
+        basis += [np.sin(n * q3), np.cos(n * q3)]
+    coef = np.linalg.lstsq(np.column_stack(basis), dw, rcond=None)[0]
+    drive = DriveController.from_params(P, controller)
+    m, r = P.machine, P.machine.sheave_radius_m
+    kc, kw_, cc, cw, m2, m3 = RopeModel(P, 0.0).at(float(np.mean(rip["car_position_m"][window])))
+    out = []
+    for i, (n, amp) in enumerate(zip(orders, amps, strict=True)):
+        s = 1j * n * 6.0 / r
+        ropes = sum(r * r * (k + c * s) * mass / (mass * s * s + c * s + k)
+                    for k, c, mass in ((kc, cc, m2), (kw_, cw, m3)))
+        Z = (m.rotor_inertia_kg_m2 * s + (drive.kp + drive.ki / s) / (1 + drive.time_constant_s * s)
+             + ropes / s)
+        out.append((math.hypot(coef[1 + 2 * i], coef[2 + 2 * i]), amp / abs(Z)))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["analytic", "mujoco"])
+@pytest.mark.parametrize("controller", ["thesis", "pi"])
+def test_ripple_orders_match_the_linear_frequency_response(model, controller):
+    """Orders 6 and 12 at once: each one's steady rotor-speed response within 2 % of the linear
+    model (measured: within 0.13 %)."""
+    for measured, expected in _ripple_speed_response(model, controller):
+        assert measured == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.slow
+def test_ripple_orders_mujoco_matches_analytic():
+    sc = ht.build_case(case="case2", controller="cascade", duration_s=20.0,
+                       overrides={**RIPPLE, "drive.torque_ripple_amplitude_N_m": 80.0})
+    a, m = ht.simulate(sc), ht.simulate(sc, "mujoco")
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+    # the column is the sum of the three terms, the same in both backends
+    q3 = a["rotor_angle_rad"]
+    expected = 80.0 * np.sin(6.0 * q3) + 4000.0 * np.sin(6.0 * q3) + 2000.0 * np.sin(12.0 * q3)
+    np.testing.assert_allclose(a["torque_ripple_Nm"], expected, rtol=0, atol=1e-9)
+    assert np.max(np.abs(a["torque_ripple_Nm"] - m["torque_ripple_Nm"])) < 1.0
+
+
+def test_ripple_terms_and_their_validation():
+    """The single-order keys stay the one-element case; the lists add terms; unequal lists
+    or bad entries are refused with one line naming the key."""
+    d = P.replace({"drive.torque_ripple_amplitude_N_m": 5.0, **RIPPLE}).drive
+    assert d.ripple_terms() == ((5.0, 6.0), (4000.0, 6.0), (2000.0, 12.0))
+    assert P.drive.ripple_terms() == ()
+    one = P.replace({"drive.torque_ripple_orders": [6.0],
+                     "drive.torque_ripple_amplitudes_N_m": [5.0]}).drive
+    assert one.ripple_terms() == ((5.0, 6.0),)
+    for over, words in (
+            ({"drive.torque_ripple_orders": [6.0, 12.0],
+              "drive.torque_ripple_amplitudes_N_m": [1.0]},
+             ["drive.torque_ripple_amplitudes_N_m = [1.0]", "expected 2 amplitude(s)"]),
+            ({"drive.torque_ripple_orders": [6.0, -1.0],
+              "drive.torque_ripple_amplitudes_N_m": [1.0, 1.0]},
+             ["drive.torque_ripple_orders[1] = -1.0", "> 0"]),
+            ({"drive.torque_ripple_orders": 6.0}, ["drive.torque_ripple_orders = 6.0", "list"]),
+            ({"drive.torque_ripple_orders": [6.0], "drive.torque_ripple_amplitudes_N_m": ["x"]},
+             ["drive.torque_ripple_amplitudes_N_m[0] = 'x'", "N·m"])):
+        with pytest.raises(ParameterError) as exc:
+            P.replace(over)
+        msg = str(exc.value)
+        assert "\n" not in msg
+        for w in words:
+            assert w in msg, msg
+
+
+def test_ripple_orders_short_run_both_backends():
+    """0.4 s, two orders with pi: both backends, the excitation column, agreement."""
+    sc = ht.build_case(case="case1", controller="pi", duration_s=0.4, overrides=RIPPLE)
+    a, m = ht.simulate(sc), ht.simulate(sc, "mujoco")
+    assert "torque_ripple_Nm" in a.columns and "torque_ripple_Nm" in m.columns
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
+
+
+def test_segmented_ropes_refuse_the_ripple_lists():
+    from hoisttwin.plant.segmented import simulate_segmented
+
+    sc = ht.build_case(case="case1", duration_s=0.1, overrides=RIPPLE)
+    with pytest.raises(ParameterError, match="torque_ripple"):
+        simulate_segmented(sc, segments=4)
+
+
+def test_run_prints_peak_torque_and_levelling(tmp_path, capsys):
+    from hoisttwin.cli import main
+
+    code = main(["run", "--case", "case1", "--controller", "cascade", "--duration", "18.5",
+                 "--set", "profile.approach=creep", "--quiet", "--out", str(tmp_path / "r")])
+    assert code == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("cascade: peak motor torque ") and "N·m at" in lines[1]
+    assert lines[2].startswith("stop 1 (car at -49.700 m): levelling error ")
+    assert len(lines) == 3
+
+
+def test_sweep_passes_the_controller_through(tmp_path):
+    from hoisttwin.analysis.sweep import build_sweep
+    from hoisttwin.cli import build_parser
+
+    sw = build_sweep((0.0, 320.0, 2), controller="cascade", duration_s=1.0)
+    assert {sw.scenario(c).controller for c in sw.cases} == {"cascade"}
+    assert sw.definition()["controller"] == "cascade"
+    assert "controller" not in build_sweep(0.0, duration_s=1.0).definition()
+    args = build_parser().parse_args(["sweep", "--loads", "0:10:2", "--controller", "pi",
+                                      "--out", str(tmp_path / "s")])
+    assert args.controller == "pi"
+    with pytest.raises(ParameterError, match="controller = 'pid'"):
+        build_sweep(0.0, controller="pid", duration_s=1.0)
+
+
+def test_controller_figure_only_for_runs_with_controller_states():
+    from hoisttwin.viz.figures import FIGURE_SIZE_PX, controller_figure, png_bytes
+
+    r = _run("case1", "cascade", duration=0.4)
+    fig = controller_figure(r)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert "speed (rad/s)" in labels and "torque (N·m)" in labels
+    assert "ξ_ω (mrad)" in labels and "ξ_x (mm·s)" in labels
+    assert "car-position error (mm)" in labels
+    assert png_bytes(fig)[:4] == b"\x89PNG" and FIGURE_SIZE_PX == (1100, 760)
+    with pytest.raises(ValueError, match="no controller-state columns"):
+        controller_figure(_run("case1", "thesis", duration=0.4))
+
+
+def test_old_summary_without_the_issue13_keys_reads_back(tmp_path):
+    """A run saved before the approach, floor-table and ripple-list keys still loads."""
+    import json
+
+    from hoisttwin.io.runs import load_run
+
+    r = _run("case1", "cascade", duration=0.4)
+    r.save(tmp_path / "run")
+    path = tmp_path / "run" / "summary.json"
+    summary = json.loads(path.read_text(encoding="utf-8"))
+    pars = summary["parameters"]
+    del pars["landings"]
+    for key in ("approach", "creep_speed_m_s", "creep_distance_m", "approach_jerk_m_s3"):
+        del pars["profile"][key]
+    for key in ("torque_ripple_orders", "torque_ripple_amplitudes_N_m"):
+        del pars["drive"][key]
+    path.write_text(json.dumps(summary), encoding="utf-8")
+    back = load_run(tmp_path / "run")
+    assert back.scenario.params.profile.approach == "none"
+    assert back.scenario.params.landings.heights_m == ()
+    np.testing.assert_array_equal(back["car_position_ref_m"], r["car_position_ref_m"])
