@@ -57,6 +57,9 @@ def test_controller_states_are_appended_last():
     ("thesis", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
     ("thesis", {"machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1,
                 "drive.torque_ripple_amplitude_N_m": 80.0}),
+    ("cascade", {"drive.torque_ripple_orders": [6.0, 12.0],
+                 "drive.torque_ripple_amplitudes_N_m": [400.0, 200.0],
+                 "profile.approach": "creep"}),
 ])
 def test_jacobian_matches_finite_differences(controller, overrides):
     model = AnalyticModel(ht.build_case(case="case2", controller=controller,
@@ -456,6 +459,12 @@ def test_run_prints_peak_torque_and_levelling(tmp_path, capsys):
     assert lines[1].startswith("cascade: peak motor torque ") and "N·m at" in lines[1]
     assert lines[2].startswith("stop 1 (car at -49.700 m): levelling error ")
     assert len(lines) == 3
+    # the saved creep run reads back with its approach and the same reference
+    from hoisttwin.io.runs import load_run
+
+    back = load_run(tmp_path / "r")
+    assert back.scenario.params.profile.approach == "creep"
+    assert back.scenario.reference.trips[0].creep_start_s is not None
 
 
 def test_sweep_passes_the_controller_through(tmp_path):
@@ -508,3 +517,21 @@ def test_old_summary_without_the_issue13_keys_reads_back(tmp_path):
     assert back.scenario.params.profile.approach == "none"
     assert back.scenario.params.landings.heights_m == ()
     np.testing.assert_array_equal(back["car_position_ref_m"], r["car_position_ref_m"])
+
+
+@pytest.mark.slow
+def test_ride_quality_reads_creep_trips():
+    """ISO 18738-1 figures of a creep run: every trip complete, the deceleration phase ends
+    at rest (creep included), the softer stop lowers nothing the standard reads from the main
+    deceleration (its plateau is still a_max)."""
+    from hoisttwin.analysis import sensors
+
+    r = _creep_run("case1")
+    trips = sensors.ride_quality(r)
+    assert [t["direction"] for t in trips] == ["down", "up"]
+    for t, tr in zip(trips, r.scenario.reference.trips, strict=True):
+        m = t["metrics"]
+        assert m is not None and t["phase_source"] == "reference"
+        assert m["max_decel_m_s2"] == pytest.approx(1.0, rel=0.05)
+        assert m["max_speed_m_s"] == pytest.approx(6.0, rel=1e-3)
+        assert tr.segment_times_s[7] == tr.end_s > tr.stop_start_s > tr.creep_start_s

@@ -416,7 +416,8 @@ class Trip:
 
     @property
     def jerks_m_s3(self) -> tuple[float, ...]:
-        """Jerk of each of the seven segments, m/s^3 (signed)."""
+        """Jerk each of the seven phases starts with, m/s^3 (signed); without an approach the
+        jerk of each segment (with the creep approach see :meth:`segments`)."""
         j = self.direction * self.limits.jerk_max_m_s3
         return tuple(j * k + 0.0 for k in _UP_JERK_PATTERN)  # + 0.0 turns -0.0 into 0.0
 
