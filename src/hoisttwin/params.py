@@ -28,6 +28,9 @@ __all__ = [
     "CarParams",
     "DriveParams",
     "TractionParams",
+    "BrakeParams",
+    "BufferParams",
+    "OPTIONAL_SECTIONS",
     "GROOVES",
     "UNDERCUT_ANGLE_MAX_DEG",
     "GROOVE_ANGLE_MIN_DEG",
@@ -361,6 +364,56 @@ class TractionParams(_Validated):
         check_groove(self.groove, self.undercut_angle_deg, self.groove_angle_deg)
 
 
+@dataclass(frozen=True)
+class BrakeParams(_Validated):
+    """The machine brake (optional section ``[brake]``; not in the thesis): a friction torque
+    on the sheave, rotor against stator, that engages ``delay_s`` after the command and rises
+    linearly to ``torque_N_m`` over ``rise_time_s`` (plant.events, docs/events_model.md)."""
+
+    _section = "brake"
+    torque_N_m: float = _spec("N·m", "static holding torque of the brake at the sheave", 0.0,
+                              True, plausible=(0.0, 1e6))
+    delay_s: float = _spec("s", "time from the command to the start of the torque rise", 0.0,
+                           True, plausible=(0.0, 5.0))
+    rise_time_s: float = _spec("s", "time of the linear rise to the full torque", 0.0, True,
+                               plausible=(0.0, 5.0))
+    kinetic_ratio: float = _spec("", "dynamic (sliding) over static brake torque", 0.0, False,
+                                 plausible=(0.1, 1.0))
+
+
+#: Optional keys of the optional sections, with their defaults (every other key is required).
+_OPTIONAL_KEYS: dict[str, dict[str, Any]] = {"brake": {"kinetic_ratio": 1.0},
+                                             "buffers": {"type": "linear"}}
+#: Buffer characteristics offered (``[buffers].type``): a linear spring–damper of the
+#: energy-accumulation type.
+BUFFER_TYPES = ("linear",)
+
+
+@dataclass(frozen=True)
+class BufferParams(_Validated):
+    """Pit buffers of the car and the counterweight (optional section ``[buffers]``; not in
+    the thesis): unilateral linear spring–dampers, force max(0, k·x + c·ẋ) in compression x.
+
+    The car meets its buffer ``car_runby_m`` below the bottom landing (q4 = −L_tot), the
+    counterweight ``counterweight_runby_m`` below its position with the car at the top
+    landing (q5 = 0)."""
+
+    _section = "buffers"
+    car_runby_m: float = _spec("m", "free distance from the car at the bottom landing to its "
+                               "buffer", 0.0, True, plausible=(0.0, 2.0))
+    counterweight_runby_m: float = _spec(
+        "m", "free distance from the counterweight (car at the top landing) to its buffer",
+        0.0, True, plausible=(0.0, 2.0))
+    car_stroke_m: float = _spec("m", "stroke of the car buffer", plausible=(0.01, 5.0))
+    counterweight_stroke_m: float = _spec("m", "stroke of the counterweight buffer",
+                                          plausible=(0.01, 5.0))
+    stiffness_N_m: float = _spec("N/m", "buffer stiffness k (linear characteristic)",
+                                 plausible=(1e3, 1e8))
+    damping_N_s_m: float = _spec("N·s/m", "buffer damping c", 0.0, True,
+                                 plausible=(0.0, 1e6))
+    type: str = _spec("", "buffer characteristic", choices=BUFFER_TYPES)
+
+
 _SECTIONS: dict[str, type] = {
     "environment": EnvironmentParams,
     "rope": RopeParams,
@@ -369,6 +422,8 @@ _SECTIONS: dict[str, type] = {
     "drive": DriveParams,
     "traction": TractionParams,
 }
+#: Sections a machine file may leave out (the machine then has no brake / no buffers).
+OPTIONAL_SECTIONS: dict[str, type] = {"brake": BrakeParams, "buffers": BufferParams}
 _PROFILE_KEYS = ("jerk_max_m_s3", "accel_max_m_s2", "speed_max_m_s")
 
 
@@ -399,6 +454,8 @@ class HoistParams:
     profile: MotionLimits
     cases: dict[str, float]
     source: str = "thesis default"
+    brake: BrakeParams | None = None
+    buffers: BufferParams | None = None
 
     def __post_init__(self) -> None:
         for name, load in self.cases.items():
@@ -436,6 +493,10 @@ class HoistParams:
             out[sec] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
         out["profile"] = {k: getattr(self.profile, k) for k in _PROFILE_KEYS}
         out["cases"] = dict(self.cases)
+        for sec in OPTIONAL_SECTIONS:
+            obj = getattr(self, sec)
+            if obj is not None:
+                out[sec] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
         return out
 
     @classmethod
@@ -443,7 +504,7 @@ class HoistParams:
         """Build from a nested dict; every key required, unknown keys rejected."""
         if not isinstance(data, dict):
             raise ParameterError(f"{source}: expected a table of sections")
-        expected = [*_SECTIONS, "profile", "cases"]
+        expected = [*_SECTIONS, "profile", "cases", *OPTIONAL_SECTIONS]
         for sec in data:
             if sec not in expected:
                 raise ParameterError(
@@ -462,6 +523,14 @@ class HoistParams:
         if not isinstance(cases, dict) or not cases:
             raise ParameterError(f"{source}: [cases] must name at least one load case")
         kwargs["cases"] = dict(cases)
+        for sec, klass in OPTIONAL_SECTIONS.items():
+            if sec not in data:
+                continue
+            names = [f.name for f in dataclasses.fields(klass)]
+            table = data[sec]
+            if isinstance(table, dict):
+                table = {**_OPTIONAL_KEYS.get(sec, {}), **table}
+            kwargs[sec] = klass(**_section_values({sec: table}, sec, names, source))
         return cls(**kwargs, source=source)
 
     def replace(self, overrides: dict[str, Any] | None = None) -> HoistParams:
@@ -474,6 +543,9 @@ class HoistParams:
             if sec == "cases" and not name.strip():
                 raise ParameterError(f"override {key!r}: expected cases.NAME=KG (a load case "
                                      "name after 'cases.')")
+            if sec in OPTIONAL_SECTIONS and sec not in data:
+                raise ParameterError(f"override {key!r}: this machine file has no [{sec}] "
+                                     "section (add it to the file)")
             if sec not in data or (sec != "cases" and name not in data[sec]):
                 raise ParameterError(f"override {key!r}: unknown parameter (expected section.key)")
             data[sec][name] = value

@@ -53,6 +53,7 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
 from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
+from hoisttwin.plant.events import EventPlan, Phase
 from hoisttwin.plant.health import (
     SimulationError,
     check_states,
@@ -169,8 +170,28 @@ class AnalyticModel:
         self.m_slip = coupling.slip_inertia_kg if self.slip is not None else 0.0
         # Where the car has left the shaft (plant.health: overtravel min(1 m, L0/2) beyond
         # either landing — into the machine or into the pit; buffers are not modelled yet).
-        lim = limits_for(p)
-        self.q4_max, self.q4_min = lim.car_max_m, lim.car_min_m
+        self.limits = limits_for(p, scenario.buffers_active)
+        self.q4_max, self.q4_min = self.limits.car_max_m, self.limits.car_min_m
+        # -- events, brake, buffers, stalled car (plant.events; docs/events_model.md) ------
+        #: The events as a schedule (None without events), the phase in force (set by the
+        #: hybrid integrator per interval) and the brake's mode: None while no brake torque
+        #: is available, 0 while the rotor is held against the stator, ±1 while sliding with
+        #: that sign of q̇3 − q̇2.
+        self.plan: EventPlan | None = EventPlan(scenario.events, p.brake) \
+            if scenario.events else None
+        self.phase = Phase()
+        self.brake_mode: int | None = None
+        self.J12 = self.J1 + self.J2
+        buf = p.buffers if scenario.buffers_active else None
+        self.buffers = buf
+        if buf is not None:
+            # Buffer tops: the car's at q4 = −L_tot − runby, the counterweight's at
+            # q5 = runby (q5 down positive, 0 with the car at the top landing).
+            self.z_car_buffer = -p.rope.travel_m - buf.car_runby_m
+            self.z_cw_buffer = buf.counterweight_runby_m
+            self.k_buf, self.c_buf = buf.stiffness_N_m, buf.damping_N_s_m
+        #: True when any event or buffer term can act (the thesis equations otherwise).
+        self.events_on = self.plan is not None or buf is not None
         #: Raise ShaftLimitError from :meth:`rhs` when the car leaves the shaft. Set by
         #: :func:`integrate` (our implicit solvers evaluate near the solution, so the first
         #: such state is the car really leaving; past it the rope stiffness EA/L diverges and
@@ -237,6 +258,45 @@ class AnalyticModel:
             Mt += self.rip_A * math.sin(self.rip_n * q3)
         # Rotor imbalance: vertical force m_u·e·ω²·sin(q3) on the stator (0 when off).
         Fi = self.imb * v3 * v3 * math.sin(q3) if self.imb != 0.0 else 0.0
+        a2 = (-self.k2 * q2 - self.c2 * v2 - Mt) / self.J1
+        a3 = (r * (Tw - Tc) + Mt) / self.J2
+        a4 = Tc / m2 - g
+        a5 = g - Tw / m3
+        p_brake = p_buffer = 0.0
+        if self.events_on:  # -- events, brake, buffers, stall (docs/events_model.md) ------
+            ph = self.phase
+            if not ph.drive_torque_on:
+                Mt = Mdot = 0.0  # the drive is off: no motor torque (M was set to 0)
+            else:
+                Mt += ph.torque_offset_N_m
+            if not ph.controller_on:
+                Mdot = dxw = dxx = 0.0
+            F2 = -self.k2 * q2 - self.c2 * v2 - Mt
+            F3 = r * (Tw - Tc) + Mt
+            bm = self.brake_mode
+            if bm == 0:  # rotor held against the stator: one body J1 + J2
+                a2 = a3 = (F2 + F3) / self.J12
+            else:
+                Tb = 0.0 if bm is None else \
+                    -bm * self.plan.kinetic_ratio * self.plan.brake_capacity(ph, t)
+                a2 = (F2 - Tb) / self.J1
+                a3 = (F3 + Tb) / self.J2
+                p_brake = -Tb * (v3 - v2)
+            Fc = Fw = 0.0
+            if self.buffers is not None:
+                kb, cb = self.k_buf, self.c_buf
+                xc = self.z_car_buffer - q4
+                if xc > 0.0:  # unilateral: pushes only, never pulls
+                    Fc = kb * xc - cb * v4
+                    Fc = Fc if Fc > 0.0 else 0.0
+                    p_buffer += (Fc - kb * xc) * -v4
+                xw = q5 - self.z_cw_buffer
+                if xw > 0.0:
+                    Fw = kb * xw + cb * v5
+                    Fw = Fw if Fw > 0.0 else 0.0
+                    p_buffer += (Fw - kb * xw) * v5
+            a4 = 0.0 if ph.car_held else (Tc + Fc) / m2 - g
+            a5 = g - (Tw + Fw) / m3
         L_car = self.ropes.L0_m - q4
         L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
         rhoA = self.ropes.rho_A_kg_m
@@ -250,23 +310,20 @@ class AnalyticModel:
         else:
             F = acc_s = vs = 0.0
         return np.array((
-            v1, v2, v3, v4, v5,
+            v1, v2, v3, 0.0 if self.events_on and self.phase.car_held else v4, v5,
             (-self.k1 * q1 - self.c1 * v1 - Tc - Tw + Fi) / self.m1,
-            (-self.k2 * q2 - self.c2 * v2 - Mt) / self.J1,
-            (r * (Tw - Tc) + Mt) / self.J2,
-            Tc / m2 - g,
-            g - Tw / m3,
+            a2, a3, a4, a5,
             Mdot,
             vs, acc_s,
             Mt * (v3 - v2),
             g * (m3 * v5 - m2 * v4),
             # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
             self.c1 * v1 * v1 + self.c2 * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
-            + (cw * ewd * ewd if ew > 0.0 else 0.0),
+            + (cw * ewd * ewd if ew > 0.0 else 0.0) + p_buffer,
             0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ecp * ecp
                         - kw / L_cw * ewp * ewp),
             abs(Mt * (v3 - v2)),
-            -F * vs,
+            -F * vs + p_brake,
             dxw, dxx,
         ))
 
@@ -321,6 +378,15 @@ class AnalyticModel:
         if self.rip_A != 0.0:
             Mt += self.rip_A * math.sin(self.rip_n * q3)
             Mt_x = Mt_x + self.rip_A * self.rip_n * math.cos(self.rip_n * q3) * unit("q3")
+        if self.events_on:  # the drive off / controller stopped (docs/events_model.md)
+            if not self.phase.drive_torque_on:
+                Mt, Mt_x, Mdot_x = 0.0, zero, zero
+            else:
+                Mt += self.phase.torque_offset_N_m
+            if not self.phase.controller_on:
+                Mdot_x = zero
+                if xw_x is not None:
+                    xw_x = xx_x = zero
 
         J = np.zeros((_N, _N))
         for k in range(1, 6):
@@ -334,6 +400,19 @@ class AnalyticModel:
         J[i["v4"]] = Tc_x / m2 - Tc * dm2 / m2**2 * e4
         J[i["v5"]] = -Tw_x / m3 + Tw * dm3 / m3**2 * e4
         J[i["M"]] = Mdot_x
+        if self.events_on:  # brake held, buffers, stalled car
+            if self.brake_mode == 0:
+                J[i["v2"]] = J[i["v3"]] = (self.J1 * J[i["v2"]] + self.J2 * J[i["v3"]]) / self.J12
+            if self.buffers is not None:
+                kb, cb = self.k_buf, self.c_buf
+                if self.z_car_buffer - q4 > 0.0 and \
+                        kb * (self.z_car_buffer - q4) - cb * v4 > 0.0:
+                    J[i["v4"]] -= (kb * unit("q4") + cb * unit("v4")) / m2
+                if q5 - self.z_cw_buffer > 0.0 and kb * (q5 - self.z_cw_buffer) + cb * v5 > 0.0:
+                    J[i["v5"]] -= (kb * unit("q5") + cb * unit("v5")) / m3
+            if self.phase.car_held:
+                J[i["v4"]] = zero
+                J[i["q4"], i["v4"]] = 0.0
         if xw_x is not None:
             J[self._ixw] = xw_x
             J[self._ixx] = xx_x
@@ -407,6 +486,42 @@ class AnalyticModel:
         Tc = kc * ec + cc * (v1 + r * v3 - v4 - vs) if ec > 0.0 else 0.0
         Tw = kw * ew + cw * (v1 - r * v3 + v5 + vs) if ew > 0.0 else 0.0
         return Tc, Tw
+
+    # -- brake (docs/events_model.md) ----------------------------------------------------
+    def brake_need(self, t: float, x: np.ndarray) -> float:
+        """Brake torque on the rotor (N·m) that would hold it against the stator at ``x``.
+
+        From the accelerations without brake torque, a2 and a3: the torque T_b (on the rotor,
+        −T_b on the stator) giving a3 + T_b/J2 = a2 − T_b/J1.
+        """
+        mode, self.brake_mode = self.brake_mode, None
+        try:
+            d = self.rhs(t, x)
+        finally:
+            self.brake_mode = mode
+        i = STATE_INDEX
+        return float(d[i["v2"]] - d[i["v3"]]) / (1.0 / self.J1 + 1.0 / self.J2)
+
+    def brake_mode_after(self, t: float, x: np.ndarray) -> int:
+        """The brake's mode at relative rest (q̇3 = q̇2): held (0) if the static torque
+        available holds the need, else sliding (±1) the way the need pushes the rotor."""
+        assert self.plan is not None
+        need = self.brake_need(t, x)
+        if abs(need) <= self.plan.brake_capacity(self.phase, t):
+            return 0
+        return -1 if need > 0.0 else 1
+
+    def brake_switching(self, t: float, x: np.ndarray) -> float:
+        """> 0 where the brake's current mode must end: held, the need beyond the static
+        torque; sliding with sign σ, σ·(q̇3 − q̇2) below zero."""
+        bm = self.brake_mode
+        if bm is None:
+            return -1.0
+        if bm == 0:
+            assert self.plan is not None
+            return abs(self.brake_need(t, x)) - self.plan.brake_capacity(self.phase, t)
+        i = STATE_INDEX
+        return -bm * float(x[i["v3"]] - x[i["v2"]])
 
     # -- initial state ---------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
@@ -495,6 +610,11 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         counts["njev"] += 1
         return model.jac(t, y)
 
+    if model.events_on:
+        bps = np.concatenate((model.reference.breakpoints_s,
+                              model.plan.breakpoints_s if model.plan is not None else []))
+        return _integrate_events(model, t_samples, x, _chunks(t_end, bps, max_chunk_s=2.5),
+                                 settings, atol, out, progress)
     bounds = _chunks(t_end, model.reference.breakpoints_s, max_chunk_s=2.5)
     if model.slip is not None:
         return _integrate_stick_slip(model, t_samples, x, bounds, settings, atol, out,
@@ -675,6 +795,190 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
     info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,
             "stick_slip": f"switching checked every {SWITCH_CHECK_INTERVAL_S:g} s, located "
                           "by solve_ivp events"}
+    return out, info
+
+
+def _enter_phase(model: AnalyticModel, t: float, x: np.ndarray, old: Phase, new: Phase) -> None:
+    """Apply the state changes of a phase change at ``t`` (in place on ``x``) and set the
+    brake's mode: the drive going off drops its torque M to 0; a car held from now on stops
+    (its kinetic energy is booked as dissipated, the impact); the brake's mode follows the
+    brake being applied (sliding the way the rotor turns, or at rest as the need says) or
+    released."""
+    i = STATE_INDEX
+    if old.drive_torque_on and not new.drive_torque_on:
+        x[i["M"]] = 0.0
+    if new.car_held and not old.car_held:
+        m2 = model.ropes.at(float(x[i["q4"]]))[4]
+        x[i["W_dissipated"]] += 0.5 * m2 * float(x[i["v4"]]) ** 2
+        x[i["v4"]] = 0.0
+    model.phase = new
+    if new.brake_start_s is None:
+        model.brake_mode = None
+    elif old.brake_start_s is None or model.brake_mode is None:
+        w = float(x[i["v3"]] - x[i["v2"]])
+        model.brake_mode = (1 if w > 0.0 else -1) if w != 0.0 else \
+            model.brake_mode_after(t, x)
+        if model.brake_mode == 0:
+            x[i["v3"]] = x[i["v2"]]
+
+
+def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
+                      bounds: list[float], settings: SolverSettings, atol: np.ndarray,
+                      out: np.ndarray, progress: ProgressFn | None
+                      ) -> tuple[np.ndarray, dict]:
+    """:func:`integrate` for runs with events or buffers: a hybrid system.
+
+    The chunk bounds include every breakpoint of the event plan (an event, the start and the
+    end of the brake's torque rise), so each chunk has one :class:`~hoisttwin.plant.events.
+    Phase`; its state changes are applied at the chunk's start (:func:`_enter_phase`).
+    Within a chunk two Coulomb laws may switch: the rope slip (as
+    :func:`_integrate_stick_slip`) and the brake (held: the rotor locked to the stator,
+    while the need stays within the static torque; sliding: the kinetic torque against the
+    relative speed, until it reaches zero). Their switching functions are checked on a grid
+    and each switch is located with ``solve_ivp`` events, then the run restarts in the new
+    mode (q̇3 = q̇2 exactly on holding, ṡ = 0 on sticking).
+    """
+    slip = model.slip
+    i_vs, i_v2, i_v3 = STATE_INDEX["vs"], STATE_INDEX["v2"], STATE_INDEX["v3"]
+    counts = {"nfev": 0, "njev": 0, "switches": 0, "brake_switches": 0}
+
+    def slip_switching(y: np.ndarray) -> float:
+        if slip is None:
+            return -1.0
+        if model.mode == slip.STICK:
+            Tc, Tw = model.rope_tensions(y)
+            return abs(Tw - Tc) - slip.limits(Tc, Tw)[0]
+        return -model.mode * y[i_vs]
+
+    def ev_slip(t: float, y: np.ndarray) -> float:
+        return slip_switching(y)
+
+    def ev_brake(t: float, y: np.ndarray) -> float:
+        return model.brake_switching(t, y)
+
+    for fn in (ev_slip, ev_brake):
+        fn.terminal = True  # type: ignore[attr-defined]
+        fn.direction = 1.0  # type: ignore[attr-defined]
+
+    budget = 20 * work_budget(float(t_samples[-1]))
+    evals = [0]
+
+    def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        evals[0] += 1
+        if evals[0] > budget:
+            raise too_much_work(model.scenario.params, t, evals[0])
+        return model.rhs(t, y)
+
+    def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        return model.jac(t, y)
+
+    params = model.scenario.params
+    plan = model.plan
+    phase = Phase()
+    model.phase, model.brake_mode = phase, None
+    if slip is not None:
+        model.mode = slip.mode_after(*model.rope_tensions(x))
+    t0, k = float(t_samples[0]), 1
+    n_samples = t_samples.size
+    wall0 = time.perf_counter()
+    for t1 in bounds:
+        if plan is not None:
+            new = plan.phase_at(0.5 * (t0 + t1))
+            if new != phase:
+                _enter_phase(model, t0, x, phase, new)
+                phase = new
+        switches = 0
+        while t0 < t1:
+            sliding = slip is not None and model.mode != slip.STICK
+            dt_check = SWITCH_CHECK_INTERVAL_SLIDING_S if sliding else SWITCH_CHECK_INTERVAL_S
+            n_grid = max(1, math.ceil((t1 - t0) / dt_check - 1e-9))
+            k1 = int(np.searchsorted(t_samples, t1, side="right"))
+            lin = np.linspace(t0, t1, n_grid + 1)
+            samples = t_samples[k:k1]
+            if samples.size:  # a check point within round-off of a sample stops LSODA
+                near = np.abs(lin[:, None] - samples[None, :]).min(axis=1) < 1e-9
+                if near[0]:  # the start itself: start at the sample (1e-16 s later)
+                    lin[0] = samples[0]
+                near[0] = False
+                lin = lin[~near]
+            grid = np.union1d(lin, samples)
+            grid = grid[grid >= t0]
+            ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol, atol=atol,
+                              tcrit=[t1], mxstep=10**7, full_output=True)
+            counts["nfev"] += int(info["nfe"][-1])
+            counts["njev"] += int(info["nje"][-1])
+            if info["message"] != "Integration successful.":
+                raise solver_failed(params, t0, info["message"], x, STATE_INDEX)
+            check_states(params, grid, ys, STATE_INDEX, limits=model.limits)
+            hit = next((j for j in range(1, len(grid))
+                        if slip_switching(ys[j]) > 0.0
+                        or model.brake_switching(float(grid[j]), ys[j]) > 0.0), None)
+            t_keep = t1 if hit is None else grid[hit - 1]
+            while k < n_samples and t_samples[k] <= t_keep:
+                out[k] = ys[int(np.searchsorted(grid, t_samples[k]))]
+                k += 1
+            if hit is None:
+                x, t0 = ys[-1].copy(), t1
+                continue
+            ta, tb = float(grid[hit - 1]), float(grid[hit])
+            inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
+            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA", jac=model.jac,
+                            rtol=settings.rtol, atol=atol, t_eval=inner,
+                            events=[ev_slip, ev_brake])
+            if not res.success:
+                raise solver_failed(params, ta, res.message, ys[hit - 1], STATE_INDEX)
+            counts["nfev"] += res.nfev
+            counts["njev"] += res.njev
+            n = len(res.t)
+            if n:
+                out[k:k + n] = np.asarray(res.y).T
+            k += n
+            if res.status == 1:
+                which = min((j for j in (0, 1) if len(res.t_events[j])),
+                            key=lambda j: res.t_events[j][0])
+                t_sw, x = float(res.t_events[which][0]), res.y_events[which][0].copy()
+            else:  # crossed at the grid point itself
+                t_sw, x = tb, ys[hit].copy()
+                which = 0 if slip_switching(x) > 0.0 else 1
+                while k < n_samples and t_samples[k] <= tb:
+                    out[k] = x
+                    k += 1
+            if which == 0:
+                assert slip is not None
+                if model.mode != slip.STICK:
+                    x[i_vs] = 0.0
+                new_mode = slip.mode_after(*model.rope_tensions(x))
+                if new_mode == model.mode:
+                    Tc, Tw = model.rope_tensions(x)
+                    new_mode = (slip.SLIDE_POS if Tc > Tw else slip.SLIDE_NEG) \
+                        if model.mode == slip.STICK else slip.STICK
+                if new_mode == slip.STICK:
+                    x[i_vs] = 0.0
+                model.mode = new_mode
+                counts["switches"] += 1
+            else:
+                old_b = model.brake_mode
+                if old_b != 0:
+                    x[i_v3] = x[i_v2]  # the slide ended at relative rest
+                new_b = model.brake_mode_after(t_sw, x)
+                if new_b == old_b:  # at the boundary to round-off: take the other branch
+                    need = model.brake_need(t_sw, x)
+                    new_b = (-1 if need > 0.0 else 1) if old_b == 0 else 0
+                if new_b == 0:
+                    x[i_v3] = x[i_v2]
+                model.brake_mode = new_b
+                counts["brake_switches"] += 1
+            t0 = t_sw
+            switches += 1
+            if switches > MAX_SWITCHES_PER_CHUNK:
+                raise SimulationError(
+                    f"analytic solver: stick/slip chattering (rope or brake) near t = "
+                    f"{t0:.4f} s ({switches} switches in one interval)")
+        if progress is not None:
+            progress(t1)
+    info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,
+            "hybrid": "events, brake (held/sliding) and rope stick/slip; switches located by "
+                      "solve_ivp events"}
     return out, info
 
 

@@ -56,14 +56,23 @@ class Limits:
     torque_max_N_m: float
 
 
-def limits_for(params: HoistParams) -> Limits:
-    """The :class:`Limits` of a machine (independent of the load: the largest load is used)."""
+def limits_for(params: HoistParams, buffers: bool = False) -> Limits:
+    """The :class:`Limits` of a machine (independent of the load: the largest load is used).
+
+    With ``buffers`` (the pit buffers act, ``[buffers]``) the shaft extends beyond each buffer's
+    runby and full stroke by the same overtravel: the guard stays beyond the buffers.
+    """
     rope, car = params.rope, params.car
     margin = min(1.0, 0.5 * rope.length_beyond_travel_m)
+    up = down = margin
+    if buffers and params.buffers is not None:
+        b = params.buffers
+        up = b.counterweight_runby_m + b.counterweight_stroke_m + margin
+        down = b.car_runby_m + b.car_stroke_m + margin
     ropes_kg = rope.mass_per_length_kg_m * (2.0 * rope.length_beyond_travel_m + rope.travel_m)
     weight = max(params.environment.gravity_m_s2, _G_SCALE) * (
         car.car_mass_kg + car.max_load_kg + car.counterweight_mass_kg + ropes_kg)
-    return Limits(car_min_m=-rope.travel_m - margin, car_max_m=margin,
+    return Limits(car_min_m=-rope.travel_m - down, car_max_m=up,
                   tension_max_N=10.0 * weight, stator_vertical_max_m=1.0,
                   stator_angle_max_rad=0.5,
                   car_speed_max_m_s=2.0 * params.profile.speed_max_m_s + 1.0,
@@ -230,7 +239,7 @@ def check_trajectory(params: HoistParams, t: Any, q: Any, v: Any, M: Any, s: Any
 
 
 def check_states(params: HoistParams, t: Any, x: Any, index: dict[str, int], *,
-                 backend: str = "analytic model") -> None:
+                 backend: str = "analytic model", limits: Limits | None = None) -> None:
     """Raise :class:`SimulationError` if states ``x`` (rows at ``t``) are unhealthy.
 
     ``x`` has one row per sample and the columns ``index`` names (``q1``…``q5``,
@@ -242,13 +251,14 @@ def check_states(params: HoistParams, t: Any, x: Any, index: dict[str, int], *,
     v = x[:, [index[f"v{i}"] for i in range(1, 6)]]
     s = x[:, index["s"]] if "s" in index else None
     vs = x[:, index["vs"]] if "vs" in index else None
-    msg = check_trajectory(params, t, q, v, x[:, index["M"]], s, vs)
+    msg = check_trajectory(params, t, q, v, x[:, index["M"]], s, vs, limits=limits)
     if msg is not None:
         raise SimulationError(f"{backend} {msg}")
 
 
 def check_recorded(params: HoistParams, t: Any, Q: Any, V: Any, M: Any, i0: int, i1: int, *,
-                   cause: str | None = None, backend: str = "MuJoCo twin") -> None:
+                   cause: str | None = None, backend: str = "MuJoCo twin",
+                   limits: Limits | None = None) -> None:
     """Raise :class:`SimulationError` if recorded rows ``i0 … i1`` (inclusive) are unhealthy.
 
     ``Q``, ``V`` hold q1..q5 (and the slip s as a sixth column, if any) per row, ``M`` the
@@ -258,7 +268,7 @@ def check_recorded(params: HoistParams, t: Any, Q: Any, V: Any, M: Any, i0: int,
     q, v = np.asarray(Q)[sl], np.asarray(V)[sl]
     s, vs = (q[:, 5], v[:, 5]) if q.shape[1] > 5 else (None, None)
     msg = check_trajectory(params, np.asarray(t)[sl], q[:, :5], v[:, :5], np.asarray(M)[sl],
-                           s, vs, cause=cause)
+                           s, vs, cause=cause, limits=limits)
     if msg is not None:
         raise SimulationError(f"{backend} {msg}")
 

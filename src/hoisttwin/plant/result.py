@@ -18,13 +18,15 @@ import numpy as np
 
 from hoisttwin.files import jsonable, write_atomic
 from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
+from hoisttwin.plant.events import STOP_KINDS, EventPlan
 from hoisttwin.plant.ropes import RopeModel, make_coupling, rope_tension
 from hoisttwin.plant.scenario import Scenario
 from hoisttwin.version import __version__
 
 __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
-           "key_figures", "slack_summary", "slip_summary"]
+           "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
+           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -87,7 +89,23 @@ EXCITATION_COLUMNS: dict[str, tuple[str, str]] = {
     "imbalance_force_N": ("N", "m_u·e·ω²·sin(q3), rotor-imbalance force on the stator, up +"),
     "torque_ripple_Nm": ("N·m", "A·sin(n·q3), torque ripple (included in motor_torque_Nm)"),
 }
-ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS}
+#: Columns added in runs with events or buffers (docs/events_model.md).
+EVENT_COLUMNS: dict[str, tuple[str, str]] = {
+    "brake_torque_N_m": ("N·m", "brake torque on the rotor (reaction on the stator): the "
+                                "holding torque while held, the sliding torque while sliding"),
+    "car_buffer_force_N": ("N", "force of the car buffer on the car, up positive"),
+    "counterweight_buffer_force_N": ("N", "force of the counterweight buffer on the "
+                                          "counterweight, up positive"),
+    "drive_on": ("-", "1 while the drive's torque reaches the rotor, else 0"),
+    "car_held": ("-", "1 while the car is held (stall_car), else 0"),
+}
+ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS,
+               **EVENT_COLUMNS}
+
+#: Relative rotor–stator speed (rad/s) below which a sample counts as the brake holding
+#: (the analytic model holds it at exactly 0, the MuJoCo twin's friction constraint creeps
+#: at ~1e-7 rad/s).
+BRAKE_SLIDING_SPEED_RAD_S = 1e-5
 
 ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_friction")
 
@@ -153,6 +171,7 @@ class RunResult:
             "slack": slack_summary(self),
             "slip": slip_summary(self),
             "drive": drive_summary(self),
+            "events": events_summary(self),
             "columns": {k: {"unit": ALL_COLUMNS[k][0], "description": ALL_COLUMNS[k][1]}
                         for k in self.columns},
             "platform": {"python": platform.python_version(), "machine": platform.machine()},
@@ -267,6 +286,42 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         torque = torque + ripple
         exc_cols = {"imbalance_force_N": imb * v[:, 2] ** 2 * np.sin(q[:, 2]),
                     "torque_ripple_Nm": ripple}
+    ev_cols: dict[str, np.ndarray] = {}
+    buf = p.buffers if scenario.buffers_active else None
+    Fc = Fw = np.zeros(len(t))
+    e_buf = np.zeros(len(t))
+    car_accel = Tc / m2 - g
+    if scenario.events or buf is not None:  # -- events, brake, buffers (events_model.md)
+        plan = EventPlan(scenario.events, p.brake)
+        phases = [plan.phase_at(float(tk)) for tk in t]
+        on = np.array([ph.drive_torque_on for ph in phases])
+        offset = np.array([ph.torque_offset_N_m for ph in phases])
+        held = np.array([ph.car_held for ph in phases])
+        torque = np.where(on, torque + offset, 0.0)
+        cap = np.array([plan.brake_capacity(ph, float(tk)) for ph, tk in zip(phases, t,
+                                                                              strict=True)])
+        w = v[:, 2] - v[:, 1]
+        # The holding torque from the rotor and stator rows: a3 + T/J2 = a2 − T/J1.
+        mach = p.machine
+        a2u = (-mach.support_rotational_stiffness_N_m_per_rad * q[:, 1]
+               - mach.support_rotational_damping_N_m_s_per_rad * v[:, 1] - torque) \
+            / mach.stator_inertia_kg_m2
+        a3u = (r * (Tw - Tc) + torque) / mach.rotor_inertia_kg_m2
+        need = (a2u - a3u) / (1.0 / mach.stator_inertia_kg_m2 + 1.0 / mach.rotor_inertia_kg_m2)
+        brake = np.where(np.abs(w) > BRAKE_SLIDING_SPEED_RAD_S,
+                         -np.sign(w) * plan.kinetic_ratio * cap, np.clip(need, -cap, cap))
+        brake = np.where(cap > 0.0, brake, 0.0)
+        if buf is not None:
+            kb, cb = buf.stiffness_N_m, buf.damping_N_s_m
+            xc = -p.rope.travel_m - buf.car_runby_m - q4
+            xw = q[:, 4] - buf.counterweight_runby_m
+            Fc = np.where(xc > 0.0, np.maximum(kb * xc - cb * v[:, 3], 0.0), 0.0)
+            Fw = np.where(xw > 0.0, np.maximum(kb * xw + cb * v[:, 4], 0.0), 0.0)
+            e_buf = 0.5 * kb * (np.maximum(xc, 0.0) ** 2 + np.maximum(xw, 0.0) ** 2)
+        car_accel = np.where(held, 0.0, (Tc + Fc) / m2 - g)
+        ev_cols = {"brake_torque_N_m": brake, "car_buffer_force_N": Fc,
+                   "counterweight_buffer_force_N": Fw, "drive_on": on.astype(float),
+                   "car_held": held.astype(float)}
     cols = {
         "time_s": t,
         "car_position_m": q4,
@@ -275,7 +330,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         "car_speed_m_s": v[:, 3],
         "car_speed_ref_m_s": ref["speed_m_s"],
         "car_speed_error_m_s": v[:, 3] - ref["speed_m_s"],
-        "car_accel_m_s2": Tc / m2 - g,
+        "car_accel_m_s2": car_accel,
         "car_accel_ref_m_s2": ref["accel_m_s2"],
         "rotor_angle_rad": q[:, 2],
         "rotor_angle_ref_rad": ref["position_m"] / r,
@@ -308,7 +363,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
                     + m.support_stiffness_N_per_m * q[:, 0] ** 2
                     + m.support_rotational_stiffness_N_m_per_rad * q[:, 1] ** 2
                     + props.stiffness_car_N_per_m * np.maximum(ec, 0.0) ** 2
-                    + props.stiffness_cw_N_per_m * np.maximum(ew, 0.0) ** 2)
+                    + props.stiffness_cw_N_per_m * np.maximum(ew, 0.0) ** 2) + e_buf
     if coupling.has_slip:
         s, vs = q[:, 5], v[:, 5]
         e_mech = e_mech + 0.5 * coupling.slip_inertia_kg * vs**2
@@ -326,11 +381,13 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         })
     cols.update(drive_cols)
     cols.update(exc_cols)
+    cols.update(ev_cols)
     energy = dict(energy)
     energy["E_mech"] = e_mech
     expected = [*COLUMNS, *(SLIP_COLUMNS if coupling.has_slip else ()),
                 *(DRIVE_COLUMNS if drive_cols else ()),
-                *(EXCITATION_COLUMNS if exc_cols else ())]
+                *(EXCITATION_COLUMNS if exc_cols else ()),
+                *(EVENT_COLUMNS if ev_cols else ())]
     assert list(cols) == expected, "column list out of sync with COLUMNS"
     return RunResult(scenario=scenario, model=model, columns=cols, energy=energy, solver=solver,
                      wall_time_s=wall_time_s)
@@ -508,3 +565,106 @@ def slip_summary(result: RunResult) -> dict[str, Any] | None:
         "first_onset_s": runs[0][0] if runs else None,
         "trips": trips,
     }
+
+
+def _crossing(t: np.ndarray, y: np.ndarray, i0: int, sign: float) -> float | None:
+    """First time after sample ``i0`` at which ``sign·y`` reaches 0 or below (linear
+    interpolation between samples), or None."""
+    z = sign * y[i0:]
+    below = np.flatnonzero(z <= 0.0)
+    if below.size == 0:
+        return None
+    j = int(below[0]) + i0
+    if j == i0:
+        return float(t[i0])
+    ya, yb = float(sign * y[j - 1]), float(sign * y[j])
+    return float(t[j - 1] + (t[j] - t[j - 1]) * ya / (ya - yb)) if ya != yb else float(t[j])
+
+
+def _at(t: np.ndarray, y: np.ndarray, tk: float) -> float:
+    return float(np.interp(tk, t, y))
+
+
+def events_summary(result: RunResult) -> dict[str, Any] | None:
+    """Per event: what it did to the car and the ropes; and the buffers' peaks.
+
+    Each event's window runs from its time to the next event (or the end of the run). For
+    ``emergency_stop``, ``power_loss`` and ``brake`` the stop is measured: the car is at rest
+    at the first zero crossing of its speed (interpolated between samples);
+    ``stopping_distance_m`` is the car's travel from the event to then, ``stopping_time_s``
+    the time, ``mean_decel_m_s2`` = speed at the event / stopping time,
+    ``mean_decel_braking_m_s2`` the same from the instant the brake reaches full torque,
+    ``peak_decel_m_s2`` the largest car acceleration against the motion. ``None`` without
+    events and buffers.
+    """
+    sc = result.scenario
+    if not sc.events and not sc.buffers_active:
+        return None
+    t = result.time_s
+    plan = EventPlan(sc.events, sc.params.brake)
+    x, v, a = (np.asarray(result[c]) for c in ("car_position_m", "car_speed_m_s",
+                                               "car_accel_m_s2"))
+    tc, tw = np.asarray(result["rope_tension_car_N"]), np.asarray(result["rope_tension_cw_N"])
+    s = np.asarray(result.columns["rope_slip_m"]) if "rope_slip_m" in result.columns else None
+    out_events = []
+    for n, ev in enumerate(sc.events):
+        t_end = sc.events[n + 1].time_s if n + 1 < len(sc.events) else float(t[-1])
+        i0 = int(np.searchsorted(t, ev.time_s - 1e-12))
+        i1 = int(np.searchsorted(t, t_end + 1e-12, side="right"))
+        win = slice(i0, max(i1, i0 + 1))
+        item: dict[str, Any] = {**ev.describe()}
+        tmin = float(min(tc[win].min(), tw[win].min()))
+        item.update({
+            "peak_tension_car_N": float(tc[win].max()),
+            "peak_tension_counterweight_N": float(tw[win].max()),
+            "min_tension_N": tmin, "slack": bool(tmin <= 0.0),
+            "slip_during_event_m": (float(s[win][-1] - s[win][0]) if s is not None else 0.0),
+        })
+        if ev.kind in STOP_KINDS:
+            v0 = _at(t, v, ev.time_s)
+            x0 = _at(t, x, ev.time_s)
+            sign = 1.0 if v0 >= 0.0 else -1.0
+            t_stop = _crossing(t[:i1], v[:i1], i0, sign) if abs(v0) > 1e-6 else ev.time_s
+            item["speed_at_event_m_s"] = v0
+            if t_stop is None:
+                item.update({"stopped": False, "stopping_distance_m": None,
+                             "stopping_time_s": None, "mean_decel_m_s2": None,
+                             "mean_decel_braking_m_s2": None, "peak_decel_m_s2": None})
+            else:
+                dt_stop = t_stop - ev.time_s
+                t_full = ev.time_s + plan.delay_s + plan.rise_s
+                k_stop = int(np.searchsorted(t, t_stop, side="right"))
+                seg = slice(i0, max(k_stop, i0 + 1))
+                item.update({
+                    "stopped": True,
+                    "stop_time_s": t_stop,
+                    "stopping_distance_m": abs(_at(t, x, t_stop) - x0),
+                    "stopping_time_s": dt_stop,
+                    "mean_decel_m_s2": abs(v0) / dt_stop if dt_stop > 0.0 else None,
+                    "mean_decel_braking_m_s2": (abs(_at(t, v, t_full)) / (t_stop - t_full)
+                                                if t_stop > t_full else None),
+                    "peak_decel_m_s2": float(np.max(-sign * a[seg])),
+                    "slip_to_stop_m": (_at(t, s, t_stop) - _at(t, s, ev.time_s)
+                                       if s is not None else 0.0),
+                })
+        out_events.append(item)
+    buffers: dict[str, Any] | None = None
+    if sc.buffers_active:
+        b = sc.params.buffers
+        assert b is not None
+        xc = -sc.params.rope.travel_m - b.car_runby_m - x
+        xw = np.asarray(result["counterweight_position_m"]) - b.counterweight_runby_m
+        buffers = {}
+        for name, comp, force, stroke in (
+                ("car", xc, result["car_buffer_force_N"], b.car_stroke_m),
+                ("counterweight", xw, result["counterweight_buffer_force_N"],
+                 b.counterweight_stroke_m)):
+            force = np.asarray(force)
+            k = int(np.argmax(force))
+            buffers[name] = {"struck": bool(np.any(comp > 0.0)),
+                             "peak_force_N": float(force[k]), "t_peak_force_s": float(t[k]),
+                             "peak_compression_m": float(max(np.max(comp), 0.0)),
+                             "stroke_m": stroke,
+                             "beyond_stroke": bool(np.max(comp) > stroke)}
+    return {"events": out_events, "buffers": buffers}
+

@@ -21,6 +21,7 @@ from hoisttwin.constants import (
     THESIS_DURATION_S,
 )
 from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_params
+from hoisttwin.plant.events import Event, validate_events
 from hoisttwin.plant.trajectory import Profile, static_profile, thesis_profile, trip_sequence
 
 __all__ = ["Scenario", "build_case", "PROFILES", "STARTS", "THESIS_DURATION_S",
@@ -57,6 +58,11 @@ class Scenario:
     trips : tuple of (start_s, distance_m), optional
         Explicit trips (profile ``"trips"``): start time in s and signed distance in m (up
         positive) of each jerk-limited trip, instead of the named profile.
+    events : tuple of Event
+        Events during the run (:mod:`hoisttwin.plant.events`), sorted by time.
+    buffers : bool or None
+        Whether the machine file's pit buffers act. None (the default): they act in runs
+        with events; runs without events are the thesis' model (no buffers).
     """
 
     params: HoistParams
@@ -70,6 +76,8 @@ class Scenario:
     coupling: str = "noslip"
     controller: str = "thesis"
     trips: tuple[tuple[float, float], ...] | None = None
+    events: tuple[Event, ...] = ()
+    buffers: bool | None = None
     reference: Profile = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -80,6 +88,14 @@ class Scenario:
         else:
             ref = static_profile()
         object.__setattr__(self, "reference", ref)
+
+    @property
+    def buffers_active(self) -> bool:
+        """True when the pit buffers act in this run (the machine has ``[buffers]`` and
+        :attr:`buffers` is True, or None with events)."""
+        if self.params.buffers is None:
+            return False
+        return bool(self.events) if self.buffers is None else self.buffers
 
     @property
     def label(self) -> str:
@@ -98,6 +114,8 @@ class Scenario:
             "controller": self.controller,
             "trips": [{"start_s": tr.start_s, "end_s": tr.end_s, "distance_m": tr.distance_m}
                       for tr in self.reference.trips],
+            "events": [ev.describe() for ev in self.events],
+            "buffers": self.buffers_active,
         }
 
 
@@ -124,7 +142,9 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                balance_torque_error_N_m: float = 0.0,
                sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
                coupling: str = "noslip", controller: str = "thesis",
-               trips: Sequence[tuple[float, float]] | None = None) -> Scenario:
+               trips: Sequence[tuple[float, float]] | None = None,
+               events: Sequence[Any] | None = None,
+               buffers: bool | None = None) -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -155,6 +175,10 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     trips : sequence of (start_s, distance_m), optional
         Explicit jerk-limited trips (start in s ≥ 0, signed distance in m, up positive)
         instead of ``profile``; the scenario's profile is then ``"trips"``.
+    events : sequence of Event (or tables / tuples ``(time_s, kind[, value])``), optional
+        Events during the run (:func:`hoisttwin.plant.events.validate_events`).
+    buffers : bool, optional
+        Let the machine file's pit buffers act (default: in runs with events only).
 
     Raises
     ------
@@ -202,11 +226,16 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     dt = _finite("sample_interval_s", sample_interval_s, "s", 0.0, 1.0)
     if dt > duration:
         raise ParameterError(f"sample_interval_s = {dt!r}: expected ≤ duration_s ({duration:g} s)")
+    event_list = validate_events(events, duration)
+    if buffers is not None and not isinstance(buffers, bool):
+        raise ParameterError(f"buffers = {buffers!r}: expected true or false")
+    if buffers and p.buffers is None:
+        raise ParameterError("buffers = True: the machine file has no [buffers] section")
     try:
         scenario = Scenario(params=p, load_kg=load, case_name=case, profile_name=profile,
                             start=start, duration_s=duration, balance_torque_error_N_m=err,
                             sample_interval_s=dt, coupling=coupling, controller=controller,
-                            trips=trip_list)
+                            trips=trip_list, events=event_list, buffers=buffers)
     except ValueError as exc:  # the reference cannot be built from these motion limits
         if isinstance(exc, ParameterError):
             raise
@@ -217,7 +246,25 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
             f"reference cannot be built ({' '.join(str(exc).split())}): expected limits "
             "under which each trip ends before the next starts") from None
     _check_travel(scenario)
+    if scenario.buffers_active:
+        _check_buffers(p)
     return scenario
+
+
+def _check_buffers(p: HoistParams) -> None:
+    """The counterweight on its fully compressed buffer puts the car that far above the top
+    landing; the car-side rope (free length L0 there) must stay longer than the overtravel
+    guard beyond it (:func:`hoisttwin.plant.health.limits_for`)."""
+    b = p.buffers
+    assert b is not None
+    L0 = p.rope.length_beyond_travel_m
+    reach = b.counterweight_runby_m + b.counterweight_stroke_m + min(1.0, 0.5 * L0)
+    if reach >= 0.9 * L0:
+        raise ParameterError(
+            f"buffers.counterweight_stroke_m = {b.counterweight_stroke_m!r}: with "
+            f"counterweight_runby_m = {b.counterweight_runby_m:g} m it lets the car rise "
+            f"{reach:g} m (with the overtravel guard) above the top landing: expected less "
+            f"than 0.9 × rope.length_beyond_travel_m = {0.9 * L0:g} m")
 
 
 def _check_travel(scenario: Scenario) -> None:
@@ -227,6 +274,19 @@ def _check_travel(scenario: Scenario) -> None:
         pos += tr.distance_m
         lowest, highest = min(lowest, pos), max(highest, pos)
     travel = scenario.params.rope.travel_m
+    up = down = 0.0
+    b = scenario.params.buffers
+    if scenario.buffers_active and b is not None:
+        # With buffers the reference may drive onto them (the EN 81-50 car-stalled test turns
+        # the machine upwards with the counterweight on its buffer), not beyond their stroke.
+        up = b.counterweight_runby_m + b.counterweight_stroke_m
+        down = b.car_runby_m + b.car_stroke_m
+        if lowest < -travel - down - 1e-9 or highest > up + 1e-9:
+            raise ParameterError(
+                f"trips: the reference moves the car from 0 to {lowest:g} m and up to "
+                f"{highest:g} m: expected within {-travel - down:g} … {up:g} m (the travel "
+                "and the buffers' runby and stroke)")
+        return
     if lowest < -travel - 1e-9 or highest > 1e-9:
         raise ParameterError(
             f"rope.travel_m = {travel:g}: the {scenario.profile_name} reference moves the car "
