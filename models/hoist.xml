@@ -6,7 +6,9 @@
   of them from HoistParams (one source for every number), and tests/test_mujoco.py proves
   the compiled model matches the parameters. Values below marked "set from params" are
   placeholders that the compiler never sees unchanged. Visual sizes are written here: they do
-  not enter the dynamics (inertiafromgeom="false", all geoms are non-colliding visuals).
+  not enter the dynamics (inertiafromgeom="false", all geoms are non-colliding visuals except
+  the buffer strikers and pads, which touch only through the explicit contact pairs below,
+  and only in runs with buffers: build_spec enables contacts then).
 
   Coordinates match the analytic model (docs/model.md §1):
     frame_z    q1  stator/frame vertical, up +        (slide, k1/c1)
@@ -19,13 +21,20 @@
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
 
   <option timestep="1e-4" integrator="Euler">
-    <!-- No contacts in this model; energy off (the twin integrates its own energy terms). -->
+    <!-- No contacts unless the pit buffers act (build_spec enables them for runs with buffers);
+         energy off (the twin integrates its own energy terms). -->
     <flag contact="disable" energy="disable"/>
   </option>
 
   <default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="1" density="0"/>
+    </default>
+    <!-- Buffer strikers and pads: no collisions of their own (contype/conaffinity 0); they
+         touch only through the explicit <pair>s, whose solref/solimp build_spec sets from
+         [buffers] (docs/events_model.md §3). Group 3: hidden in the default view. -->
+    <default class="buffer">
+      <geom contype="0" conaffinity="0" group="3" density="0" rgba="0.9 0.6 0.1 1"/>
     </default>
     <default class="rope">
       <tendon width="0.012" rgba="0.15 0.15 0.15 1"/>
@@ -91,6 +100,9 @@
             material="car"/>
       <geom name="car_crosshead" class="visual" type="box" pos="-0.4 0 -0.02" size="0.4 0.08 0.04"
             material="steel"/>
+      <!-- Striker of the car buffer: a sphere centred on the rope end (radius set here; the
+           pad's height accounts for it). -->
+      <geom name="car_striker" class="buffer" type="sphere" size="0.05"/>
     </body>
 
     <!-- Counterweight: q5 positive DOWN (slide axis -z), as the thesis. -->
@@ -100,7 +112,12 @@
       <site name="rope_cw_bottom" pos="0 0 0" size="0.02"/>
       <geom name="cw_block" class="visual" type="box" pos="0.2 0 -0.85" size="0.18 0.45 0.8"
             material="counterweight"/>
+      <geom name="cw_striker" class="buffer" type="sphere" size="0.05"/>
     </body>
+    <!-- Buffer pads in the pit: planes (one contact each with the striker sphere), height set
+         from params (runby below the landing level of the car / counterweight). -->
+    <geom name="car_buffer" class="buffer" type="plane" size="0.3 0.3 0.02" pos="0 0 0"/>
+    <geom name="cw_buffer" class="buffer" type="plane" size="0.3 0.3 0.02" pos="0 0 0"/>
   </worldbody>
 
   <tendon>
@@ -125,6 +142,12 @@
       <site site="rope_cw_bottom"/>
     </spatial>
   </tendon>
+
+  <contact>
+    <!-- Frictionless (condim 1) unilateral contacts; solref/solimp set from [buffers]. -->
+    <pair name="car_buffer_contact" geom1="car_striker" geom2="car_buffer" condim="1"/>
+    <pair name="cw_buffer_contact" geom1="cw_striker" geom2="cw_buffer" condim="1"/>
+  </contact>
 
   <actuator>
     <!-- Speed loop, eq. (13): τ·dM/dt = Km·(ω_ref − ω) − M. The Python callback writes

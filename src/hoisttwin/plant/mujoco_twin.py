@@ -35,8 +35,9 @@ from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, ShaftLimitError
 from hoisttwin.plant.controller import DriveController, SpeedLoop
+from hoisttwin.plant.events import EventPlan
 from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
-from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
+from hoisttwin.plant.result import BRAKE_SLIDING_SPEED_RAD_S, ENERGY_KEYS, RunResult, make_result
 from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel, SlipCoupling, make_coupling
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
@@ -83,7 +84,8 @@ class MujocoDivergenceError(SimulationError):
 def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
                coupling: NoSlipCoupling | None = None,
                timestep_s: float = DEFAULT_TIMESTEP_S,
-               integrator: str = DEFAULT_INTEGRATOR) -> mujoco.MjSpec:
+               integrator: str = DEFAULT_INTEGRATOR,
+               buffers: bool = False) -> mujoco.MjSpec:
     """Load the MJCF and set every physical number from ``params``.
 
     Parameters
@@ -100,6 +102,9 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
         MuJoCo time step, s.
     integrator : {"Euler", "implicitfast", "RK4"}
         MuJoCo integrator.
+    buffers : bool
+        Let the pit buffers act: contacts on, the buffer pads placed from ``[buffers]``
+        (their contact parameters are set on the compiled model, :func:`set_buffer_contacts`).
     """
     spec = mujoco.MjSpec.from_file(str(model_file(SCENE_FILE if scene else MECHANISM_FILE)))
     m, r = params.machine, params.machine.sheave_radius_m
@@ -144,7 +149,52 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
         place_scene(spec, params)
 
     (coupling or NoSlipCoupling(r)).install(spec)
+    if buffers and params.buffers is not None:  # -- pit buffers (docs/events_model.md §3)
+        b = params.buffers
+        spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        # The pads sit so that the striker spheres (centred on the rope ends) touch them
+        # exactly at the buffer positions: car at q4 = −L_tot − runby (car body z = −L0 + q4),
+        # counterweight at q5 = runby (its body z = −(L0 + L_tot) − q5).
+        rho_c = spec.geom("car_striker").size[0]
+        rho_w = spec.geom("cw_striker").size[0]
+        spec.geom("car_buffer").pos = [-r, 0.0, -L0 - Ltot - b.car_runby_m - rho_c]
+        spec.geom("cw_buffer").pos = [r, 0.0, -(L0 + Ltot) - b.counterweight_runby_m - rho_w]
     return spec
+
+
+#: Impedance of the buffer contacts (MuJoCo's smallest, mjMINIMP): the contact force is then
+#: the direct spring–damper of solref to a relative error of ~1e-4 (see set_buffer_contacts).
+BUFFER_IMPEDANCE = 1e-4
+
+
+def set_buffer_contacts(model: mujoco.MjModel, params: HoistParams, load_kg: float) -> None:
+    """Set the buffer pairs' solref/solimp so that MuJoCo's contact force is the linear
+    buffer max(0, k·x + c·ẋ) of ``[buffers]`` (docs/events_model.md §3).
+
+    A frictionless contact with impedance d (solimp dmin = dmax = d) and direct solref
+    (−κ, −β) has stiffness K = κ/d², damping B = β/d and regulariser R = (1 − d)/d·Â (Â the
+    compile-time inverse weight, ``body_invweight0``). Alone, its force is
+    f = (a_ref − a0)/(A + R) with a_ref = −B·v − d·K·r (r = −x the penetration, v = −ẋ),
+    A = 1/m the true inverse mass. So f = (κ/d·x + β/d·ẋ)/(A + R) − a0/(A + R), and
+    κ = k·d·(A + R), β = c·d·(A + R) give f = k·x + c·ẋ − a0/(A + R): the last term is
+    d·m̂·a0 ≈ 4 N for the car in free fall (m̂ = 1/Â), 4e-5 of a 1e5 N buffer force. A is
+    taken at the buffer position (rope masses at the car's and the counterweight's strike);
+    the solver clamps f ≥ 0 (unilateral).
+    """
+    b = params.buffers
+    assert b is not None
+    ropes = RopeModel(params, load_kg)
+    d = BUFFER_IMPEDANCE
+    for pair, body, q4 in (("car_buffer_contact", "car",
+                            -params.rope.travel_m - b.car_runby_m),
+                           ("cw_buffer_contact", "counterweight", b.counterweight_runby_m)):
+        m2, m3 = (float(x) for x in ropes.side_masses(q4))
+        A = 1.0 / (m2 if body == "car" else m3)
+        A_hat = float(model.body_invweight0[model.body(body).id, 0])
+        R = (1.0 - d) / d * A_hat
+        i = model.pair(pair).id
+        model.pair_solref[i] = [-b.stiffness_N_m * d * (A + R), -b.damping_N_s_m * d * (A + R)]
+        model.pair_solimp[i] = [d, d, 0.001, 0.5, 2.0]
 
 
 def _inertial(body: Any, mass_kg: float, inertia_kg_m2: float) -> None:
@@ -197,8 +247,11 @@ class MujocoTwin:
             raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
                                  "Euler only")
         self.spec = build_spec(p, scenario.load_kg, scene=scene, coupling=self.coupling,
-                               timestep_s=timestep_s, integrator=integrator)
+                               timestep_s=timestep_s, integrator=integrator,
+                               buffers=scenario.buffers_active)
         self.model = self.spec.compile()
+        if scenario.buffers_active:
+            set_buffer_contacts(self.model, p, scenario.load_kg)
         self.data = mujoco.MjData(self.model)
         self.timestep_s = timestep_s
         self.integrator = integrator
@@ -229,6 +282,17 @@ class MujocoTwin:
             self.slip_dadr = int(mdl.joint(SLIP_JOINT).dofadr[0])
         self.mode = SlipCoupling.STICK
         self.switches = 0
+        # -- events (plant.events; docs/events_model.md) ----------------------------------
+        #: The events as a schedule (None without events). The brake is MuJoCo's friction
+        #: loss on the ``motor_gap`` tendon (q3 − q2, rotor against stator), set per step to
+        #: the torque available; its friction constraint is made stiff (timeconst 2h,
+        #: impedance 0.9999) so that it holds with a creep of ~1e-7 rad/s.
+        self.plan: EventPlan | None = EventPlan(scenario.events, p.brake) \
+            if scenario.events else None
+        self.tendon_gap = mdl.tendon("motor_gap").id
+        if self.plan is not None:
+            mdl.tendon_solref_fri[self.tendon_gap] = [2.0 * timestep_s, 1.0]
+            mdl.tendon_solimp_fri[self.tendon_gap] = [0.9999, 0.9999, 0.001, 0.5, 2.0]
 
     # -- state by name (thesis coordinates) -------------------------------------------------
     def get_state(self) -> tuple[np.ndarray, np.ndarray, float]:
@@ -471,9 +535,26 @@ class MujocoTwin:
         fwd_velocity = mujoco.mj_fwdVelocity
         twin = self
         mode = self.mode
+        # Events (docs/events_model.md): the phase now, the brake's friction loss for the next
+        # step (MuJoCo makes the friction constraint in the position stage, before this
+        # callback, so the value written here acts one step later: it is the torque available
+        # at t + h), the car held by cancelling every force on its joint.
+        plan = self.plan
+        events = plan is not None
+        phase_at = plan.phase_at if events else None
+        capacity = plan.brake_capacity if events else None
+        kin = plan.kinetic_ratio if events else 1.0
+        tfric = memoryview(mdl.tendon_frictionloss)
+        tg = self.tendon_gap
+        bias = memoryview(d.qfrc_bias)
+        w_stick = BRAKE_SLIDING_SPEED_RAD_S
+        held = False
+        if events:
+            ph0 = plan.phase_at(d.time)
+            mdl.tendon_frictionloss[tg] = plan.brake_capacity(ph0, d.time)
 
         def callback(_m: Any, _d: Any) -> None:
-            nonlocal mode
+            nonlocal mode, held
             F = vs = 0.0
             if slip:  # -- rope slip (SlipCoupling's hybrid law) ------------------------------
                 before = mode
@@ -502,6 +583,25 @@ class MujocoTwin:
                 if mode != before:
                     twin.mode = mode
                     twin.switches += 1
+            if events:  # -- events: brake, stalled car (docs/events_model.md) --------------
+                tn = d.time
+                ph = phase_at(tn)
+                t_next = tn + h
+                cap = capacity(phase_at(t_next), t_next)
+                w = qvel[j3] - qvel[j2]
+                tfric[tg] = cap if -w_stick < w < w_stick else kin * cap
+                if ph.car_held:
+                    if not held:  # the car stops at once (as the analytic model)
+                        held = True
+                        qvel[j4] = 0.0
+                        fwd_velocity(mdl, d)
+                    applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
+                elif held:
+                    held = False
+                    applied[j4] = 0.0
+                drive_on, ctrl_on = ph.drive_torque_on, ph.controller_on
+            else:
+                drive_on = ctrl_on = True
             # -- speed loop (or controller block), balance torque, excitations -------------
             v3 = qvel[j3]
             q4 = qpos[i4]
@@ -513,7 +613,7 @@ class MujocoTwin:
                 ctrl[am] = u
                 Mbal = rg * (m2 - m3) + err
                 ctrl[ab] = Mbal
-            else:  # the controller block (docs/control.md)
+            elif ctrl_on:  # the controller block (docs/control.md)
                 Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
             rip = 0.0
             if excite:  # docs/control.md §6
@@ -522,6 +622,13 @@ class MujocoTwin:
                     rip = ripA * sin(ripn * q3e)
                     ctrl[ab] += rip
                 applied[j1] = imb * v3 * v3 * sin(q3e)
+            if events:  # the drive off: no torque (M = 0), or a torque fault added
+                if not drive_on:
+                    act[aa] = 0.0
+                    ctrl[am] = 0.0
+                    ctrl[ab] = 0.0
+                else:
+                    ctrl[ab] += ph.torque_offset_N_m
             ec, ew = tlen[tc], tlen[tw]
             if track:
                 v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
@@ -613,6 +720,7 @@ class MujocoTwin:
             if self.slip is not None:
                 qadr, dadr = [*qadr, self.slip_qadr], [*dadr, self.slip_dadr]
             q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
+            limits = self._analytic.limits
             step_count = 0
             for i in range(1, n):
                 k = int(n_steps[i - 1])
@@ -640,7 +748,7 @@ class MujocoTwin:
                 Xi[i] = self.xi
                 if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
                     check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
-                                   cause=cause)
+                                   cause=cause, limits=limits)
                 if progress is not None and i % 200 == 0:
                     progress(float(t_samples[i]))
             if progress is not None:
@@ -692,7 +800,10 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     """
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
                       check_timestep=check_timestep)
-    twin.track_energy = track_energy
+    # The callback's energy integrals do not include the brake's and the buffers' work, so
+    # a run with events or buffers reports no MuJoCo energy balance (the analytic one does).
+    with_events = bool(scenario.events) or scenario.buffers_active
+    twin.track_energy = track_energy and not with_events
     x = twin._analytic.initial_state()  # same initial state as the analytic model
     q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
     v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if twin.slip is not None else [])
@@ -707,7 +818,13 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml), Python callback",
               "method": integrator, "timestep_s": timestep_s, "steps": out["steps"],
               "rope_update": "every step, in mjcb_control, at the predicted next car position",
-              "energy_integration": "rectangle rule per step" if track_energy else "off"}
+              "energy_integration": "rectangle rule per step" if twin.track_energy else (
+                  "off (runs with events or buffers: brake and buffer work not tracked)"
+                  if track_energy else "off")}
+    if with_events:
+        solver["events"] = ("brake: friction loss on tendon motor_gap set per step; buffers: "
+                            "contact pairs (solref/solimp from [buffers]); stalled car: the "
+                            "car joint's forces cancelled in mjcb_control")
     if twin.slip is not None:
         solver["switches"] = out["switches"]
         solver["stick_slip"] = ("per step in mjcb_control: stick cancels the slip joint's "
