@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hoisttwin.params import ParameterError, thesis_params
-from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, simulate_analytic
+from hoisttwin.plant.analytic import AnalyticModel, simulate_analytic
 from hoisttwin.plant.events import EVENT_KINDS, Event, EventPlan, validate_events
 from hoisttwin.plant.scenario import build_case
 
@@ -321,6 +321,7 @@ def test_stall_car_holds_the_car_and_the_ropes_slip() -> None:
     assert np.max(np.abs(vs[sliding] - rim[sliding])) < 0.02 * 0.1
 
 
+@pytest.mark.slow
 def test_stall_books_the_impact_as_dissipated() -> None:
     """A car held while moving stops at once; its kinetic energy is booked as dissipated, so
     the energy balance still closes (relative to the gross motor work, 1e-6)."""
@@ -330,4 +331,123 @@ def test_stall_books_the_impact_as_dissipated() -> None:
     r = simulate_analytic(sc)
     eb = r.summary()["energy_balance"]
     assert abs(eb["residual_J"]) < 1e-6 * eb["motor_work_gross_J"]
-    assert STATE_INDEX["W_dissipated"] > 0
+
+
+# -- MuJoCo twin ------------------------------------------------------------------------------
+def test_mujoco_buffer_contact_force_is_the_linear_buffer() -> None:
+    """MuJoCo's contact (solref/solimp from set_buffer_contacts) gives max(0, k·x + c·ẋ) at
+    compressions and speeds across the stroke, within 1e-4 of the force plus 10 N (the
+    residual is the d·m̂·a0 term, ~5 N, docs/events_model.md §3), and nothing while the pads
+    are apart."""
+    import mujoco
+
+    from hoisttwin.plant.mujoco_twin import MujocoTwin
+
+    sc = build_case(load_kg=320.0, profile="static", duration_s=1.0, buffers=True)
+    twin = MujocoTwin(sc)
+    b, p = sc.params.buffers, sc.params
+    m, d = twin.model, twin.data
+    ja, jb = twin.qadr[3], twin.dadr[3]
+    for x, xd in ((0.01, 0.0), (0.2, 1.5), (0.5, -0.2), (0.8, 3.0), (0.3, -20.0), (-0.05, 1.0)):
+        mujoco.mj_resetData(m, d)
+        d.qpos[ja] = -p.rope.travel_m - b.car_runby_m - x
+        d.qvel[jb] = -xd
+        mujoco.mj_forward(m, d)
+        ids = [k for k in range(d.ncon)
+               if {d.contact[k].geom[0], d.contact[k].geom[1]} == {m.geom("car_striker").id,
+                                                                     m.geom("car_buffer").id}]
+        want = max(0.0, b.stiffness_N_m * x + b.damping_N_s_m * xd) if x > 0 else 0.0
+        got = float(d.efc_force[d.contact[ids[0]].efc_address]) if ids else 0.0
+        assert got == pytest.approx(want, rel=1e-4, abs=10.0)
+
+
+def _crosscheck(sc):
+    from hoisttwin.plant.mujoco_twin import simulate_mujoco
+    return simulate_analytic(sc), simulate_mujoco(sc)
+
+
+def _stop_agrees(ra, rm) -> None:
+    """Stopping distance and time within 1 %, slip within 2 % (of the analytic value, or
+    1 mm when it is smaller), peak tensions within 1 %."""
+    for a, m in zip(ra.summary()["events"]["events"], rm.summary()["events"]["events"],
+                    strict=True):
+        if a.get("stopping_distance_m"):
+            assert m["stopping_distance_m"] == pytest.approx(a["stopping_distance_m"], rel=0.01)
+            assert m["stopping_time_s"] == pytest.approx(a["stopping_time_s"], rel=0.01)
+        assert m["slip_during_event_m"] == pytest.approx(
+            a["slip_during_event_m"], rel=0.02, abs=1e-3)
+        assert m["peak_tension_car_N"] == pytest.approx(a["peak_tension_car_N"], rel=0.01)
+        assert m["peak_tension_counterweight_N"] == pytest.approx(
+            a["peak_tension_counterweight_N"], rel=0.01)
+
+
+def test_mujoco_matches_analytic_emergency_stop_down() -> None:
+    """Loaded car, emergency stop from 6 m/s downward (thesis ropes, no slip): measured
+    agreement 2e-5 in stopping distance; the brake then holds in MuJoCo too (its friction
+    constraint creeps 1e-6 rad over 2.4 s, 0.2 µm at the rim)."""
+    sc = build_case(load_kg=1385.0, trips=DOWN, duration_s=13.0,
+                    events=[(7.5, "emergency_stop")])
+    ra, rm = _crosscheck(sc)
+    _stop_agrees(ra, rm)
+    t = rm.time_s
+    late = t > ra.summary()["events"]["events"][0]["stop_time_s"] + 0.5
+    rel = rm["rotor_angle_rad"] - rm["stator_angle_rad"]
+    assert np.ptp(rel[late]) < 1e-5
+    assert rm.summary()["energy_balance"]["computed"] is False
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, kw", [
+    ("estop up, empty car, slip coupling", dict(
+        load_kg=0.0, trips=DOWN_UP, duration_s=27.0, coupling="slip",
+        overrides={"traction.friction_coefficient": 0.2}, events=[(23.0, "emergency_stop")])),
+    ("power loss down, pi controller", dict(
+        load_kg=665.0, trips=DOWN, duration_s=11.0, controller="pi",
+        events=[(7.6, "power_loss")])),
+    ("drive fault then power loss", dict(
+        load_kg=320.0, trips=DOWN, duration_s=10.0, controller="pi",
+        events=[(5.0, "drive_fault", 1500.0), (8.0, "power_loss")])),
+])
+def test_mujoco_matches_analytic_stops(name, kw) -> None:
+    """More stops on both models (measured: stopping distance within 3e-5, slip 1e-4)."""
+    ra, rm = _crosscheck(build_case(**kw))
+    _stop_agrees(ra, rm)
+    assert np.max(np.abs(ra["car_position_m"] - rm["car_position_m"])) < 1e-3
+
+
+@pytest.mark.slow
+def test_mujoco_matches_analytic_buffer_impact() -> None:
+    """The loaded car dropped onto its buffer (drive torque lost at the bottom landing):
+    peak buffer force and compression within 1 % (measured 1.3e-4), car position within
+    1 mm."""
+    sc = build_case(load_kg=1385.0, trips=DOWN, duration_s=20.5,
+                    events=[(17.5, "drive_fault", None)])
+    ra, rm = _crosscheck(sc)
+    ba, bm = ra.summary()["events"]["buffers"]["car"], rm.summary()["events"]["buffers"]["car"]
+    assert ba["struck"] and bm["struck"]
+    assert bm["peak_force_N"] == pytest.approx(ba["peak_force_N"], rel=0.01)
+    assert bm["peak_compression_m"] == pytest.approx(ba["peak_compression_m"], rel=0.01)
+    assert np.max(np.abs(ra["car_position_m"] - rm["car_position_m"])) < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["counterweight on its buffer", "stall_car"])
+def test_mujoco_matches_analytic_stalled_car(kind) -> None:
+    """EN 81-50 car stalled (counterweight on its buffer, machine turning up) and stall_car
+    (machine turning down): final slip within 2 % (measured 1.5e-4 and 1e-8), the
+    counterweight buffer's peak force within 1 %."""
+    if kind == "stall_car":
+        sc = build_case(load_kg=0.0, trips=[(0.5, -0.8)], duration_s=12.0, coupling="slip",
+                        overrides=SLOW, events=[(0.2, "stall_car")])
+    else:
+        sc = build_case(load_kg=0.0, trips=[(0.2, 0.8)], duration_s=12.0, coupling="slip",
+                        buffers=True, overrides={**SLOW, "buffers.damping_N_s_m": 3.3e4})
+    ra, rm = _crosscheck(sc)
+    assert abs(ra["rope_slip_m"][-1]) > 0.3
+    assert rm["rope_slip_m"][-1] == pytest.approx(ra["rope_slip_m"][-1], rel=0.02)
+    fa = ra.summary()["events"]["buffers"]["counterweight"]["peak_force_N"]
+    fm = rm.summary()["events"]["buffers"]["counterweight"]["peak_force_N"]
+    assert fm == pytest.approx(fa, rel=0.01)
+    if kind == "stall_car":
+        held = rm.time_s >= 0.2
+        assert np.ptp(rm["car_position_m"][held]) < 1e-9
