@@ -451,3 +451,41 @@ def test_mujoco_matches_analytic_stalled_car(kind) -> None:
     if kind == "stall_car":
         held = rm.time_s >= 0.2
         assert np.ptp(rm["car_position_m"][held]) < 1e-9
+
+
+def test_brake_events_need_a_brake_and_mujoco_events_need_euler() -> None:
+    data = thesis_params().to_dict()
+    del data["brake"]
+    from hoisttwin.params import HoistParams
+    with pytest.raises(ParameterError, match=r"events\[0\]\.kind = 'emergency_stop': the "
+                                             r"machine file has no \[brake\]"):
+        build_case(load_kg=0, params=HoistParams.from_dict(data), profile="static",
+                   duration_s=2.0, events=[(1.0, "emergency_stop")])
+    from hoisttwin.plant.mujoco_twin import MujocoTwin
+    sc = build_case(load_kg=0, profile="static", duration_s=2.0, events=[(1.0, "brake")])
+    with pytest.raises(ParameterError, match="integrator = 'RK4': runs with events"):
+        MujocoTwin(sc, integrator="RK4", timestep_s=1e-4)
+
+
+def test_kinetic_brake_torque_below_static() -> None:
+    """kinetic_ratio 0.7: the stop from 6 m/s takes the longer distance of the kinetic torque
+    (rigid closed form with 0.7·M_b, within 2 %); at rest the brake holds the imbalance
+    (1.4e3 N·m) with a holding torque that never exceeds the static M_b."""
+    t_e = 7.5
+    over = {**RIGID, "brake.kinetic_ratio": 0.7}
+    sc = build_case(load_kg=1385.0, trips=DOWN, duration_s=t_e + 6.0, overrides=over,
+                    events=[(t_e, "emergency_stop")])
+    r = simulate_analytic(sc)
+    ev = r.summary()["events"]["events"][0]
+    x0 = float(np.interp(t_e, r.time_s, r["car_position_m"]))
+    from hoisttwin.params import HoistParams
+    data = sc.params.to_dict()
+    data["brake"]["torque_N_m"] *= 0.7
+    sc_k = build_case(load_kg=1385.0, trips=DOWN, duration_s=t_e + 6.0,
+                      params=HoistParams.from_dict(data), events=[(t_e, "emergency_stop")])
+    hand = _rigid_stop(sc_k, t_e, ev["speed_at_event_m_s"], x0)
+    assert ev["stopping_distance_m"] == pytest.approx(hand["distance_m"], rel=0.02)
+    bt = np.abs(r["brake_torque_N_m"])
+    assert np.max(bt) <= sc.params.brake.torque_N_m * (1 + 1e-12)
+    late = r.time_s > ev["stop_time_s"] + 1.0
+    assert np.all(np.abs(r["rotor_speed_rad_s"][late]) < 1e-3)

@@ -246,6 +246,11 @@ class MujocoTwin:
             # step with RK4; implicitfast couples the dofs through the implicit damping).
             raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
                                  "Euler only")
+        if scenario.events and integrator != "Euler":
+            # The callback holds the car and switches the drive per step; it runs once per
+            # step only with Euler (four times with RK4).
+            raise ParameterError(f"integrator = {integrator!r}: runs with events run with "
+                                 "Euler only")
         self.spec = build_spec(p, scenario.load_kg, scene=scene, coupling=self.coupling,
                                timestep_s=timestep_s, integrator=integrator,
                                buffers=scenario.buffers_active)

@@ -227,6 +227,11 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     if dt > duration:
         raise ParameterError(f"sample_interval_s = {dt!r}: expected ≤ duration_s ({duration:g} s)")
     event_list = validate_events(events, duration)
+    if p.brake is None:
+        for i, ev in enumerate(event_list):
+            if ev.kind in ("emergency_stop", "power_loss", "brake"):
+                raise ParameterError(f"events[{i}].kind = {ev.kind!r}: the machine file has no "
+                                     "[brake] section (torque_N_m, delay_s, rise_time_s)")
     if buffers is not None and not isinstance(buffers, bool):
         raise ParameterError(f"buffers = {buffers!r}: expected true or false")
     if buffers and p.buffers is None:
