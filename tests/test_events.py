@@ -489,3 +489,14 @@ def test_kinetic_brake_torque_below_static() -> None:
     assert np.max(bt) <= sc.params.brake.torque_N_m * (1 + 1e-12)
     late = r.time_s > ev["stop_time_s"] + 1.0
     assert np.all(np.abs(r["rotor_speed_rad_s"][late]) < 1e-3)
+
+
+def test_held_ropes_that_must_slip_do_not_carry_the_car_out_of_the_shaft() -> None:
+    """A long chunk in which the ropes stick until the counterweight lands on its buffer: the
+    switch to sliding is found before the stuck mode carries the car out of the shaft (it
+    did, at 18.16 s, when a whole 2.5 s chunk was integrated before the switch check)."""
+    sc = build_case(load_kg=0.0, trips=DOWN_UP, duration_s=19.0, coupling="slip",
+                    buffers=True)
+    r = simulate_analytic(sc)
+    assert np.max(r["car_position_m"]) < 0.6
+    assert np.max(np.abs(r["rope_slip_speed_m_s"][r.time_s > 17.0])) > 0.5

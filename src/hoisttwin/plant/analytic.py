@@ -798,6 +798,11 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
     return out, info
 
 
+#: Longest interval integrated in one call between switch checks in runs with events, s
+#: (a mode that should have ended is then found before it carries the state far).
+EVENT_WINDOW_S = 0.1
+
+
 def _enter_phase(model: AnalyticModel, t: float, x: np.ndarray, old: Phase, new: Phase) -> None:
     """Apply the state changes of a phase change at ``t`` (in place on ``x``) and set the
     brake's mode: the drive going off drops its torque M to 0; a car held from now on stops
@@ -891,9 +896,13 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
         while t0 < t1:
             sliding = slip is not None and model.mode != slip.STICK
             dt_check = SWITCH_CHECK_INTERVAL_SLIDING_S if sliding else SWITCH_CHECK_INTERVAL_S
-            n_grid = max(1, math.ceil((t1 - t0) / dt_check - 1e-9))
-            k1 = int(np.searchsorted(t_samples, t1, side="right"))
-            lin = np.linspace(t0, t1, n_grid + 1)
+            # A window, not the whole chunk: integrated on in a mode that should have ended
+            # (e.g. the ropes held while the counterweight sits on its buffer), the state can
+            # leave the shaft before the grid check sees the switch.
+            tw_end = t1 if t1 - t0 <= EVENT_WINDOW_S * 1.5 else t0 + EVENT_WINDOW_S
+            n_grid = max(1, math.ceil((tw_end - t0) / dt_check - 1e-9))
+            k1 = int(np.searchsorted(t_samples, tw_end, side="right"))
+            lin = np.linspace(t0, tw_end, n_grid + 1)
             samples = t_samples[k:k1]
             if samples.size:  # a check point within round-off of a sample stops LSODA
                 near = np.abs(lin[:, None] - samples[None, :]).min(axis=1) < 1e-9
@@ -903,22 +912,39 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                 lin = lin[~near]
             grid = np.union1d(lin, samples)
             grid = grid[grid >= t0]
-            ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol, atol=atol,
-                              tcrit=[t1], mxstep=10**7, full_output=True)
+            try:
+                ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol,
+                                  atol=atol, tcrit=[t1], mxstep=10**7, full_output=True)
+            except ShaftLimitError:
+                # Left the shaft within the window: again without the guard, then the
+                # switches decide whether that was a mode that should have ended first.
+                model.guard_shaft = False
+                try:
+                    ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol,
+                                      atol=atol, tcrit=[t1], mxstep=10**7, full_output=True)
+                finally:
+                    model.guard_shaft = True
             counts["nfev"] += int(info["nfe"][-1])
             counts["njev"] += int(info["nje"][-1])
             if info["message"] != "Integration successful.":
                 raise solver_failed(params, t0, info["message"], x, STATE_INDEX)
-            check_states(params, grid, ys, STATE_INDEX, limits=model.limits)
             hit = next((j for j in range(1, len(grid))
                         if slip_switching(ys[j]) > 0.0
                         or model.brake_switching(float(grid[j]), ys[j]) > 0.0), None)
-            t_keep = t1 if hit is None else grid[hit - 1]
+            kept = slice(0, len(grid) if hit is None else hit)
+            out_of_shaft = np.flatnonzero(~((model.q4_min < ys[kept, STATE_INDEX["q4"]])
+                                            & (ys[kept, STATE_INDEX["q4"]] < model.q4_max)))
+            if out_of_shaft.size:
+                j = int(out_of_shaft[0])
+                raise ShaftLimitError(model.shaft_message(float(grid[j]),
+                                                          float(ys[j, STATE_INDEX["q4"]])))
+            check_states(params, grid[kept], ys[kept], STATE_INDEX, limits=model.limits)
+            t_keep = tw_end if hit is None else grid[hit - 1]
             while k < n_samples and t_samples[k] <= t_keep:
                 out[k] = ys[int(np.searchsorted(grid, t_samples[k]))]
                 k += 1
             if hit is None:
-                x, t0 = ys[-1].copy(), t1
+                x, t0 = ys[-1].copy(), tw_end
                 continue
             ta, tb = float(grid[hit - 1]), float(grid[hit])
             inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
