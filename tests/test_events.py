@@ -491,6 +491,7 @@ def test_kinetic_brake_torque_below_static() -> None:
     assert np.all(np.abs(r["rotor_speed_rad_s"][late]) < 1e-3)
 
 
+@pytest.mark.slow
 def test_held_ropes_that_must_slip_do_not_carry_the_car_out_of_the_shaft() -> None:
     """A long chunk in which the ropes stick until the counterweight lands on its buffer: the
     switch to sliding is found before the stuck mode carries the car out of the shaft (it
