@@ -361,9 +361,29 @@ def test_mujoco_buffer_contact_force_is_the_linear_buffer() -> None:
         assert got == pytest.approx(want, rel=1e-4, abs=10.0)
 
 
-def _crosscheck(sc):
+def _crosscheck(sc, **options):
     from hoisttwin.plant.mujoco_twin import simulate_mujoco
-    return simulate_analytic(sc), simulate_mujoco(sc)
+    return simulate_analytic(sc), simulate_mujoco(sc, **options)
+
+
+def _event_energy_residual(r, t_e: float) -> tuple[float, float]:
+    """(lost − spent) over [t_e, end] in J, and the kinetic energy at t_e (rotor, car and
+    counterweight sides) in J."""
+    t, e = r.time_s, r.energy
+    k = int(np.searchsorted(t, t_e))
+
+    def d(key: str) -> float:
+        return float(e[key][-1] - e[key][k])
+
+    sc = r.scenario
+    m, car = sc.params.machine, sc.params.car
+    ke0 = float(0.5 * (m.rotor_inertia_kg_m2 * r["rotor_speed_rad_s"][k] ** 2
+                       + (r["rope_mass_car_kg"][k] + car.car_mass_kg + sc.load_kg)
+                       * r["car_speed_m_s"][k] ** 2
+                       + (r["rope_mass_cw_kg"][k] + car.counterweight_mass_kg)
+                       * r["counterweight_speed_m_s"][k] ** 2))
+    lost = -d("E_mech") + d("W_gravity") + d("W_parametric") + d("W_motor")
+    return lost - d("W_dissipated") - d("W_friction"), ke0
 
 
 def _stop_agrees(ra, rm) -> None:
@@ -384,16 +404,18 @@ def _stop_agrees(ra, rm) -> None:
 def test_mujoco_matches_analytic_emergency_stop_down() -> None:
     """Loaded car, emergency stop from 6 m/s downward (thesis ropes, no slip): measured
     agreement 2e-5 in stopping distance; the brake then holds in MuJoCo too (its friction
-    constraint creeps 1e-6 rad over 2.4 s, 0.2 µm at the rim)."""
+    constraint creeps 1e-6 rad over 2.4 s, 0.2 µm at the rim). Its energy integrals close
+    over the stop within 1e-3 of the initial kinetic energy (measured 1e-4)."""
     sc = build_case(load_kg=1385.0, trips=DOWN, duration_s=13.0,
                     events=[(7.5, "emergency_stop")])
-    ra, rm = _crosscheck(sc)
+    ra, rm = _crosscheck(sc, track_energy=True)
     _stop_agrees(ra, rm)
     t = rm.time_s
     late = t > ra.summary()["events"]["events"][0]["stop_time_s"] + 0.5
     rel = rm["rotor_angle_rad"] - rm["stator_angle_rad"]
     assert np.ptp(rel[late]) < 1e-5
-    assert rm.summary()["energy_balance"]["computed"] is False
+    resid, ke0 = _event_energy_residual(rm, 7.5)
+    assert abs(resid) < 1e-3 * ke0
 
 
 @pytest.mark.slow
@@ -419,15 +441,19 @@ def test_mujoco_matches_analytic_stops(name, kw) -> None:
 def test_mujoco_matches_analytic_buffer_impact() -> None:
     """The loaded car dropped onto its buffer (drive torque lost at the bottom landing):
     peak buffer force and compression within 1 % (measured 1.3e-4), car position within
-    1 mm."""
+    1 mm; the energy over the event closes in both models within 1e-3 of the buffer's peak
+    spring energy (MuJoCo's per-step integrals: measured 6e-4)."""
     sc = build_case(load_kg=1385.0, trips=DOWN, duration_s=20.5,
                     events=[(17.5, "drive_fault", None)])
-    ra, rm = _crosscheck(sc)
+    ra, rm = _crosscheck(sc, track_energy=True)
     ba, bm = ra.summary()["events"]["buffers"]["car"], rm.summary()["events"]["buffers"]["car"]
     assert ba["struck"] and bm["struck"]
     assert bm["peak_force_N"] == pytest.approx(ba["peak_force_N"], rel=0.01)
     assert bm["peak_compression_m"] == pytest.approx(ba["peak_compression_m"], rel=0.01)
     assert np.max(np.abs(ra["car_position_m"] - rm["car_position_m"])) < 1e-3
+    e_spring = 0.5 * sc.params.buffers.stiffness_N_m * ba["peak_compression_m"] ** 2
+    for r in (ra, rm):
+        assert abs(_event_energy_residual(r, 17.5)[0]) < 1e-3 * e_spring
 
 
 @pytest.mark.slow

@@ -504,7 +504,7 @@ class MujocoTwin:
         tlen, tvel = memoryview(d.ten_length), memoryview(d.ten_velocity)
         passive, applied = memoryview(d.qfrc_passive), memoryview(d.qfrc_applied)
         bmass = memoryview(mdl.body_mass)
-        i3, i4 = self.qadr[2], self.qadr[3]
+        i3, i4, i5 = self.qadr[2], self.qadr[3], self.qadr[4]
         j1, j2, j3, j4, j5 = self.dadr
         tc, tw, bc, bw = self.tendon_car, self.tendon_cw, self.body_car, self.body_cw
         am, ab, aa = self.act_motor, self.act_balance, self.act_adr
@@ -554,6 +554,10 @@ class MujocoTwin:
         bias = memoryview(d.qfrc_bias)
         w_stick = BRAKE_SLIDING_SPEED_RAD_S
         held = False
+        buf = self.params.buffers if self.scenario.buffers_active else None
+        if buf is not None:  # the buffer law, for the energy integrals only
+            kb, cb = buf.stiffness_N_m, buf.damping_N_s_m
+            zc, zw = -Ltot - buf.car_runby_m, buf.counterweight_runby_m
         if events:
             ph0 = plan.phase_at(d.time)
             mdl.tendon_frictionloss[tg] = plan.brake_capacity(ph0, d.time)
@@ -598,6 +602,8 @@ class MujocoTwin:
                 if ph.car_held:
                     if not held:  # the car stops at once (as the analytic model)
                         held = True
+                        if track:  # its kinetic energy: dissipated in the impact
+                            W[2] += 0.5 * bmass[bc] * qvel[j4] * qvel[j4]
                         qvel[j4] = 0.0
                         fwd_velocity(mdl, d)
                     applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
@@ -620,6 +626,8 @@ class MujocoTwin:
                 ctrl[ab] = Mbal
             elif ctrl_on:  # the controller block (docs/control.md)
                 Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
+            else:  # stopped by a power loss (the drive is off too)
+                Mt = Mbal = 0.0
             rip = 0.0
             if excite:  # docs/control.md §6
                 q3e = qpos[i3]
@@ -652,6 +660,25 @@ class MujocoTwin:
                                         - EA / L_cw**2 * ewp * ewp)
                 W[4] -= h * F * vs  # friction work: 0 without slip and while sticking
                 W[5] += h * abs(p_motor)
+                if events or buf is not None:  # -- events: drive, brake, buffers ------------
+                    w32 = v3 - v2
+                    if events:
+                        # The drive's torque as applied (0 while off, + a fault's offset).
+                        p_ev = p_motor + ph.torque_offset_N_m * w32 if drive_on else 0.0
+                        W[0] += h * (p_ev - p_motor)
+                        W[5] += h * (abs(p_ev) - abs(p_motor))
+                        # Brake dissipation by its law: sliding, kinetic torque × |q̇3 − q̇2|.
+                        if not -w_stick < w32 < w_stick:
+                            W[4] += h * kin * capacity(ph, d.time) * abs(w32)
+                    if buf is not None:  # (F − k·x)·ẋ ≥ 0 while compressed
+                        xb = zc - q4
+                        if xb > 0.0:
+                            fb = kb * xb - cb * v4
+                            W[2] += h * ((fb if fb > 0.0 else 0.0) - kb * xb) * -v4
+                        xb = qpos[i5] - zw
+                        if xb > 0.0:
+                            fb = kb * xb + cb * v5
+                            W[2] += h * ((fb if fb > 0.0 else 0.0) - kb * xb) * v5
             # Rope properties for the next evaluation, at the predicted car position
             # (RopeModel.at inlined: k = EA/L, c = d·k, rope mass ρA·L).
             qn = q4 + h * v4
@@ -805,10 +832,8 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     """
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
                       check_timestep=check_timestep)
-    # The callback's energy integrals do not include the brake's and the buffers' work, so
-    # a run with events or buffers reports no MuJoCo energy balance (the analytic one does).
     with_events = bool(scenario.events) or scenario.buffers_active
-    twin.track_energy = track_energy and not with_events
+    twin.track_energy = track_energy
     x = twin._analytic.initial_state()  # same initial state as the analytic model
     q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
     v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if twin.slip is not None else [])
@@ -823,9 +848,7 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml), Python callback",
               "method": integrator, "timestep_s": timestep_s, "steps": out["steps"],
               "rope_update": "every step, in mjcb_control, at the predicted next car position",
-              "energy_integration": "rectangle rule per step" if twin.track_energy else (
-                  "off (runs with events or buffers: brake and buffer work not tracked)"
-                  if track_energy else "off")}
+              "energy_integration": "rectangle rule per step" if track_energy else "off"}
     if with_events:
         solver["events"] = ("brake: friction loss on tendon motor_gap set per step; buffers: "
                             "contact pairs (solref/solimp from [buffers]); stalled car: the "
