@@ -149,9 +149,10 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
         place_scene(spec, params)
 
     (coupling or NoSlipCoupling(r)).install(spec)
-    if buffers and params.buffers is not None:  # -- pit buffers (docs/events_model.md §3)
+    if params.buffers is not None:  # -- pit buffers (docs/events_model.md §6)
         b = params.buffers
-        spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        if buffers:  # contacts act only in runs with buffers; the pads are placed always
+            spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         # The pads sit so that the striker spheres (centred on the rope ends) touch them
         # exactly at the buffer positions: car at q4 = −L_tot − runby (car body z = −L0 + q4),
         # counterweight at q5 = runby (its body z = −(L0 + L_tot) − q5).
