@@ -169,7 +169,8 @@ class AnalyticModel:
         self.slip: SlipCoupling | None = coupling if isinstance(coupling, SlipCoupling) else None
         self.m_slip = coupling.slip_inertia_kg if self.slip is not None else 0.0
         # Where the car has left the shaft (plant.health: overtravel min(1 m, L0/2) beyond
-        # either landing — into the machine or into the pit; buffers are not modelled yet).
+        # either landing — into the machine or into the pit — or, in runs with buffers,
+        # beyond each buffer's runby and stroke).
         self.limits = limits_for(p, scenario.buffers_active)
         self.q4_max, self.q4_min = self.limits.car_max_m, self.limits.car_min_m
         # -- events, brake, buffers, stalled car (plant.events; docs/events_model.md) ------
