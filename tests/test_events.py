@@ -438,6 +438,22 @@ def test_mujoco_matches_analytic_stops(name, kw) -> None:
 
 
 @pytest.mark.slow
+def test_mujoco_matches_analytic_counterweight_buffer_impact() -> None:
+    """The empty car at the top loses its drive torque: the heavier counterweight drops
+    through its runby onto its buffer (the car side goes slack on the rebound). Peak force
+    and compression within 1 % (measured 1.8e-4), car position within 1 mm."""
+    sc = build_case(load_kg=0.0, profile="static", duration_s=4.0,
+                    events=[(0.5, "drive_fault", None)])
+    ra, rm = _crosscheck(sc)
+    ba = ra.summary()["events"]["buffers"]["counterweight"]
+    bm = rm.summary()["events"]["buffers"]["counterweight"]
+    assert ba["struck"] and bm["struck"] and not ba["beyond_stroke"]
+    assert bm["peak_force_N"] == pytest.approx(ba["peak_force_N"], rel=0.01)
+    assert bm["peak_compression_m"] == pytest.approx(ba["peak_compression_m"], rel=0.01)
+    assert np.max(np.abs(ra["car_position_m"] - rm["car_position_m"])) < 1e-3
+
+
+@pytest.mark.slow
 def test_mujoco_matches_analytic_buffer_impact() -> None:
     """The loaded car dropped onto its buffer (drive torque lost at the bottom landing):
     peak buffer force and compression within 1 % (measured 1.3e-4), car position within
