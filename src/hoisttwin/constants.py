@@ -7,7 +7,7 @@ this module holds what describes a *run* of the thesis and the names the layers 
 from __future__ import annotations
 
 __all__ = ["PROFILES", "STARTS", "THESIS_DURATION_S", "DEFAULT_SAMPLE_INTERVAL_S",
-           "JOINTS", "COORDINATES", "THESIS_MEDIAN_ORDER",
+           "TEST_LOAD_FRACTION", "JOINTS", "COORDINATES", "THESIS_MEDIAN_ORDER",
            "SLIP_JOINT", "COUPLINGS", "CONTROLLERS"]
 
 #: Reference profiles by name: the thesis' two trips (docs/model.md §4) or a zero reference
@@ -32,3 +32,8 @@ COUPLINGS = ("noslip", "slip")
 #: Drive controllers by name (``--controller``; hoisttwin.plant.controller, docs/control.md):
 #: the thesis' proportional speed loop, a PI speed loop, a car-position loop around it.
 CONTROLLERS = ("thesis", "pi", "cascade")
+
+#: Largest car load of a run as a fraction of the rated load ``car.max_load_kg``: EN 81-20's
+#: car-loading traction test puts 125 % of the rated load in the car (scenario files, saved
+#: runs and the EN 81-50 hand check use this one number).
+TEST_LOAD_FRACTION = 1.25

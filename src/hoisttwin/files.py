@@ -158,12 +158,15 @@ class StagedOutput:
     overwrite : bool
         Replace an existing output. Without it an existing non-empty folder (or an existing
         file, or companion) is refused. With it, a folder is still refused if it holds
-        sub-folders, the current working folder or one of ``inputs`` — it does not look like
+        sub-folders (other than ``own_subfolders``), the current working folder or one of
+        ``inputs`` — it does not look like
         the output of one command, and replacing it would destroy more than that.
     inputs : iterable of path
         Files and folders the command reads; none may be (inside) what the output replaces.
     option : str
         The option's name in messages (``--out``).
+    own_subfolders : iterable of str
+        Names of sub-folders the command writes itself (``traction-tests``: ``runs``).
     expected_bytes : float, optional
         Estimated size of the output; refused (:class:`OutputError`) if the file system has
         less free space than that.
@@ -179,7 +182,7 @@ class StagedOutput:
     def __init__(self, target: str | Path, *, kind: str = "folder", overwrite: bool = False,
                  inputs: Iterable[str | Path] = (), option: str = "--out",
                  expected_bytes: float | None = None,
-                 companions: Iterable[str] = ()) -> None:
+                 companions: Iterable[str] = (), own_subfolders: Iterable[str] = ()) -> None:
         if kind not in ("folder", "file"):
             raise ValueError(f"kind = {kind!r}: expected 'folder' or 'file'")
         self.text = str(target)
@@ -189,6 +192,9 @@ class StagedOutput:
         self.option = option
         self.expected_bytes = expected_bytes
         self.companions = tuple(companions)
+        #: Sub-folder names the command itself writes (e.g. ``runs``): an output holding only
+        #: these sub-folders (with files, no deeper folders) may still be replaced.
+        self.own_subfolders = tuple(own_subfolders)
         self.target = Path(os.path.abspath(self.text)) if self.text.strip() else Path()
         self.path: Path | None = None  #: the stage folder while prepared
         self._created: list[Path] = []  # parent folders we made, outermost first
@@ -248,10 +254,21 @@ class StagedOutput:
         if os.path.ismount(target) or os.path.realpath(target) == os.path.realpath(
                 os.path.expanduser("~")):
             raise self._bad("is a mount point or the home folder: refusing to replace it")
-        subs = [e.name for e in entries if e.is_dir(follow_symlinks=False)]
+        subs = [e.name for e in entries if e.is_dir(follow_symlinks=False)
+                and not self._own_subfolder(target / e.name)]
         if subs:
             raise self._bad(f"holds the sub-folder {subs[0]!r}: not the output of one "
                             "command; refusing to replace it (remove it yourself)")
+
+    def _own_subfolder(self, path: Path) -> bool:
+        """``path`` is a sub-folder this command writes: its name is one of
+        :attr:`own_subfolders` and it holds folders of files only (two levels, no deeper)."""
+        if path.name not in self.own_subfolders or path.is_symlink():
+            return False
+        for sub in path.iterdir():
+            if sub.is_symlink() or (sub.is_dir() and any(x.is_dir() for x in sub.iterdir())):
+                return False
+        return True
 
     def _existing_files(self, target: Path) -> list[Path]:
         found = [target] if os.path.lexists(target) else []

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hoisttwin.analysis.ridequality import MotionPhases, lowpass, trip_ride_quality
+from hoisttwin.constants import TEST_LOAD_FRACTION
 from hoisttwin.params import (
     GROOVE_ANGLE_MIN_DEG,
     GROOVES,
@@ -714,7 +715,7 @@ def static_landing_check(params: HoistParams, load_kg: float,
 EN81_50_MU_LOADING = 0.1
 EN81_50_MU_STALLED = 0.2
 #: Car load of the car-loading check, as a fraction of the rated load (EN 81-20 §5.9.2.1.1).
-EN81_50_LOADING_FRACTION = 1.25
+EN81_50_LOADING_FRACTION = TEST_LOAD_FRACTION
 
 
 def _en_check(name: str, condition: str, must: str, mu: float, groove_ratio: float,

@@ -12,9 +12,12 @@ slip coupling, and judges the simulated motion:
   test's ``tolerance_m``; emergency braking also needs the car to stop, with a mean
   deceleration of at least :data:`MIN_EMERGENCY_DECEL_M_S2` and a peak of at most
   :data:`MAX_DECEL_M_S2` (1 gn, the buffers' average);
-* **must slip** (car stalled): once the counterweight rests on its buffer (its buffer force
-  first reaches the counterweight's weight), the car must not be lifted by more than
-  ``tolerance_m`` while the drive keeps turning upwards — the ropes slip instead.
+* **must slip** (car stalled): once the counterweight rests on its buffer (after the buffer
+  contact its speed first falls below :data:`REST_SPEED_M_S`), the car must not be lifted by
+  more than ``tolerance_m`` while the drive keeps turning upwards — the ropes slip instead.
+  Model limit: the lumped rope mass of the counterweight side rides on the counterweight
+  body, so the buffer carries it too and the tension at the sheave falls below the hanging
+  rope's weight that the hand formula keeps (docs/events.md §3).
 
 Beside each simulated verdict stands the hand formula of the standard (T1/T2 against
 e^(f·α)) for the same machine, so a difference between them is a finding about dynamics
@@ -32,11 +35,12 @@ from hoisttwin.analysis.sensors import en81_50_checks
 from hoisttwin.io.scenario_file import ScenarioFile, build_scenario, load_scenario_file
 from hoisttwin.io.scenario_file import shipped_scenarios as _shipped
 from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.plant.analytic import ShaftLimitError
 from hoisttwin.plant.result import RunResult
 
 __all__ = ["TractionTestResult", "TractionTestReport", "traction_test_scenarios",
            "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
-           "MAX_DECEL_M_S2", "STOPPED_SPEED_M_S"]
+           "MAX_DECEL_M_S2", "STOPPED_SPEED_M_S", "REST_SPEED_M_S"]
 
 #: Smallest mean car deceleration of an emergency stop, m/s² (EN 81-50 §5.11.2: the
 #: emergency-braking condition is computed with at least 0.5 m/s²).
@@ -45,6 +49,8 @@ MIN_EMERGENCY_DECEL_M_S2 = 0.5
 MAX_DECEL_M_S2 = 9.81
 #: Below this car speed (m/s, held to the end of the run) the car has stopped.
 STOPPED_SPEED_M_S = 0.01
+#: Counterweight speed (m/s) below which it is at rest on its buffer (car-stalled test).
+REST_SPEED_M_S = 0.02
 #: The events after which a "must hold" test is judged (the drive is off from then on).
 _STOP_EVENTS = ("emergency_stop", "power_loss")
 
@@ -68,8 +74,8 @@ class TractionTestResult:
         Scenario name.
     scenario_file : ScenarioFile
         What was run.
-    result : RunResult
-        The simulation (slip coupling).
+    result : RunResult or None
+        The simulation (slip coupling); None if the car left the shaft (see ``row``).
     hand : dict
         The standard's hand check for this condition (:func:`en81_50_checks` entry).
     row : dict
@@ -78,7 +84,7 @@ class TractionTestResult:
 
     name: str
     scenario_file: ScenarioFile
-    result: RunResult
+    result: RunResult | None
     hand: dict[str, Any]
     row: dict[str, Any]
 
@@ -183,9 +189,12 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
         if buf is None:
             raise ParameterError(f"{sf.source}: traction_test.check = {hand['name']!r}: the "
                                  "run has no counterweight buffer force (machine [buffers])")
-        w_cw = (result.scenario.params.car.counterweight_mass_kg
-                * result.scenario.params.environment.gravity_m_s2)
-        on = np.flatnonzero(buf >= w_cw)
+        # At rest on its buffer: the first sample after the buffer contact at which the
+        # counterweight has stopped (the buffer has absorbed the impact).
+        touch = np.flatnonzero(buf > 0.0)
+        vw = result["counterweight_speed_m_s"]
+        on = (touch[0] + np.flatnonzero(np.abs(vw[touch[0]:]) <= REST_SPEED_M_S)
+              if touch.size else touch)
         if on.size == 0:
             row.update(simulated_met=False, slip_distance_m=float(np.max(np.abs(slip))),
                        verdict_reason="the counterweight never came to rest on its buffer "
@@ -203,6 +212,17 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
                 f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
                 f"buffer (> {1e3 * tol:g} mm)")
     return {k: row.get(k) for k in TABLE_COLUMNS}
+
+
+def _overrun_row(sf: ScenarioFile, hand: dict[str, Any], model: str, why: str
+                 ) -> dict[str, Any]:
+    row = {k: None for k in TABLE_COLUMNS}
+    row.update(test=hand["name"], scenario=sf.name, model=model, check=hand["name"],
+               must=hand["must"], friction_coefficient=hand["friction_coefficient"],
+               hand_ratio=hand["ratio"], hand_available_ratio=hand["available_ratio"],
+               hand_met=hand["met"], simulated_met=False,
+               verdict_reason=f"the car left the shaft beyond a buffer's stroke ({why})")
+    return row
 
 
 def run_traction_tests(params: HoistParams | str | None = None, *, model: str = "analytic",
@@ -253,6 +273,13 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         if sf.traction_test.get("friction", "en81-50") == "en81-50":
             mu = {"traction.friction_coefficient": hand["friction_coefficient"]}
         scenario = build_scenario(sf, params=p.replace(mu), overrides={}, coupling="slip")
-        result = simulate(scenario, model)
+        try:
+            result = simulate(scenario, model)
+        except ShaftLimitError as exc:
+            # The car ran beyond a buffer's stroke: a physical outcome of this test (the
+            # traction did not stop it), reported as not met, not as a failed simulation.
+            tests.append(TractionTestResult(sf.name, sf, None, hand, _overrun_row(
+                sf, hand, model, str(exc))))
+            continue
         tests.append(TractionTestResult(sf.name, sf, result, hand, judge(result, hand, sf)))
     return TractionTestReport(machine=machine, model=model, tests=tests)

@@ -186,7 +186,8 @@ def add_force(p: argparse.ArgumentParser) -> None:
 
 
 def staged_out(args: argparse.Namespace, *, kind: str = "folder", inputs: Any = (),
-               expected_bytes: float | None = None, companions: Any = ()) -> Any:
+               expected_bytes: float | None = None, companions: Any = (),
+               own_subfolders: Any = ()) -> Any:
     """The :class:`~hoisttwin.files.StagedOutput` of ``--out``/``--overwrite``.
 
     Use it around the work and the writing (``with staged_out(args) as folder: ...``): the
@@ -197,7 +198,8 @@ def staged_out(args: argparse.Namespace, *, kind: str = "folder", inputs: Any = 
 
     return StagedOutput(args.out, kind=kind, overwrite=getattr(args, "overwrite", False),
                         inputs=[i for i in inputs if i], option="--out",
-                        expected_bytes=expected_bytes, companions=companions)
+                        expected_bytes=expected_bytes, companions=companions,
+                        own_subfolders=own_subfolders)
 
 
 #: Largest time series a run writes without ``--force``: estimated ``timeseries.csv`` size.

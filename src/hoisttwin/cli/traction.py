@@ -30,7 +30,7 @@ def cmd_traction_tests(args: argparse.Namespace) -> int:
             print(f"traction test {i + 1}/{n}: {name} ({args.model})", file=sys.stderr,
                   flush=True)
 
-    with staged_out(args, inputs=[args.params]) as folder:
+    with staged_out(args, inputs=[args.params], own_subfolders=("runs",)) as folder:
         report = run_traction_tests(params, model=args.model, overrides=dict(args.set),
                                     progress=progress)
         write_traction_tests(report, folder)

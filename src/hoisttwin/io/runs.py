@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from hoisttwin.constants import TEST_LOAD_FRACTION
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.result import ALL_COLUMNS, COLUMNS, ENERGY_KEYS, RunResult
 from hoisttwin.plant.sampling import sample_times
@@ -99,7 +100,11 @@ def _scenario(summary: dict[str, Any], json_path: Path, where: str) -> Any:
                               coupling=sc.get("coupling", "noslip"),
                               controller=sc.get("controller", "thesis"),
                               trips=([(t["start_s"], t["distance_m"]) for t in sc["trips"]]
-                                     if sc["profile"] == "trips" else None))
+                                     if sc["profile"] == "trips" else None),
+                              events=sc.get("events") or None,
+                              buffers=sc.get("buffers"),
+                              start_position_m=sc.get("start_position_m", 0.0),
+                              max_load_fraction=TEST_LOAD_FRACTION)
     except ParameterError as exc:
         raise _bad(where, f"summary.json: {exc}") from None
     except TypeError as exc:  # a value of the wrong JSON type where the code needs another

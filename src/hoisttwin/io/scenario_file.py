@@ -14,6 +14,8 @@ instead of a path. Layout::
     coupling = "slip"                     # noslip | slip
     controller = "thesis"                 # thesis | pi | cascade
     start = "equilibrium"                 # equilibrium | zero
+    start_floor = "bottom"                # or start_position_m = -49.7 (0 = top landing)
+    buffers = true                        # pit buffers also without events (optional)
     duration_s = 16.0
     sample_interval_s = 0.005             # optional
     balance_torque_error_N_m = 0.0        # optional
@@ -42,7 +44,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from hoisttwin.constants import CONTROLLERS, COUPLINGS, PROFILES, STARTS
+from hoisttwin.constants import CONTROLLERS, COUPLINGS, PROFILES, STARTS, TEST_LOAD_FRACTION
 from hoisttwin.params import ParameterError, read_toml, shipped_machines, short_repr
 
 __all__ = ["ScenarioFile", "load_scenario_file", "shipped_scenarios", "scenario_text",
@@ -54,12 +56,13 @@ SCENARIO_KEYS: dict[str, type | tuple[type, ...]] = {
     "load_fraction_of_rated": (int, float), "coupling": str, "controller": str, "start": str,
     "duration_s": (int, float), "sample_interval_s": (int, float),
     "balance_torque_error_N_m": (int, float), "profile": str,
+    "start_position_m": (int, float), "start_floor": (str, int), "buffers": bool,
 }
 #: The three ways of giving the load; exactly one is required.
 LOAD_KEYS = ("load_kg", "case", "load_fraction_of_rated")
 #: Largest load as a fraction of the rated load (car.max_load_kg): EN 81-20's car-loading test
 #: puts 125 % of the rated load in the car.
-MAX_LOAD_FRACTION = 1.25
+MAX_LOAD_FRACTION = TEST_LOAD_FRACTION
 _CHOICES = {"coupling": COUPLINGS, "controller": CONTROLLERS, "start": STARTS,
             "profile": PROFILES}
 _TRIP_KEYS = ("start_s", "distance_m", "from_floor", "to_floor")
@@ -120,7 +123,9 @@ class ScenarioFile:
                          ("start", "start"), ("duration_s", "duration_s"),
                          ("sample_interval_s", "sample_interval_s"),
                          ("balance_torque_error_N_m", "balance_torque_error_N_m"),
-                         ("profile", "profile"), ("load_kg", "load_kg"), ("case", "case")):
+                         ("profile", "profile"), ("load_kg", "load_kg"), ("case", "case"),
+                         ("start_position_m", "start_position_m"),
+                         ("start_floor", "start_floor"), ("buffers", "buffers")):
             if key in s:
                 kw[arg] = s[key]
         if "load_fraction_of_rated" in s:
@@ -215,7 +220,17 @@ def parse_scenario(data: dict[str, Any], where: str, *, name: str,
             raise _bad(where, f"scenario.{key}: unknown key: expected one of "
                               f"{', '.join(SCENARIO_KEYS)}")
         kind = SCENARIO_KEYS[key]
-        if kind is str:
+        if key == "start_floor":  # a landing's name or index ([landings]), checked later
+            if isinstance(value, bool) or not isinstance(value, (str, int)):
+                raise _bad(where, f"scenario.start_floor = {short_repr(value)}: expected a "
+                                  "landing's name or index")
+            settings[key] = value
+        elif kind is bool:
+            if not isinstance(value, bool):
+                raise _bad(where, f"scenario.{key} = {short_repr(value)}: expected true or "
+                                  "false")
+            settings[key] = value
+        elif kind is str:
             if not isinstance(value, str):
                 raise _bad(where, f"scenario.{key} = {short_repr(value)}: expected a text")
             if key in _CHOICES and value not in _CHOICES[key]:
@@ -233,6 +248,9 @@ def parse_scenario(data: dict[str, Any], where: str, *, name: str,
     if "load_fraction_of_rated" in settings:
         _number(where, "scenario.load_fraction_of_rated", settings["load_fraction_of_rated"],
                 "of the rated load (car.max_load_kg)", low=0.0, high=MAX_LOAD_FRACTION)
+    if "start_position_m" in settings and "start_floor" in settings:
+        raise _bad(where, "scenario: both start_position_m and start_floor: expected at most "
+                          "one")
     if "duration_s" not in settings:
         raise _bad(where, "scenario.duration_s: missing: expected the simulated time in s")
     machine = settings.pop("machine", None)
@@ -352,12 +370,27 @@ def build_scenario(sf: ScenarioFile, **cli: Any) -> Any:
         frac = kw.pop("load_fraction_of_rated", None)
         if frac is not None:
             kw["load_kg"] = frac * params.car.max_load_kg
-        trips = []
-        for i, tr in enumerate(sf.trips):
-            if "distance_m" in tr:
-                trips.append((tr["start_s"], tr["distance_m"]))
-            else:
-                trips.append((tr["start_s"], _floor_distance(params, i, tr)))
+        start_floor = kw.pop("start_floor", None)
+        if start_floor is not None:
+            from hoisttwin.plant.landings import floor_position_m
+
+            kw["start_position_m"] = floor_position_m(params, start_floor,
+                                                      "scenario.start_floor")
+        by_floor = ["from_floor" in tr for tr in sf.trips]
+        if any(by_floor) and not all(by_floor):
+            raise ParameterError(f"trips[{by_floor.index(not by_floor[0])}]: expected every "
+                                 "trip by floors (from_floor, to_floor) or every one by "
+                                 "distance_m, not both")
+        if any(by_floor):
+            from hoisttwin.plant.landings import floor_trips
+
+            trips = floor_trips(params, [(tr["start_s"], tr["from_floor"], tr["to_floor"])
+                                         for tr in sf.trips], start_floor=start_floor)
+            if start_floor is None and kw.get("start_position_m", 0.0) != 0.0:
+                raise ParameterError("scenario.start_position_m: trips by floor need the "
+                                     "start as start_floor (a landing), not a position")
+        else:
+            trips = [(tr["start_s"], tr["distance_m"]) for tr in sf.trips]
         events = [_event(i, ev) for i, ev in enumerate(sf.events)]
         extra: dict[str, Any] = {"events": events} if events else {}
         return build_case(params=params, trips=trips or None,
@@ -366,15 +399,6 @@ def build_scenario(sf: ScenarioFile, **cli: Any) -> Any:
         msg = str(exc)
         raise ParameterError(msg if msg.startswith(sf.source) else f"{sf.source}: {msg}") \
             from None
-
-
-def _floor_distance(params: Any, i: int, trip: dict[str, Any]) -> float:
-    """Signed distance (m, up positive) of a trip given by floors (``[landings]``)."""
-    from hoisttwin.plant import landings
-
-    start, end = (landings.landing_position_m(params, trip[k], f"trips[{i}].{k}")
-                  for k in ("from_floor", "to_floor"))
-    return end - start
 
 
 def _event(i: int, ev: dict[str, Any]) -> Any:

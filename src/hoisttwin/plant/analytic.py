@@ -527,12 +527,18 @@ class AnalyticModel:
     def initial_state(self) -> np.ndarray:
         """Initial state for the scenario's ``start`` (energy integrals start at 0)."""
         if self.scenario.start == "zero":
-            return np.zeros(len(STATE_NAMES))
+            # Everything at rest and unstretched, the car at the start position p: the rotor
+            # turned by p/r and the counterweight moved by p keep both ropes unstretched.
+            x = np.zeros(len(STATE_NAMES))
+            p = self.scenario.start_position_m
+            x[STATE_INDEX["q3"]] = p / self.r
+            x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
+            return x
         return equilibrium_state(self)
 
 
 def equilibrium_state(model: AnalyticModel) -> np.ndarray:
-    """Static equilibrium with q3 = 0 and M = 0 (docs/model.md §5).
+    """Static equilibrium with q3 = p/r and M = 0 (docs/model.md §5; p the start position).
 
     q1 = −(m2+m3)g/k1, q2 = −M_bal/k2, q4 = q1 − m2 g/k3, q5 = m3 g/k4 − q1, where m2, m3, k3
     and k4 are evaluated at the equilibrium car position itself (a fixed point reached in a
@@ -541,11 +547,14 @@ def equilibrium_state(model: AnalyticModel) -> np.ndarray:
     stator angle then balances the controller's torque M_bal including the error.
     """
     g = model.g
-    q4 = 0.0
+    # The car at the start position p (0: the top landing): the rotor turned by p/r, so the
+    # rope elongations q1 + r·q3 − q4 and q1 − r·q3 + q5 are those of the static loads.
+    p = model.scenario.start_position_m
+    q4 = p
     for _ in range(50):
         kc, kw, _cc, _cw, m2, m3 = model.ropes.at(q4)
         q1 = -(m2 + m3) * g / model.k1
-        q4_new = q1 - m2 * g / kc
+        q4_new = q1 + p - m2 * g / kc
         if q4_new == q4:
             break
         q4 = q4_new
@@ -555,8 +564,9 @@ def equilibrium_state(model: AnalyticModel) -> np.ndarray:
     x = np.zeros(len(STATE_NAMES))
     x[STATE_INDEX["q1"]] = q1
     x[STATE_INDEX["q2"]] = -Mbal / model.k2
+    x[STATE_INDEX["q3"]] = p / model.r
     x[STATE_INDEX["q4"]] = q4
-    x[STATE_INDEX["q5"]] = m3 * g / kw - q1
+    x[STATE_INDEX["q5"]] = m3 * g / kw - q1 + p
     return x
 
 
@@ -948,9 +958,18 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                 continue
             ta, tb = float(grid[hit - 1]), float(grid[hit])
             inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
-            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA", jac=model.jac,
-                            rtol=settings.rtol, atol=atol, t_eval=inner,
-                            events=[ev_slip, ev_brake])
+            try:
+                res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
+                                jac=model.jac, rtol=settings.rtol, atol=atol, t_eval=inner,
+                                events=[ev_slip, ev_brake])
+            except ValueError:
+                # scipy's root bracketing found no sign change between two of its own steps
+                # (a switching function that jumps, e.g. brake capacity and rope tension at
+                # the same instant): take the switch at the grid point tb (≤ one check
+                # interval late) and integrate the samples inside without events.
+                res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
+                                jac=model.jac, rtol=settings.rtol, atol=atol, t_eval=inner)
+                counts["switches_on_grid"] = counts.get("switches_on_grid", 0) + 1
             if not res.success:
                 raise solver_failed(params, ta, res.message, ys[hit - 1], STATE_INDEX)
             counts["nfev"] += res.nfev

@@ -82,7 +82,8 @@ def floor_position_m(params: HoistParams, floor: int | str, field: str = "floor"
 
 
 def floor_trips(params: HoistParams,
-                trips: Sequence[tuple[float, int | str, int | str]]) -> list[tuple[float, float]]:
+                trips: Sequence[tuple[float, int | str, int | str]],
+                start_floor: int | str | None = None) -> list[tuple[float, float]]:
     """Trips between floors as ``(start_s, distance_m)`` pairs for ``build_case(trips=...)``.
 
     Parameters
@@ -90,9 +91,11 @@ def floor_trips(params: HoistParams,
     params : HoistParams
         Machine parameters with the floor table (``[landings]``) and ``rope.travel_m``.
     trips : sequence of (start_s, from_floor, to_floor)
-        Start time in s and the floors by name or index (0 = lowest). The car starts at the
-        top landing (the model's q4 = 0 at t = 0), so the first trip leaves from the top
-        landing and each later one from where the previous one stopped.
+        Start time in s and the floors by name or index (0 = lowest). The first trip leaves
+        from where the car starts and each later one from where the previous one stopped.
+    start_floor : int or str, optional
+        Where the car stands at t = 0 (the scenario's ``start_position_m`` is that floor's
+        position); the top landing (q4 = 0) by default.
 
     Returns
     -------
@@ -111,7 +114,8 @@ def floor_trips(params: HoistParams,
     if isinstance(trips, (str, bytes)) or not isinstance(trips, Sequence):
         raise ParameterError(f"trips = {short_repr(trips)}: expected a list of "
                              "(start_s, from_floor, to_floor)")
-    here = len(table) - 1  # the top landing: q4 = 0 at t = 0
+    here = len(table) - 1 if start_floor is None else floor_index(params, start_floor,
+                                                                  "start_floor")
     out: list[tuple[float, float]] = []
     for i, trip in enumerate(trips):
         if isinstance(trip, (str, bytes)) or not isinstance(trip, Sequence) or len(trip) != 3:
@@ -121,12 +125,10 @@ def floor_trips(params: HoistParams,
         a = floor_index(params, src, f"trips[{i}].from_floor")
         b = floor_index(params, dst, f"trips[{i}].to_floor")
         if a != here:
-            where = "the top landing, where the car starts" if i == 0 else \
-                f"where trips[{i - 1}] stops"
+            where = "where the car starts" if i == 0 else f"where trips[{i - 1}] stops"
             raise ParameterError(
                 f"trips[{i}].from_floor = {short_repr(src)}: expected {table[here].name!r} "
-                f"(index {here}, {where}; a start at another landing needs an initial car "
-                "position, which the model does not take yet)")
+                f"(index {here}, {where}; start_floor sets where the car starts)")
         out.append((start_s, table[b].position_m - table[a].position_m))
         here = b
     return out

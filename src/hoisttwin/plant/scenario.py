@@ -22,7 +22,7 @@ from hoisttwin.constants import (
 )
 from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_params
 from hoisttwin.plant.events import Event, validate_events
-from hoisttwin.plant.trajectory import Profile, static_profile, thesis_profile, trip_sequence
+from hoisttwin.plant.trajectory import Profile, thesis_profile, trip_sequence
 
 __all__ = ["Scenario", "build_case", "PROFILES", "STARTS", "THESIS_DURATION_S",
            "DEFAULT_SAMPLE_INTERVAL_S"]
@@ -63,6 +63,9 @@ class Scenario:
     buffers : bool or None
         Whether the machine file's pit buffers act. None (the default): they act in runs
         with events; runs without events are the thesis' model (no buffers).
+    start_position_m : float
+        Car position at t = 0, m (0 = the top landing, as in the thesis; down negative). The
+        reference starts there and the initial state is the equilibrium (or zero state) there.
     """
 
     params: HoistParams
@@ -78,15 +81,17 @@ class Scenario:
     trips: tuple[tuple[float, float], ...] | None = None
     events: tuple[Event, ...] = ()
     buffers: bool | None = None
+    start_position_m: float = 0.0
     reference: Profile = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.trips is not None:
-            ref = trip_sequence(self.trips, limits=self.params.profile)
+            ref = trip_sequence(self.trips, limits=self.params.profile,
+                                start_position_m=self.start_position_m)
         elif self.profile_name == "thesis":
             ref = thesis_profile(self.params.profile)
         else:
-            ref = static_profile()
+            ref = Profile((), start_position_m=self.start_position_m)
         object.__setattr__(self, "reference", ref)
 
     @property
@@ -116,6 +121,7 @@ class Scenario:
                       for tr in self.reference.trips],
             "events": [ev.describe() for ev in self.events],
             "buffers": self.buffers_active,
+            "start_position_m": self.start_position_m,
         }
 
 
@@ -145,7 +151,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
                trips: Sequence[tuple[float, float]] | None = None,
                max_load_fraction: float = 1.0,
                events: Sequence[Any] | None = None,
-               buffers: bool | None = None) -> Scenario:
+               buffers: bool | None = None,
+               start_position_m: float = 0.0) -> Scenario:
     """Build and validate a scenario.
 
     Parameters
@@ -183,6 +190,9 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         Events during the run (:func:`hoisttwin.plant.events.validate_events`).
     buffers : bool, optional
         Let the machine file's pit buffers act (default: in runs with events only).
+    start_position_m : float
+        Car position at t = 0 in m, from −rope.travel_m (bottom landing) to 0 (top landing,
+        the default); the ``thesis`` profile starts at the top only.
 
     Raises
     ------
@@ -230,6 +240,13 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
     dt = _finite("sample_interval_s", sample_interval_s, "s", 0.0, 1.0)
     if dt > duration:
         raise ParameterError(f"sample_interval_s = {dt!r}: expected ≤ duration_s ({duration:g} s)")
+    start_pos = _finite("start_position_m", start_position_m, "m")
+    if not -p.rope.travel_m <= start_pos <= 0.0:
+        raise ParameterError(f"start_position_m = {start_pos!r}: expected from "
+                             f"{-p.rope.travel_m:g} (bottom landing) to 0 m (top landing)")
+    if start_pos != 0.0 and profile == "thesis":
+        raise ParameterError(f"start_position_m = {start_pos!r}: the thesis profile starts at "
+                             "the top landing (0 m); give trips for another start")
     event_list = validate_events(events, duration)
     if p.brake is None:
         for i, ev in enumerate(event_list):
@@ -244,7 +261,8 @@ def build_case(load_kg: float | None = None, case: str | None = None, *,
         scenario = Scenario(params=p, load_kg=load, case_name=case, profile_name=profile,
                             start=start, duration_s=duration, balance_torque_error_N_m=err,
                             sample_interval_s=dt, coupling=coupling, controller=controller,
-                            trips=trip_list, events=event_list, buffers=buffers)
+                            trips=trip_list, events=event_list, buffers=buffers,
+                            start_position_m=start_pos)
     except ValueError as exc:  # the reference cannot be built from these motion limits
         if isinstance(exc, ParameterError):
             raise
@@ -278,7 +296,7 @@ def _check_buffers(p: HoistParams) -> None:
 
 def _check_travel(scenario: Scenario) -> None:
     """The reference must keep the car within the shaft: 0 (top) … −rope.travel_m."""
-    pos, lowest, highest = 0.0, 0.0, 0.0
+    pos = lowest = highest = scenario.start_position_m
     for tr in scenario.reference.trips:
         pos += tr.distance_m
         lowest, highest = min(lowest, pos), max(highest, pos)
@@ -292,12 +310,14 @@ def _check_travel(scenario: Scenario) -> None:
         down = b.car_runby_m + b.car_stroke_m
         if lowest < -travel - down - 1e-9 or highest > up + 1e-9:
             raise ParameterError(
-                f"trips: the reference moves the car from 0 to {lowest:g} m and up to "
+                f"trips: the reference moves the car from {scenario.start_position_m:g} to "
+                f"{lowest:g} m and up to "
                 f"{highest:g} m: expected within {-travel - down:g} … {up:g} m (the travel "
                 "and the buffers' runby and stroke)")
         return
     if lowest < -travel - 1e-9 or highest > 1e-9:
         raise ParameterError(
             f"rope.travel_m = {travel:g}: the {scenario.profile_name} reference moves the car "
-            f"from 0 to {lowest:g} m (0 is the top landing, down negative): expected "
-            f"travel_m ≥ {-lowest:g} m")
+            f"from {scenario.start_position_m:g} to {lowest if lowest < -travel else highest:g}"
+            f" m (0 is the top landing, down negative): expected travel_m ≥ {-lowest:g} m and"
+            " the car not above the top landing")

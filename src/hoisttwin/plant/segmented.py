@@ -419,6 +419,13 @@ class SegmentedTwin:
             raise ParameterError(f"controller = {scenario.controller!r}: the segmented ropes "
                                  "run with the thesis' speed loop only, without torque limits "
                                  "(docs/control.md)")
+        if scenario.events or scenario.buffers_active:
+            raise ParameterError(f"events = {len(scenario.events)} event(s): the segmented "
+                                 "ropes run without events, brake and buffers "
+                                 "(docs/events.md): run the lumped ropes")
+        if scenario.start_position_m != 0.0:
+            raise ParameterError(f"start_position_m = {scenario.start_position_m!r}: the "
+                                 "segmented ropes start at the top landing (0 m)")
         mach, drv = scenario.params.machine, scenario.params.drive
         if mach.imbalance_mass_kg * mach.imbalance_eccentricity_m != 0.0 \
                 or drv.ripple_terms():

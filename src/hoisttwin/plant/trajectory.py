@@ -582,15 +582,17 @@ class Profile:
     """Piecewise-polynomial reference: position (cubic per segment), speed, accel, jerk, exact.
 
     Before the first trip, between trips and after the last one the car holds its position
-    with zero speed, acceleration and jerk. Positions are the displacement from the position
-    at t = 0 (which is 0), summed over the trips; the rest position after each trip is the
-    exact float sum of the distances so far (e.g. ``-49.7`` then ``0.0`` for the thesis).
+    with zero speed, acceleration and jerk. Positions are the start position (0 by default:
+    the car at the top landing) plus the distances of the trips so far; the rest position
+    after each trip is the exact float sum (e.g. ``-49.7`` then ``0.0`` for the thesis).
 
     Parameters
     ----------
     trips : sequence of Trip
         Trips in time order, each starting at or after ``0`` s and not before the previous
         one ends.
+    start_position_m : float
+        Car position at t = 0, m (0 = top landing, down negative).
 
     Attributes
     ----------
@@ -625,11 +627,13 @@ class Profile:
         "_v0",
         "breakpoints_s",
         "segments",
+        "start_position_m",
         "trips",
     )
 
-    def __init__(self, trips: Sequence[Trip] = ()) -> None:
+    def __init__(self, trips: Sequence[Trip] = (), start_position_m: float = 0.0) -> None:
         self.trips: tuple[Trip, ...] = tuple(trips)
+        self.start_position_m = float(start_position_m)
         segments: list[Segment] = []
 
         def append(seg: Segment) -> None:
@@ -640,8 +644,8 @@ class Profile:
                 segments.pop()
             segments.append(seg)
 
-        append(Segment(0.0, math.inf, 0.0, 0.0, 0.0, 0.0))
-        position = 0.0
+        append(Segment(0.0, math.inf, self.start_position_m, 0.0, 0.0, 0.0))
+        position = self.start_position_m
         previous_end = 0.0
         for i, trip in enumerate(self.trips):
             if trip.start_s < 0.0:
@@ -812,7 +816,8 @@ class Profile:
 
 
 def trip_sequence(
-    trips: Sequence[tuple[float, float]], limits: MotionLimits = DEFAULT_LIMITS
+    trips: Sequence[tuple[float, float]], limits: MotionLimits = DEFAULT_LIMITS,
+    start_position_m: float = 0.0,
 ) -> Profile:
     """Profile made of time-optimal trips given as ``(start_s, distance_m)`` pairs.
 
@@ -822,6 +827,8 @@ def trip_sequence(
         Start time (s, >= 0) and signed distance (m, up positive) of each trip, in order.
     limits : MotionLimits
         Motion bounds shared by all trips.
+    start_position_m : float
+        Car position at t = 0, m (0 = top landing, down negative).
 
     Returns
     -------
@@ -835,7 +842,8 @@ def trip_sequence(
         names the trip index, its start time and the previous end time.
     """
     return Profile(
-        [s_curve_trip(distance, limits=limits, start_s=start) for start, distance in trips]
+        [s_curve_trip(distance, limits=limits, start_s=start) for start, distance in trips],
+        start_position_m=start_position_m,
     )
 
 

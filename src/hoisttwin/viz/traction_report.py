@@ -33,6 +33,10 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
+def _kn(x: float | None) -> str:
+    return "–" if x is None else f"{x / 1e3:.1f}"
+
+
 def _mm(x: float | None) -> str:
     return "–" if x is None else f"{1e3 * x:.1f}"
 
@@ -51,7 +55,7 @@ def traction_table_markdown(report: TractionTestReport) -> str:
             f"{r['hand_available_ratio']:.3f} | {'met' if r['hand_met'] else 'NOT met'} | "
             f"**{'met' if r['simulated_met'] else 'NOT met'}** | {_mm(r['slip_distance_m'])} | "
             f"{_cell(r['stopping_distance_m'])} | {dec} | {_mm(r['car_lift_m'])} | "
-            f"{r['peak_tension_car_N'] / 1e3:.1f} / {r['peak_tension_cw_N'] / 1e3:.1f} | "
+            f"{_kn(r['peak_tension_car_N'])} / {_kn(r['peak_tension_cw_N'])} | "
             f"{r['verdict_reason']} |")
     lines += ["", "Hand: the standard's formula T1/T2 ≤ e^(f·α) (must hold) or ≥ (must slip) "
               "with the standard's μ for the condition. Simulated: the same μ in the slip "
@@ -75,6 +79,8 @@ def write_traction_tests(report: TractionTestReport, folder: str | Path) -> list
         write_atomic(out / name, text)
         written.append(out / name)
     for test in report.tests:
+        if test.result is None:  # the car left the shaft: no run to draw or save
+            continue
         written.append(save_png(event_figure(test.result, title=(
             f"{test.hand['name']}: {test.row['verdict_reason']} ({test.result.model})")),
             out / f"{test.name}.png"))
