@@ -9,7 +9,8 @@ slip coupling, and judges the simulated motion:
 
 * **must hold** (car loading, emergency braking): the rope slip on the sheave from the
   decisive event (the last ``emergency_stop``/``power_loss``) to the end stays within the
-  test's ``tolerance_m``; emergency braking also needs the car to stop, with a mean
+  test's ``tolerance_m`` (largest excursion); emergency braking also needs the car to stop
+  (its speed crosses zero; the stop as the run's ``events`` summary measures it), with a mean
   deceleration of at least :data:`MIN_EMERGENCY_DECEL_M_S2` and a peak of at most
   :data:`MAX_DECEL_M_S2` (1 gn, the buffers' average);
 * **must slip** (car stalled): once the counterweight rests on its buffer (after the buffer
@@ -40,15 +41,13 @@ from hoisttwin.plant.result import RunResult
 
 __all__ = ["TractionTestResult", "TractionTestReport", "traction_test_scenarios",
            "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
-           "MAX_DECEL_M_S2", "STOPPED_SPEED_M_S", "REST_SPEED_M_S"]
+           "MAX_DECEL_M_S2", "REST_SPEED_M_S"]
 
 #: Smallest mean car deceleration of an emergency stop, m/s² (EN 81-50 §5.11.2: the
 #: emergency-braking condition is computed with at least 0.5 m/s²).
 MIN_EMERGENCY_DECEL_M_S2 = 0.5
 #: Largest car deceleration, m/s²: 1 gn, the average the buffers may impose (EN 81-20).
 MAX_DECEL_M_S2 = 9.81
-#: Below this car speed (m/s, held to the end of the run) the car has stopped.
-STOPPED_SPEED_M_S = 0.01
 #: Counterweight speed (m/s) below which it is at rest on its buffer (car-stalled test).
 REST_SPEED_M_S = 0.02
 #: The events after which a "must hold" test is judged (the drive is off from then on).
@@ -110,7 +109,7 @@ class TractionTestReport:
                 "all_simulated_met": all(t.row["simulated_met"] for t in self.tests),
                 "criteria": {"min_emergency_decel_m_s2": MIN_EMERGENCY_DECEL_M_S2,
                              "max_decel_m_s2": MAX_DECEL_M_S2,
-                             "stopped_speed_m_s": STOPPED_SPEED_M_S}}
+                             "rest_speed_m_s": REST_SPEED_M_S}}
 
 
 def traction_test_scenarios() -> tuple[str, ...]:
@@ -129,7 +128,7 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
     tol = float(tt.get("tolerance_m", 1e-3))
     t = result.time_s
     slip = result["rope_slip_m"] if "rope_slip_m" in result.columns else np.zeros_like(t)
-    x, v = result["car_position_m"], result["car_speed_m_s"]
+    x = result["car_position_m"]
     tc, tw = result["rope_tension_car_N"], result["rope_tension_cw_N"]
     buf = result.columns.get("counterweight_buffer_force_N")
     row: dict[str, Any] = {
@@ -158,22 +157,17 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
                                    f"(> {1e3 * tol:g} mm)"]
         met = held
         if hand["name"].startswith("emergency braking"):
-            v0 = float(v[i0])
-            moving = np.abs(v[i0:]) >= STOPPED_SPEED_M_S
-            stopped_at = None
-            if not moving[-1]:
-                last = np.flatnonzero(moving)
-                stopped_at = i0 + (int(last[-1]) + 1 if last.size else 0)
-            if stopped_at is None:
+            # The stop as the run's summary measures it (plant.result.events_summary): the
+            # decisive event's entry.
+            stop = next(e for e in (result.summary()["events"] or {"events": []})["events"]
+                        if e["kind"] in _STOP_EVENTS and e["time_s"] == t0)
+            for key in ("stopping_distance_m", "stopping_time_s", "mean_decel_m_s2",
+                        "peak_decel_m_s2"):
+                row[key] = stop.get(key)
+            if not stop.get("stopped"):
                 met = False
                 reasons.append("the car did not stop within the run")
             else:
-                dt = float(t[stopped_at] - t0)
-                row["stopping_time_s"] = dt
-                row["stopping_distance_m"] = float(abs(x[stopped_at] - x[i0]))
-                row["mean_decel_m_s2"] = abs(v0) / dt if dt > 0 else float("inf")
-                acc = result["car_accel_m_s2"][i0:stopped_at + 1]
-                row["peak_decel_m_s2"] = float(np.max(-np.sign(v0) * acc))
                 if row["mean_decel_m_s2"] < MIN_EMERGENCY_DECEL_M_S2:
                     met = False
                     reasons.append(f"mean deceleration {row['mean_decel_m_s2']:.2f} m/s² < "
@@ -211,6 +205,12 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
                 f"{1e3 * row['slip_distance_m']:.0f} mm" if met else
                 f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
                 f"buffer (> {1e3 * tol:g} mm)")
+    if row["simulated_met"] != hand["met"] and hand["must"] == "slip":
+        row["verdict_reason"] += (
+            "; differs from the hand formula: the lumped counterweight-side rope mass rests "
+            "on the buffer with the counterweight, so the tension at the sheave is below the "
+            "hanging rope's weight the hand formula keeps (a model limit; trust the hand "
+            "formula here)")
     return {k: row.get(k) for k in TABLE_COLUMNS}
 
 

@@ -58,13 +58,41 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
           f"{result.wall_time_s:.2f} s; car position error {1e3 * err['min']:+.3f} … "
           f"{1e3 * err['max']:+.3f} mm -> {args.out}")
-    print(drive_lines(result.summary()["drive"]))
+    summary = result.summary()
+    print(drive_lines(summary["drive"], levelling=not scenario.events))
+    if summary.get("events"):
+        print(event_lines(summary["events"]))
     return 0
 
 
-def drive_lines(drive: dict[str, Any]) -> str:
+def event_lines(events: dict[str, Any]) -> str:
+    """One line per event (what the stop measured) and one per struck buffer (docs/events.md)."""
+    lines = []
+    for ev in events["events"]:
+        line = f"{ev['kind']} at {ev['time_s']:.2f} s"
+        if ev.get("stopped"):
+            line += (f": car stopped in {ev['stopping_distance_m']:.3f} m, "
+                     f"{ev['stopping_time_s']:.2f} s (mean {ev['mean_decel_m_s2']:.2f}, peak "
+                     f"{ev['peak_decel_m_s2']:.2f} m/s²)")
+        elif "stopped" in ev:
+            line += ": the car did not stop within the run"
+        line += f"; rope slip {1e3 * ev['slip_during_event_m']:+.1f} mm"
+        if ev["slack"]:
+            line += "; a rope went slack"
+        lines.append(line)
+    for name, b in (events.get("buffers") or {}).items():
+        if b["struck"]:
+            lines.append(f"{name} buffer: peak {b['peak_force_N'] / 1e3:.1f} kN at "
+                         f"{b['t_peak_force_s']:.2f} s, compression "
+                         f"{1e3 * b['peak_compression_m']:.0f} mm of {1e3 * b['stroke_m']:.0f}"
+                         + (" (beyond the stroke)" if b["beyond_stroke"] else ""))
+    return "\n".join(lines)
+
+
+def drive_lines(drive: dict[str, Any], levelling: bool = True) -> str:
     """Peak motor torque (and time at the torque limit), then the levelling error 1 s after
-    each stop, one short line each (docs/control.md §3)."""
+    each stop, one short line each (docs/control.md §3; not with events, whose stops are not
+    at a landing)."""
     limit = (f", {drive['time_at_torque_limit_s']:.2f} s at the "
              f"{drive['torque_limit_N_m']:g} N·m limit" if "time_at_torque_limit_s" in drive
              else "")
@@ -72,7 +100,7 @@ def drive_lines(drive: dict[str, Any]) -> str:
              f"{drive['peak_torque_t_s']:.2f} s{limit}"]
     lines += [f"stop {s['index']} (car at {s['car_position_ref_m']:+.3f} m): levelling error "
               f"{1e3 * s['levelling_error_m']:+.3f} mm at {s['t_s']:.2f} s"
-              for s in drive["stops"]]
+              for s in drive["stops"] if levelling]
     return "\n".join(lines)
 
 

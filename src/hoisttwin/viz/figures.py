@@ -864,8 +864,8 @@ def event_figure(result: RunResult, title: str | None = None) -> Figure:
     for ax in (a, b, c, d):
         mark_events(ax, result, label=ax is a)
     a.plot(t, cols["car_speed_m_s"], color=_SIM, lw=1.2, label="car speed")
-    # Sheave rim speed in the car's sign convention (car up = rim moving car side up).
-    a.plot(t, -r * np.asarray(cols["rotor_speed_rad_s"]), color=_REF, lw=0.9, ls="--",
+    # Sheave rim speed in the car's sign convention: without slip the car follows r·ω.
+    a.plot(t, r * np.asarray(cols["rotor_speed_rad_s"]), color=_REF, lw=0.9, ls="--",
            label="sheave rim speed (car side)")
     a.set_ylabel("speed (m/s)")
     a.legend(loc="best", fontsize=8)

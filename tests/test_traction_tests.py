@@ -1,0 +1,151 @@
+"""The EN 81-50 traction tests as simulations (``hoisttwin traction-tests``, docs/events.md).
+
+Physics: the simulated car-loading verdict flips where the capstan law says (the hand
+formula's critical μ, ±1 %); the simulated verdicts agree with the hand formula where the
+model's assumptions hold; MuJoCo and the analytic model agree on every shipped scenario with
+events (stopping distance within 1 %, slip within 2 %). Output: the table, JSON, figures and
+run folders that load back.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hoisttwin import cli
+from hoisttwin.analysis.sensors import en81_50_checks
+from hoisttwin.analysis.traction_tests import (
+    TABLE_COLUMNS,
+    run_traction_tests,
+    traction_test_scenarios,
+)
+from hoisttwin.io.runs import load_run
+from hoisttwin.io.scenario_file import build_scenario, load_scenario_file, shipped_scenarios
+from hoisttwin.params import load_params, thesis_params
+from hoisttwin.plant.analytic import ShaftLimitError
+from hoisttwin.plant.simulate import simulate
+
+
+def test_four_traction_tests_are_shipped_one_per_check():
+    """Each EN 81-50 check of the hand calculation has its simulated scenario."""
+    checks = {c["name"] for c in en81_50_checks(thesis_params())}
+    tests = {load_scenario_file(n).traction_test["check"] for n in traction_test_scenarios()}
+    assert tests == checks
+
+
+@pytest.mark.parametrize("factor, holds", [(1.01, True), (0.99, False)])
+def test_car_loading_verdict_flips_at_the_capstan_limit(factor: float, holds: bool):
+    """125 % load at the bottom landing, brake then drive off: with μ 1 % above the hand
+    formula's critical μ = ln(T1/T2)/(α·f/μ) the ropes hold exactly (no slip at all), 1 %
+    below they slip by more than 1 mm — the simulated verdict is the capstan law's."""
+    p = thesis_params()
+    hand = next(c for c in en81_50_checks(p) if c["name"] == "car loading")
+    mu_crit = math.log(hand["ratio"]) / (math.radians(p.traction.wrap_angle_deg)
+                                         * hand["groove_factor"])
+    sf = load_scenario_file("en81_car_loading")
+    result = simulate(build_scenario(sf, overrides={
+        "traction.friction_coefficient": factor * mu_crit}), "analytic")
+    slip = np.max(np.abs(result["rope_slip_m"]))
+    if holds:
+        assert slip == 0.0
+    else:
+        assert slip > 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["thesis_machine", "mx_rope_corrected"])
+def test_simulated_verdicts_beside_the_hand_formula(machine: str):
+    """Car loading and both emergency-braking tests: simulated verdict = hand verdict on both
+    machines. Car stalled: equal for the rope-corrected machine; for the thesis machine (heavy
+    ropes) the lumped model lets the buffer carry the counterweight-side rope mass, so the
+    tension at the sheave falls below that rope's weight and the ropes slip where the hand
+    formula says they hold — checked here as the explanation, and named in the verdict."""
+    report = run_traction_tests(machine)
+    rows = {r["check"]: r for r in report.rows}
+    assert set(TABLE_COLUMNS) <= set(next(iter(rows.values())))
+    for name in ("car loading", "emergency braking, empty car up",
+                 "emergency braking, rated load down"):
+        assert rows[name]["simulated_met"] == rows[name]["hand_met"], rows[name]
+    stalled = rows["car stalled"]
+    if machine == "mx_rope_corrected":
+        assert stalled["simulated_met"] == stalled["hand_met"] is True
+        return
+    assert stalled["hand_met"] is False and stalled["simulated_met"] is True
+    assert "lumped" in stalled["verdict_reason"]
+    test = next(t for t in report.tests if t.hand["name"] == "car stalled")
+    late = test.result.time_s > test.result.time_s[-1] - 1.0  # on the buffer, drive stopped
+    # The hand formula's T2 is the hanging counterweight-side rope's weight.
+    assert np.max(test.result["rope_tension_cw_N"][late]) < test.hand["rope_tension_cw_N"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in shipped_scenarios()
+                                  if load_scenario_file(n).events
+                                  or load_scenario_file(n).settings.get("buffers")])
+def test_mujoco_and_analytic_agree_on_every_shipped_event_scenario(name: str):
+    """Each shipped scenario with events (the traction tests with the standard's μ, as
+    ``traction-tests`` runs them): stopping distance within 1 %, slip within 2 % (absolute
+    floor 0.5 mm), buffer peak force within 1 %; a car that leaves the shaft does so in both
+    models within 0.05 s."""
+    sf = load_scenario_file(name)
+    kw = {}
+    if sf.traction_test:
+        hand = next(c for c in en81_50_checks(thesis_params())
+                    if c["name"] == sf.traction_test["check"])
+        kw = {"overrides": {"traction.friction_coefficient": hand["friction_coefficient"]}}
+    sc = build_scenario(sf, **kw)
+    out = {}
+    for model in ("analytic", "mujoco"):
+        try:
+            out[model] = simulate(sc, model)
+        except ShaftLimitError as exc:
+            out[model] = str(exc)
+    a, m = out["analytic"], out["mujoco"]
+    if isinstance(a, str) or isinstance(m, str):
+        assert isinstance(a, str) and isinstance(m, str), (a, m)
+        ta, tm = (float(x.split("t = ")[1].split(" s")[0]) for x in (a, m))
+        assert abs(ta - tm) < 0.05
+        return
+    ea, em = a.summary()["events"], m.summary()["events"]
+    for xa, xm in zip(ea["events"], em["events"], strict=True):
+        if xa.get("stopped") and xm.get("stopped"):
+            assert xm["stopping_distance_m"] == pytest.approx(xa["stopping_distance_m"],
+                                                              rel=0.01)
+        else:
+            assert xa.get("stopped") == xm.get("stopped")
+        assert xm["slip_during_event_m"] == pytest.approx(
+            xa["slip_during_event_m"], rel=0.02, abs=5e-4)
+    for side in ("car", "counterweight"):
+        ba, bm = (e["buffers"][side] if e["buffers"] else None for e in (ea, em))
+        if ba and ba["struck"]:
+            assert bm["peak_force_N"] == pytest.approx(ba["peak_force_N"], rel=0.01)
+
+
+def test_cli_writes_table_json_figures_and_run_folders(tmp_path: Path, capsys):
+    """``traction-tests --out`` writes one row per test with the contract columns, the JSON
+    summary, a figure per simulated test and run folders that ``load_run`` reads back; a
+    second call with ``--overwrite`` replaces the folder (its ``runs/`` included)."""
+    out = tmp_path / "tt"
+    names = traction_test_scenarios()
+    for _ in range(2):
+        assert cli.main(["traction-tests", "--params", "mx_rope_corrected", "--quiet",
+                         "--overwrite", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    with open(out / "traction_tests.csv", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["scenario"] for r in rows] == list(names)
+    assert list(rows[0]) == list(TABLE_COLUMNS)
+    summary = json.loads((out / "traction_tests.json").read_text("utf-8"))
+    assert summary["all_simulated_met"] == all(r["simulated_met"] == "True" for r in rows)
+    assert "car loading" in printed and "simulated" in printed
+    for r in rows:
+        if (out / "runs" / r["scenario"]).exists():
+            run = load_run(out / "runs" / r["scenario"])
+            assert run.scenario.coupling == "slip"
+            assert (out / f"{r['scenario']}.png").stat().st_size > 10_000
+    assert load_params("mx_rope_corrected").traction.friction_coefficient == 0.1  # untouched
