@@ -106,3 +106,44 @@ def test_rope_length_must_stay_positive_and_load_bounds():
         ht.build_case(case="case1", duration_s=0)
     with pytest.raises(ParameterError, match="override 'rope.nope'"):
         ht.build_case(case="case1", overrides={"rope.nope": 1.0})
+
+
+def test_machine_files_of_earlier_layouts_still_load(tmp_path):
+    """A machine file written before the later additions (no [traction], [landings],
+    [brake], [buffers]; none of the controller, excitation, approach and ripple-list keys)
+    loads with the values that reproduce the earlier behaviour — a default run is the same
+    bit for bit; a section that lacks only some keys of an addition is still refused."""
+    import tomllib
+
+    import numpy as np
+
+    from hoisttwin.params import LAYOUT_ADDITIONS, load_params, thesis_params_text
+    from hoisttwin.plant.scenario import build_case
+    from hoisttwin.plant.simulate import simulate
+
+    data = tomllib.loads(thesis_params_text())
+    for sec in ("traction", "landings", "brake", "buffers"):
+        data.pop(sec, None)
+    for added in LAYOUT_ADDITIONS:
+        for sec, keys in added.items():
+            for k in keys:
+                data[sec].pop(k, None)
+
+    def write(d, name):
+        lines = []
+        for sec, body in d.items():
+            lines.append(f"[{sec}]")
+            for k, v in body.items():
+                lines.append(f"{k} = {v!r}".replace("'", '"'))
+        path = tmp_path / name
+        path.write_text("\n".join(lines) + "\n", "utf-8")
+        return path
+
+    old = load_params(write(data, "old.toml"))
+    a = simulate(build_case(case="case2", params=old, duration_s=5.0), "analytic")
+    b = simulate(build_case(case="case2", duration_s=5.0), "analytic")
+    for key, col in b.columns.items():
+        assert np.array_equal(a.columns[key], col), key
+    data["drive"]["torque_limit_N_m"] = 0.0  # one key of an addition, the others missing
+    with pytest.raises(ParameterError, match="missing key drive"):
+        load_params(write(data, "partial.toml"))

@@ -33,6 +33,8 @@ __all__ = [
     "BrakeParams",
     "BufferParams",
     "OPTIONAL_SECTIONS",
+    "LAYOUT_ADDITIONS",
+    "with_layout_defaults",
     "GROOVES",
     "UNDERCUT_ANGLE_MAX_DEG",
     "GROOVE_ANGLE_MIN_DEG",
@@ -841,6 +843,47 @@ def _section_values(data: dict[str, Any], sec: str, names: list[str], source: st
     return {n: table[n] for n in names}
 
 
+#: Machine-file keys added after the first layout of the file, with the values that reproduce
+#: what the tool computed before them: the controller blocks and excitations (limits and
+#: excitations off; the pi/cascade gains unused by the thesis loop), then the landing approach
+#: and the ripple lists (no approach, no extra ripple terms). A file (or a saved run's
+#: parameters) that lacks *all* keys of one addition in a section is of the earlier layout and
+#: gets them (:func:`with_layout_defaults`); one that lacks only some is refused as usual
+#: (a missing key is more likely a typo than an old file).
+LAYOUT_ADDITIONS: tuple[dict[str, dict[str, Any]], ...] = (
+    {"drive": {"speed_integral_gain_N_m_per_rad": 2e8, "speed_bandwidth_rad_s": 0.0,
+               "speed_damping_ratio": 0.7, "position_gain_1_s": 0.5,
+               "position_integral_gain_1_s2": 0.0, "torque_limit_N_m": 0.0,
+               "torque_rate_limit_N_m_s": 0.0, "torque_ripple_amplitude_N_m": 0.0,
+               "torque_ripple_order": 6.0},
+     "machine": {"imbalance_mass_kg": 0.0, "imbalance_eccentricity_m": 0.0}},
+    {"drive": {"torque_ripple_orders": [], "torque_ripple_amplitudes_N_m": []},
+     "profile": {"approach": "none", "creep_speed_m_s": 0.1, "creep_distance_m": 0.05,
+                 "approach_jerk_m_s3": 0.5}},
+)
+
+
+def with_layout_defaults(data: Any) -> Any:
+    """``data`` (a machine file's tables) with the keys of :data:`LAYOUT_ADDITIONS` filled in
+    where a section lacks all keys of one addition, an empty ``[landings]`` table (the two
+    terminal landings) and the thesis' ``[traction]`` when it has none. Anything else is
+    returned as it is."""
+    if not isinstance(data, dict):
+        return data
+    out = dict(data)
+    for added in LAYOUT_ADDITIONS:
+        for sec, keys in added.items():
+            body = out.get(sec)
+            if isinstance(body, dict) and not any(k in body for k in keys):
+                out[sec] = {**body, **keys}
+    out.setdefault("landings", {"heights_m": [], "names": []})
+    if "traction" not in out:
+        # The first layout had no [traction] (the slip coupling and the EN 81-50 checks came
+        # later): the shipped thesis machine's assumptions, which nothing of that layout read.
+        out["traction"] = dict(tomllib.loads(thesis_params_text())["traction"])
+    return out
+
+
 def shipped_machines() -> tuple[str, ...]:
     """Names of the machine files shipped in ``hoisttwin/data`` (without ``.toml``).
 
@@ -896,7 +939,7 @@ def load_params(path: str | Path) -> HoistParams:
     data = read_toml(p, f"params file {str(p)!r}",
                      hint=f"shipped machines: {', '.join(shipped_machines())}",
                      layout="a machine file in the layout of 'hoisttwin params'")
-    return HoistParams.from_dict(data, source=str(p))
+    return HoistParams.from_dict(with_layout_defaults(data), source=str(p))
 
 
 def read_toml(p: Path, where: str, *, hint: str, layout: str) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from hoisttwin.constants import TEST_LOAD_FRACTION
-from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.params import HoistParams, ParameterError, with_layout_defaults
 from hoisttwin.plant.result import ALL_COLUMNS, COLUMNS, ENERGY_KEYS, RunResult
 from hoisttwin.plant.sampling import sample_times
 from hoisttwin.plant.scenario import build_case
@@ -86,7 +86,7 @@ def _scenario(summary: dict[str, Any], json_path: Path, where: str) -> Any:
         raise _bad(where, f"summary.json: scenario has no {missing[0]!r}")
     source = sc.get("params_source")
     try:
-        params = HoistParams.from_dict(_with_control_defaults(summary["parameters"]),
+        params = HoistParams.from_dict(with_layout_defaults(summary["parameters"]),
                                        source=source if isinstance(source, str)
                                        else str(json_path))
         case = sc.get("case")
@@ -305,37 +305,3 @@ def check_run_folder(run_dir: str | Path) -> None:
     """Check a run folder as :func:`load_run` does, without keeping the result."""
     load_run(run_dir)
 
-
-#: Machine-file keys added with the controller blocks and excitations (docs/control.md), with
-#: the values that reproduce what runs saved before them computed (limits and excitations
-#: off; the pi/cascade gains are unused by those runs' thesis loop).
-_CONTROL_KEYS_ADDED = {
-    "drive": {"speed_integral_gain_N_m_per_rad": 2e8, "speed_bandwidth_rad_s": 0.0,
-              "speed_damping_ratio": 0.7, "position_gain_1_s": 0.5,
-              "position_integral_gain_1_s2": 0.0, "torque_limit_N_m": 0.0,
-              "torque_rate_limit_N_m_s": 0.0, "torque_ripple_amplitude_N_m": 0.0,
-              "torque_ripple_order": 6.0},
-    "machine": {"imbalance_mass_kg": 0.0, "imbalance_eccentricity_m": 0.0},
-}
-#: Keys added with the landing approach, the floor table and the ripple lists (issue 13), with
-#: the values that reproduce runs saved before them (no approach, no extra ripple terms).
-_APPROACH_KEYS_ADDED = {
-    "drive": {"torque_ripple_orders": [], "torque_ripple_amplitudes_N_m": []},
-    "profile": {"approach": "none", "creep_speed_m_s": 0.1, "creep_distance_m": 0.05,
-                "approach_jerk_m_s3": 0.5},
-}
-
-
-def _with_control_defaults(parameters: Any) -> Any:
-    """``parameters`` of a summary.json, with the keys added by the controller blocks filled
-    in when a run saved before them lacks them (all of a section's new keys missing)."""
-    if not isinstance(parameters, dict):
-        return parameters
-    out = dict(parameters)
-    for added in (_CONTROL_KEYS_ADDED, _APPROACH_KEYS_ADDED):
-        for sec, keys in added.items():
-            body = out.get(sec)
-            if isinstance(body, dict) and not any(k in body for k in keys):
-                out[sec] = {**body, **keys}
-    out.setdefault("landings", {"heights_m": [], "names": []})
-    return out
