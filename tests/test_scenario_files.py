@@ -110,3 +110,20 @@ def test_cli_run_scenario_writes_the_file_beside_the_run_and_copy(tmp_path: Path
     assert cli.main(["scenarios"]) == 0
     listed = capsys.readouterr().out
     assert all(name in listed for name in shipped_scenarios())
+
+
+@pytest.mark.slow
+def test_event_run_reads_back_and_reports_its_events(tmp_path: Path):
+    """A run with events saved by ``run --scenario`` reads back with its events, trips and
+    start position (``load_run``), and ``report`` draws its event figure."""
+    from hoisttwin.io.runs import load_run
+
+    run = tmp_path / "run"
+    assert cli.main(["run", "--scenario", "power_loss_up_slip", "--duration", "10", "--quiet",
+                     "--out", str(run)]) == 0
+    back = load_run(run)
+    sc = build_scenario(load_scenario_file("power_loss_up_slip"), duration_s=10.0)
+    assert back.scenario.events == sc.events and back.scenario.trips == sc.trips
+    assert back.scenario.start_position_m == sc.start_position_m < 0.0
+    assert cli.main(["report", str(run), "--no-static", "--out", str(tmp_path / "rep")]) == 0
+    assert (tmp_path / "rep" / "run_events.png").stat().st_size > 10_000

@@ -627,7 +627,10 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
         from hoisttwin.plant.simulate import simulate
 
         for name, r in cases:
-            if is_thesis_setting(r):
+            # Figs. 9–21 are of the thesis' two trips without events: other references
+            # (trips, a start elsewhere) and runs with events have no thesis counterpart.
+            if is_thesis_setting(r) or r.scenario.profile_name != "thesis" \
+                    or r.scenario.events:
                 continue
             sc = thesis_setting_scenario_for(r)
             say(f"{name}: simulating the thesis setting beside it (analytic, zero start, "
@@ -690,6 +693,10 @@ def build_report(results: Sequence[RunResult], out_dir: str | Path,
                  "torque on the rotor with the torque limit, the integrators ξ_ω and ξ_x, "
                  "and the position loop's command beside the car-position error "
                  "(docs/control.md).", bucket)
+        if getattr(r.scenario, "events", ()):  # docs/events.md
+            save(f"{name}_events", figures.event_figure(r),
+                 "Events (dashed lines): car speed against the sheave rim, rope slip, rope "
+                 "tensions and buffer forces, brake and motor torque.", bucket)
         sections.append((f"Run {name}: {figures.run_title(r)}", bucket))
     if cases:
         say("figure: car-position error of all runs (Fig. 21)")
