@@ -24,7 +24,7 @@ from hoisttwin.constants import (
 __all__ = ["EXIT_USAGE", "Parser", "fail", "number", "override", "add_case_group",
            "add_machine_options", "add_run_options", "add_out", "add_quiet",
            "scenario_from_args", "add_force", "add_overwrite", "staged_out", "check_output_size",
-           "MAX_OUTPUT_BYTES"]
+           "MAX_OUTPUT_BYTES", "CALLBACKS", "add_callback_option"]
 
 #: Exit code of every user error (bad option, bad file, bad value).
 EXIT_USAGE = 2
@@ -133,6 +133,19 @@ def add_model_option(p: argparse.ArgumentParser, default: str = "analytic") -> N
     """``--model analytic|mujoco``."""
     p.add_argument("--model", choices=("analytic", "mujoco"), default=default,
                    help=f"backend (default: {default})")
+
+
+#: The MuJoCo twin's per-step callbacks (= ``hoisttwin.plant.mujoco_twin.CALLBACKS``; kept
+#: here as a literal so that building the parser imports no MuJoCo; a test ties the two).
+CALLBACKS = ("auto", "python", "compiled")
+
+
+def add_callback_option(p: argparse.ArgumentParser) -> None:
+    """``--callback auto|python|compiled`` (MuJoCo twin's per-step callback)."""
+    p.add_argument("--callback", choices=CALLBACKS, default="auto",
+                   help="MuJoCo per-step callback: compiled (numba) mirror of the Python one, "
+                        "the Python one, or auto: compiled where it supports the run "
+                        "(default: auto)")
 
 
 def add_out(p: argparse.ArgumentParser, metavar: str = "DIR", what: str = "output folder"

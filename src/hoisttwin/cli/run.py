@@ -8,6 +8,7 @@ from typing import Any
 
 from hoisttwin.cli.modes import add_rope_options
 from hoisttwin.cli.options import (
+    add_callback_option,
     add_case_group,
     add_force,
     add_machine_options,
@@ -39,6 +40,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         raise ParameterError("--rope segments: the segmented ropes exist in the MuJoCo twin "
                              "only (add --model mujoco)")
+    if args.callback != "auto" and (args.model != "mujoco" or args.rope == "segments"):
+        from hoisttwin.params import ParameterError
+
+        raise ParameterError(f"--callback {args.callback}: applies to --model mujoco with "
+                             "lumped ropes only (leave it at auto)")
+    options = {"callback": args.callback} if args.model == "mujoco" else {}
     with staged_out(args, inputs=[args.params], expected_bytes=size) as folder:
         if args.rope == "segments":  # docs/ropes.md
             from hoisttwin.plant.segmented import simulate_segmented
@@ -46,7 +53,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             result = simulate_segmented(scenario, segments=args.rope_segments,
                                         progress=not args.quiet)
         else:
-            result = simulate(scenario, args.model, progress=not args.quiet)
+            result = simulate(scenario, args.model, progress=not args.quiet, **options)
         result.save(folder)
     kf = result.summary()["key_figures"]
     err = kf["car_position_error_m"]
@@ -100,6 +107,7 @@ def register_run(sub: Any) -> None:  # noqa: D103
     add_overwrite(p)
     add_quiet(p)
     add_model_option(p)
+    add_callback_option(p)
     add_rope_options(p)
     add_force(p)
     p.set_defaults(func=cmd_run)

@@ -33,6 +33,7 @@ import numpy as np
 from hoisttwin.assets import MECHANISM_FILE, SCENE_FILE, model_file
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.plant import native
 from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, ShaftLimitError
 from hoisttwin.plant.controller import DriveController, SpeedLoop
 from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
@@ -43,13 +44,15 @@ from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["JOINTS", "build_spec", "MujocoTwin", "simulate_mujoco",
            "speed_loop_step_limit",
-           "DEFAULT_TIMESTEP_S", "DEFAULT_INTEGRATOR", "MujocoDivergenceError"]
+           "DEFAULT_TIMESTEP_S", "DEFAULT_INTEGRATOR", "MujocoDivergenceError", "CALLBACKS"]
 
 #: Chosen by the convergence study (docs/convergence.md): with Euler the error against a tight
 #: analytic solution is ~2e-8 m at any step up to the stability limit of the speed loop
 #: (≈ 1.55e-4 s for the thesis drive); 1.25e-4 s keeps 20 % margin and divides 5 ms.
 DEFAULT_TIMESTEP_S = 1.25e-4
 DEFAULT_INTEGRATOR = "Euler"
+#: Per-step callback choices (:class:`MujocoTwin`, ``hoisttwin run --callback``).
+CALLBACKS = ("auto", "python", "compiled")
 INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
@@ -170,11 +173,18 @@ class MujocoTwin:
         Compile the scene (for rendering) rather than the bare mechanism.
     check_timestep : bool
         Refuse a step above :func:`speed_loop_step_limit` (off only to study divergence).
+    callback : {"auto", "python", "compiled"}
+        Which per-step callback runs: the Python one (:meth:`make_callback`), its compiled
+        mirror (:mod:`hoisttwin.plant.native`), or ``auto``: compiled unless
+        :func:`~hoisttwin.plant.native.native_unsupported` names a reason, then Python.
     """
 
     def __init__(self, scenario: Scenario, *, timestep_s: float = DEFAULT_TIMESTEP_S,
                  integrator: str = DEFAULT_INTEGRATOR, scene: bool = False,
-                 check_timestep: bool = True) -> None:
+                 check_timestep: bool = True, callback: str = "auto") -> None:
+        if callback not in CALLBACKS:
+            raise ParameterError(
+                f"callback = {callback!r}: expected one of {', '.join(CALLBACKS)}")
         if integrator not in INTEGRATORS:
             raise ParameterError(
                 f"integrator = {integrator!r}: expected one of {', '.join(INTEGRATORS)}")
@@ -198,6 +208,7 @@ class MujocoTwin:
                                  "Euler only")
         self.spec = build_spec(p, scenario.load_kg, scene=scene, coupling=self.coupling,
                                timestep_s=timestep_s, integrator=integrator)
+        self.spec.nuserdata = native.RECORD_SIZE  # the compiled callback's case record
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.timestep_s = timestep_s
@@ -229,6 +240,14 @@ class MujocoTwin:
             self.slip_dadr = int(mdl.joint(SLIP_JOINT).dofadr[0])
         self.mode = SlipCoupling.STICK
         self.switches = 0
+        #: Which callback :meth:`run` installs ("python" or "compiled"), and why not compiled.
+        self.fallback_reason = None if callback == "python" else native.native_unsupported(self)
+        if callback == "compiled" and self.fallback_reason is not None:
+            raise ParameterError(f"callback = 'compiled': not available for this run "
+                                 f"({self.fallback_reason}); expected auto or python")
+        self.callback = "python" if callback == "python" or self.fallback_reason else "compiled"
+        if self.callback == "compiled":
+            native.compile_kernel(self.data)  # once per process, outside the run's wall time
 
     # -- state by name (thesis coordinates) -------------------------------------------------
     def get_state(self) -> tuple[np.ndarray, np.ndarray, float]:
@@ -601,7 +620,12 @@ class MujocoTwin:
         d, mdl = self.data, self.model
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
-        cb = self.make_callback()
+        record = None
+        if self.callback == "compiled":
+            cb, record, _tables = native.install(self)  # _tables: alive while stepping
+            self.energy, self.xi = native.energy_view(record), native.xi_view(record)
+        else:
+            cb = self.make_callback()
         self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
         warn_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(self._mj_log.append)
@@ -648,6 +672,10 @@ class MujocoTwin:
         finally:
             mujoco.set_mjcb_control(None)
             mujoco.set_mju_user_warning(warn_handler)
+            if record is not None:  # the state the compiled callback integrated
+                back = native.read_back(record)
+                self.mode, self.switches = back["mode"], back["switches"]
+                self.energy, self.xi = back["energy"], [float(x) for x in back["xi"]]
         out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
                "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1]}
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
@@ -683,15 +711,16 @@ class MujocoTwin:
 def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
                     timestep_s: float = DEFAULT_TIMESTEP_S,
                     integrator: str = DEFAULT_INTEGRATOR, track_energy: bool = False,
-                    check_timestep: bool = True) -> RunResult:
+                    check_timestep: bool = True, callback: str = "auto") -> RunResult:
     """Run a scenario on the MuJoCo twin and return the common RunResult.
 
     ``track_energy`` integrates the motor, gravity, dissipated and parametric work per step in
     the callback (for the energy balance in the summary); it costs ~50 % more wall time, so it
-    is off by default and the summary's energy balance is then null.
+    is off by default and the summary's energy balance is then null. ``callback`` picks the
+    per-step callback (:class:`MujocoTwin`); the solver JSON records which one ran.
     """
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
-                      check_timestep=check_timestep)
+                      check_timestep=check_timestep, callback=callback)
     twin.track_energy = track_energy
     x = twin._analytic.initial_state()  # same initial state as the analytic model
     q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
@@ -704,10 +733,14 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     out = twin.run(t, (q0, v0, float(x[STATE_INDEX["M"]])), progress=cb)
     wall = time.perf_counter() - wall0
     energy = {k: out[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
-    solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml), Python callback",
+    used = native.BACKEND_NAME if twin.callback == "compiled" else "Python"
+    solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml), {used} callback",
+              "callback": used,
               "method": integrator, "timestep_s": timestep_s, "steps": out["steps"],
               "rope_update": "every step, in mjcb_control, at the predicted next car position",
               "energy_integration": "rectangle rule per step" if track_energy else "off"}
+    if twin.fallback_reason is not None and callback == "auto":
+        solver["callback_fallback"] = twin.fallback_reason
     if twin.slip is not None:
         solver["switches"] = out["switches"]
         solver["stick_slip"] = ("per step in mjcb_control: stick cancels the slip joint's "

@@ -40,7 +40,7 @@ def simulate(scenario: Scenario, model: str = "analytic", *, progress: bool = Fa
         Print periodic progress lines on stderr.
     **options
         Backend options: for ``analytic`` a ``settings=SolverSettings(...)``; for ``mujoco``
-        ``timestep_s``, ``integrator``, ``track_energy``.
+        ``timestep_s``, ``integrator``, ``track_energy``, ``callback``.
     """
     if model not in BACKENDS:
         raise ValueError(f"model = {model!r}: expected one of {', '.join(BACKENDS)}")

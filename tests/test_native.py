@@ -1,0 +1,199 @@
+"""The compiled per-step callback (plant/native.py) against the Python one it mirrors.
+
+Tolerance: every recorded coordinate (q1..q5, s) within 1e-9 m (rad for q2, q3) and the other
+columns within 1e-9 relative — the issue's bound. The kernel repeats the Python arithmetic
+operation by operation, so the runs agree to the last bit in practice (measured: 0.0).
+"""
+
+from __future__ import annotations
+
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+
+import hoisttwin as ht
+from hoisttwin.cli.options import CALLBACKS as CLI_CALLBACKS
+from hoisttwin.params import ParameterError
+from hoisttwin.plant import native
+from hoisttwin.plant.analytic import STATE_INDEX
+from hoisttwin.plant.mujoco_twin import CALLBACKS, MujocoTwin, simulate_mujoco
+
+pytest.importorskip("numba")
+
+TOL_M = 1e-9
+COORDS = ("car_position_m", "counterweight_position_m", "rotor_angle_rad", "stator_angle_rad",
+          "stator_vertical_m")
+
+
+def assert_same(a, b, tol=TOL_M):
+    """All float columns and energies of two runs within tol (absolute for coordinates,
+    relative to the column's scale otherwise)."""
+    assert a.columns.keys() == b.columns.keys()
+    for name in a.columns:
+        x, y = np.asarray(a.columns[name]), np.asarray(b.columns[name])
+        if x.dtype.kind != "f":
+            assert np.array_equal(x, y), name
+            continue
+        scale = 1.0 if name in COORDS else max(1.0, float(np.nanmax(np.abs(y), initial=0.0)))
+        err = np.nanmax(np.abs(x - y), initial=0.0)
+        assert err <= tol * scale, f"{name}: {err:.3g}"
+        assert np.array_equal(np.isnan(x), np.isnan(y)), name
+    for key in a.energy:
+        x, y = np.asarray(a.energy[key]), np.asarray(b.energy[key])
+        scale = max(1.0, float(np.nanmax(np.abs(y), initial=0.0)))
+        assert np.nanmax(np.abs(x - y), initial=0.0) <= tol * scale, key
+
+
+def pair(scenario, **options):
+    """(compiled, python) runs of one scenario; checks that each ran the callback it names."""
+    c = simulate_mujoco(scenario, callback="compiled", **options)
+    p = simulate_mujoco(scenario, callback="python", **options)
+    assert c.solver["callback"] == native.BACKEND_NAME
+    assert p.solver["callback"] == "Python"
+    return c, p
+
+
+def test_coordinates_are_columns():
+    r = simulate_mujoco(ht.build_case(case="case1", duration_s=0.05), callback="compiled")
+    assert set(COORDS) <= set(r.columns)
+
+
+@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
+def test_thesis_trip_start(case):
+    """Start, jerk and acceleration phases of trip 1 (3 s) with energy tracking."""
+    c, p = pair(ht.build_case(case=case, duration_s=3.0), track_energy=True)
+    assert_same(c, p)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
+def test_thesis_trip_whole(case):
+    c, p = pair(ht.build_case(case=case))
+    assert_same(c, p)
+    assert c.solver["steps"] == p.solver["steps"] == 400_000
+
+
+@pytest.mark.parametrize("controller,overrides", [
+    ("pi", {}),
+    ("cascade", {"drive.position_integral_gain_1_s2": 0.3}),
+    ("cascade", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
+    ("thesis", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
+])
+def test_controllers(controller, overrides):
+    """Every controller block, with limits that bind during the acceleration (2.5 s)."""
+    sc = ht.build_case(case="case3", controller=controller, overrides=overrides,
+                       duration_s=2.5)
+    c, p = pair(sc, track_energy=True)
+    assert_same(c, p)
+    assert np.any(c["speed_integral_rad"] != 0.0) == (controller != "thesis")
+
+
+def test_imbalance_and_ripple():
+    sc = ht.build_case(case="case2", duration_s=3.0, overrides={
+        "machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1,
+        "drive.torque_ripple_amplitude_N_m": 80.0})
+    c, p = pair(sc, track_energy=True)
+    assert_same(c, p)
+
+
+def test_slip_slide_and_stop():
+    """μ = 0.14: the rope slides during the acceleration and sticks again (2 switches), so
+    the kernel's mj_fwdVelocity re-evaluation runs."""
+    sc = ht.build_case(case="case1", coupling="slip", duration_s=12.0,
+                       overrides={"traction.friction_coefficient": 0.14})
+    c, p = pair(sc, track_energy=True)
+    assert c.solver["switches"] == p.solver["switches"] == 2
+    assert_same(c, p)
+    assert np.max(np.abs(c["rope_slip_m"])) > 1e-3  # it did slide
+
+
+@pytest.mark.slow
+def test_slip_whole_trip():
+    sc = ht.build_case(case="case1", coupling="slip",
+                       overrides={"traction.friction_coefficient": 0.145})
+    c, p = pair(sc, track_energy=True)
+    assert_same(c, p)
+
+
+def test_rk4_calls_four_times_per_step():
+    """Under RK4 MuJoCo calls the callback four times a step; both callbacks agree."""
+    sc = ht.build_case(case="case2", duration_s=1.0)
+    c, p = pair(sc, integrator="RK4")
+    assert_same(c, p)
+
+
+def test_auto_is_compiled_for_the_thesis_run():
+    """The default path: if this fails after an edit of MujocoTwin.make_callback, port the
+    change to plant/_native_kernel.py, make these tests pass and set
+    native.MIRRORED_SOURCE_SHA256 to the value printed here."""
+    twin = MujocoTwin(ht.build_case(case="case2", duration_s=0.1))
+    assert native.callback_source_sha256(MujocoTwin) == native.MIRRORED_SOURCE_SHA256, (
+        native.callback_source_sha256(MujocoTwin))
+    assert native.native_unsupported(twin) is None
+    assert twin.callback == "compiled"
+    r = simulate_mujoco(ht.build_case(case="case2", duration_s=0.1))
+    assert r.solver["callback"] == native.BACKEND_NAME
+    assert "callback_fallback" not in r.solver
+
+
+def test_fallback_and_refusal(monkeypatch):
+    """A scenario the kernel does not implement: auto runs Python and says why; compiled is
+    a ParameterError naming the reason."""
+    monkeypatch.setattr(native, "MIRRORED_SOURCE_SHA256", "0" * 64)
+    sc = ht.build_case(case="case2", duration_s=0.1)
+    r = simulate_mujoco(sc)
+    assert r.solver["callback"] == "Python"
+    assert "has changed" in r.solver["callback_fallback"]
+    with pytest.raises(ParameterError, match="callback = 'compiled'"):
+        MujocoTwin(sc, callback="compiled")
+    with pytest.raises(ParameterError, match="callback = 'numba'"):
+        MujocoTwin(sc, callback="numba")
+
+
+def test_cli_choices_match():
+    assert CLI_CALLBACKS == CALLBACKS
+
+
+def test_compiled_once_per_process():
+    d = MujocoTwin(ht.build_case(case="case2", duration_s=0.1)).data
+    assert native.compile_kernel(d) is native.compile_kernel(d)
+    assert native.first_call_s() is not None and native.first_call_s() > 0.0
+
+
+def test_callback_finds_its_case_from_d():
+    """Two twins (different loads) stepped alternately and on two threads under one installed
+    callback: each follows its own (m, d) record and equals its own single run."""
+    scenarios = [ht.build_case(load_kg=kg, duration_s=0.5) for kg in (0.0, 1385.0)]
+    singles = [simulate_mujoco(sc, callback="compiled") for sc in scenarios]
+    twins = []
+    for sc in scenarios:
+        tw = MujocoTwin(sc, callback="compiled")
+        x = tw._analytic.initial_state()  # as simulate_mujoco starts
+        q0 = x[[STATE_INDEX[k] for k in ("q1", "q2", "q3", "q4", "q5")]]
+        v0 = x[[STATE_INDEX[k] for k in ("v1", "v2", "v3", "v4", "v5")]]
+        M0 = float(x[STATE_INDEX["M"]])
+        mujoco.mj_resetData(tw.model, tw.data)
+        tw.set_state(q0, v0, M0)
+        cb, record, tables = native.install(tw)
+        twins.append((tw, record, tables))
+    mujoco.set_mjcb_control(cb)
+    try:
+        n = int(round(0.25 / twins[0][0].timestep_s))
+        for _ in range(n // 40):  # alternate in blocks of one sample interval
+            for tw, _r, _t in twins:
+                mujoco.mj_step(tw.model, tw.data, nstep=40)
+        threads = [threading.Thread(target=mujoco.mj_step, args=(tw.model, tw.data),
+                                    kwargs={"nstep": n}) for tw, _r, _t in twins]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        mujoco.set_mjcb_control(None)
+    for (tw, record, _t), single in zip(twins, singles, strict=True):
+        assert native.read_back(record)["calls"] == 2 * n
+        assert abs(tw.data.time - 0.5) < 1e-12
+        q4 = float(tw.data.qpos[tw.qadr[3]])
+        assert abs(q4 - float(single["car_position_m"][-1])) <= TOL_M
