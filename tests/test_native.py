@@ -7,8 +7,6 @@ operation by operation, so the runs agree to the last bit in practice (measured:
 
 from __future__ import annotations
 
-import threading
-
 import mujoco
 import numpy as np
 import pytest
@@ -184,12 +182,7 @@ def test_callback_finds_its_case_from_d():
         for _ in range(n // 40):  # alternate in blocks of one sample interval
             for tw, _r, _t in twins:
                 mujoco.mj_step(tw.model, tw.data, nstep=40)
-        threads = [threading.Thread(target=mujoco.mj_step, args=(tw.model, tw.data),
-                                    kwargs={"nstep": n}) for tw, _r, _t in twins]
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
+        native.step_many([(tw.model, tw.data) for tw, _r, _t in twins], n, threads=2)
     finally:
         mujoco.set_mjcb_control(None)
     for (tw, record, _t), single in zip(twins, singles, strict=True):
@@ -197,3 +190,24 @@ def test_callback_finds_its_case_from_d():
         assert abs(tw.data.time - 0.5) < 1e-12
         q4 = float(tw.data.qpos[tw.qadr[3]])
         assert abs(q4 - float(single["car_position_m"][-1])) <= TOL_M
+
+
+def test_sweep_runs_the_compiled_callback_and_equals_python_runs(tmp_path):
+    """The sweep's MuJoCo path is the compiled one (recorded per case) and each case equals the
+    single Python-callback run of its scenario within 1e-9 m; a bad --callback is refused."""
+    from hoisttwin.analysis.sweep import Axis, build_sweep, run_sweep
+    from hoisttwin.io.dataset import read_case
+
+    sw = build_sweep(Axis("load_kg", 0, 1385, 2), model="mujoco", duration_s=0.5)
+    assert run_sweep(sw, tmp_path / "m", workers=1)["counts"]["done"] == 2
+    for c in sw.cases:
+        got = read_case(tmp_path / "m", c["case_id"])
+        assert got.solver["callback"] == native.BACKEND_NAME
+        ref = simulate_mujoco(ht.build_case(load_kg=c["load_kg"], duration_s=0.5),
+                              callback="python")
+        for name in COORDS:
+            assert float(np.max(np.abs(got[name] - ref[name]))) <= TOL_M, name
+    with pytest.raises(ParameterError, match="callback = 'numba'"):
+        build_sweep(500.0, model="mujoco", callback="numba")
+    with pytest.raises(ParameterError, match="model = 'mujoco' only"):
+        build_sweep(500.0, callback="compiled")

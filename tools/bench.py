@@ -4,24 +4,29 @@ Usage::
 
     .venv/bin/python tools/bench.py [--case case1] [--repeats 3] [--out docs/benchmarks.md]
     .venv/bin/python tools/bench.py --sweep [--sweep-cases 64] [--sweep-duration 50]
+    .venv/bin/python tools/bench.py --no-sweep
 
 Rows: hoisttwin's analytic model (default LSODA with analytic Jacobian; Radau with it), what a
 user would otherwise write on the same equations (scipy ``solve_ivp`` RK45 — the thesis'
 ode45 — and LSODA without a Jacobian, default and tightened tolerances), and the MuJoCo twin
-with its Python callback. Each row: median wall time over the repeats, real-time factor, and
-the largest car-position and rotor-angle error against a tight reference (Radau, rtol 1e-10).
-The table is printed, written to ``--out`` and into README.md between the bench markers.
-All runs are single-threaded Python on one core.
+with its Python and its compiled (numba) callback. Each row: median wall time over the
+repeats, real-time factor, and the largest car-position and rotor-angle error against a tight
+reference (Radau, rtol 1e-10). All single runs are single-threaded on one core.
 
-``--sweep`` runs only the sweep benchmark (:func:`sweep_bench`): a load sweep of
-``--sweep-cases`` analytic cases (0 … 1385 kg, thesis profile) with ``hoisttwin sweep``'s
-engine on 1 and 2 local worker processes, wall time per case; it prints a table and changes
-no file.
+Then the compiled callback's one-time cost per process (:func:`first_call`), the sweep
+benchmark (:func:`sweep_bench`: a 64-case load sweep with ``hoisttwin sweep``'s engine for
+each path — analytic, MuJoCo with the Python callback, MuJoCo compiled — on 1 and 2 local
+worker processes, wall time per case) and the issue's floors, met or not (:func:`floors`).
+The whole is printed, written to ``--out`` and into README.md between the bench markers.
+
+``--sweep`` runs only the sweep benchmark; it prints the table and changes no file.
+``--no-sweep`` leaves it out of the full run.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import statistics
@@ -88,37 +93,116 @@ def cli_startup(repeats: int = 5) -> list[str]:
     return lines
 
 
+#: The sweep benchmark's paths: (label, model, callback).
+SWEEP_PATHS = (("analytic", "analytic", "auto"), ("MuJoCo, Python callback", "mujoco", "python"),
+               ("MuJoCo, compiled callback", "mujoco", "compiled"))
+
+
 def sweep_bench(n_cases: int = 64, duration_s: float = 50.0,
-                workers: tuple[int, ...] = (1, 2)) -> list[str]:
-    """Per-case wall time of an analytic load sweep on 1 and 2 local workers (Markdown lines).
+                workers: tuple[int, ...] = (1, 2),
+                paths: tuple[tuple[str, str, str], ...] = SWEEP_PATHS,
+                per_case: dict | None = None) -> list[str]:
+    """Per-case wall time of a load sweep for each path on 1 and 2 local workers (Markdown).
 
     Each run writes into a fresh temporary folder (the Parquet dataset and tables included, no
-    figures), so the time is that of ``hoisttwin sweep --no-figures``.
+    figures), so the time is that of ``hoisttwin sweep --no-figures``. "Sim per case" is the
+    median of the cases' own simulation wall times (``RunResult.wall_time_s``) in their
+    workers. ``per_case`` (optional) receives ``{(label, workers): wall per case}``.
     """
     import tempfile
 
     from hoisttwin.analysis.sweep import Axis, build_sweep, run_sweep
 
-    sw = build_sweep(Axis("load_kg", 0.0, 1385.0, n_cases), duration_s=duration_s)
-    lines = [f"Sweep: {n_cases} analytic load cases (0 … 1385 kg, thesis profile, "
-             f"{duration_s:g} s each), dataset and tables written, no figures. Machine: "
-             f"{platform.machine()}, {os.cpu_count()} cores, Python "
-             f"{platform.python_version()}.", "",
-             "| workers | wall (s) | wall per case (s) | mean case time in its worker (s) "
-             "| speed-up |", "|---|---|---|---|---|"]
-    base = None
-    for w in workers:
-        with tempfile.TemporaryDirectory() as tmp:
-            print(f"[bench] sweep of {n_cases} cases on {w} worker(s) ...", file=sys.stderr,
-                  flush=True)
-            t0 = time.perf_counter()
-            summary = run_sweep(sw, Path(tmp) / "sweep", workers=w)
-            wall = time.perf_counter() - t0
-        if summary["counts"]["done"] != n_cases:
-            raise RuntimeError(f"sweep bench: {summary['counts']}")
-        base = base or wall
-        lines.append(f"| {w} | {wall:.2f} | {wall / n_cases:.3f} | "
-                     f"{summary['per_case_wall_s']['mean']:.3f} | {base / wall:.2f} |")
+    lines = [f"Sweep: {n_cases} load cases (0 … 1385 kg, thesis profile, {duration_s:g} s "
+             f"each), dataset and tables written, no figures. Machine: {platform.machine()}, "
+             f"{os.cpu_count()} cores, Python {platform.python_version()}.", "",
+             "| path | workers | wall (s) | wall per case (s) | case in its worker, median (s) "
+             "| simulation in its worker, median (s) | speed-up vs 1 worker |",
+             "|---|---|---|---|---|---|---|"]
+    for label, model, callback in paths:
+        sw = build_sweep(Axis("load_kg", 0.0, 1385.0, n_cases), duration_s=duration_s,
+                         model=model, callback=callback)
+        base = None
+        for w in workers:
+            sims: list[float] = []
+            with tempfile.TemporaryDirectory() as tmp:
+                print(f"[bench] sweep of {n_cases} cases, {label}, on {w} worker(s) ...",
+                      file=sys.stderr, flush=True)
+                t0 = time.perf_counter()
+                summary = run_sweep(sw, Path(tmp) / "sweep", workers=w,
+                                    on_case=lambda rec, out=sims: out.append(
+                                        rec.get("sim_wall_s") or math.nan))
+                wall = time.perf_counter() - t0
+            if summary["counts"]["done"] != n_cases:
+                raise RuntimeError(f"sweep bench: {summary['counts']}")
+            base = base or wall
+            if per_case is not None:
+                per_case[(label, w)] = wall / n_cases
+            sim = statistics.median(sims) if sims else math.nan
+            lines.append(f"| {label} | {w} | {wall:.2f} | {wall / n_cases:.3f} | "
+                         f"{summary['per_case_wall_s']['median']:.3f} | {sim:.3f} | "
+                         f"{base / wall:.2f} |")
+    return lines
+
+
+def first_call(repeats: int = 1) -> list[str]:
+    """The compiled callback's one-time cost per process, cold (empty numba cache) and warm.
+
+    Each measurement is a fresh process that builds one twin (which compiles or loads the
+    kernel) and reports ``hoisttwin.plant.native.first_call_s``.
+    """
+    import tempfile
+
+    code = ("import hoisttwin as ht; from hoisttwin.plant.mujoco_twin import MujocoTwin; "
+            "from hoisttwin.plant import native; "
+            "MujocoTwin(ht.build_case(case='case1', duration_s=0.1), callback='compiled'); "
+            "print(native.first_call_s())")
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold (empty numba cache: compile)", "warm (numba cache on disk: load)"):
+            res = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                 capture_output=True, text=True)
+            out.append(f"| {label} | {float(res.stdout.strip()):.2f} |")
+    return ["", "Compiled callback, one-time cost per process (numba import, kernel compiled or "
+            "loaded from numba's cache, entry point compiled; not part of any run's wall time):",
+            "", "| first call | s |", "|---|---|", *out]
+
+
+#: The issue's floors: real-time factors of single runs, and the sweep's per-case wall time
+#: against the single Python-callback run measured before the compiled callback (1.79 s,
+#: docs/benchmarks.md of that version) and against the one measured in this run.
+FLOOR_MUJOCO_X, FLOOR_ANALYTIC_X, FLOOR_SWEEP_FRACTION = 30.0, 200.0, 1.0 / 3.0
+PYTHON_CALLBACK_BEFORE_S = 1.79
+
+
+def floors(table: list, duration_s: float, per_case: dict) -> list[str]:
+    """The floors, met or not, from this run's numbers (Markdown lines)."""
+    wall = {name: w for name, w, *_ in table}
+
+    def find(text: str) -> float:
+        return next((w for n, w in wall.items() if text in n), math.nan)
+
+    analytic = duration_s / find("LSODA + analytic Jacobian (default)")
+    compiled = duration_s / find("compiled callback (default)")
+    python_s = find("Euler 1.25e-4 s, Python callback")
+    lines = ["", "Floors (issue 14), from the numbers above:", "",
+             "| floor | measured | met |", "|---|---|---|",
+             f"| single MuJoCo run ≥ {FLOOR_MUJOCO_X:g}× real time | {compiled:.1f}× "
+             f"(compiled callback) | {'yes' if compiled >= FLOOR_MUJOCO_X else 'no'} |",
+             f"| analytic run ≥ {FLOOR_ANALYTIC_X:g}× real time | {analytic:.1f}× | "
+             f"{'yes' if analytic >= FLOOR_ANALYTIC_X else 'no'} |"]
+    mj = {w: v for (label, w), v in per_case.items() if label == "MuJoCo, compiled callback"}
+    if mj:
+        best_w = min(mj, key=mj.get)
+        best = mj[best_w]
+        for ref, what in ((PYTHON_CALLBACK_BEFORE_S, "the single Python-callback run before "
+                           "the compiled callback"), (python_s, "the single Python-callback "
+                           "run of this benchmark")):
+            limit = FLOOR_SWEEP_FRACTION * ref
+            lines.append(f"| MuJoCo sweep per case ≤ 1/3 of {what} ({ref:.2f} s → "
+                         f"{limit:.2f} s) | {best:.2f} s ({best_w} workers) | "
+                         f"{'yes' if best <= limit else 'no'} |")
     return lines
 
 
@@ -130,6 +214,8 @@ def main() -> int:
     ap.add_argument("--no-readme", action="store_true", help="do not update README.md")
     ap.add_argument("--sweep", action="store_true",
                     help="only the sweep benchmark (1 and 2 workers); prints, writes nothing")
+    ap.add_argument("--no-sweep", action="store_true",
+                    help="leave the sweep benchmark out of the full run")
     ap.add_argument("--sweep-cases", type=int, default=64, help="cases of --sweep")
     ap.add_argument("--sweep-duration", type=float, default=50.0,
                     help="simulated time per case of --sweep, s")
@@ -148,12 +234,19 @@ def main() -> int:
          args.repeats),
         ("hoisttwin analytic — Radau + analytic Jacobian, rtol 1e-6",
          ours(case, "analytic", settings=SolverSettings("radau", 1e-6)), args.repeats),
-        ("hoisttwin MuJoCo twin — Euler 1.25e-4 s, Python callback (default)",
-         ours(case, "mujoco"), args.repeats),
-        ("hoisttwin MuJoCo twin — same, with per-step energy tracking",
-         ours(case, "mujoco", track_energy=True), 1),
+        ("hoisttwin MuJoCo twin — Euler 1.25e-4 s, Python callback",
+         ours(case, "mujoco", callback="python"), args.repeats),
+        ("hoisttwin MuJoCo twin — Euler 1.25e-4 s, compiled callback (default)",
+         ours(case, "mujoco", callback="compiled"), args.repeats),
+        ("hoisttwin MuJoCo twin — Python callback, with per-step energy tracking",
+         ours(case, "mujoco", track_energy=True, callback="python"), 1),
+        ("hoisttwin MuJoCo twin — compiled callback, with per-step energy tracking",
+         ours(case, "mujoco", track_energy=True, callback="compiled"), 1),
         (SLIP_ANALYTIC, ours(slip, "analytic"), args.repeats),
-        ("hoisttwin MuJoCo twin — rope slip on, same case", ours(slip, "mujoco"), args.repeats),
+        ("hoisttwin MuJoCo twin — rope slip on, same case, Python callback",
+         ours(slip, "mujoco", callback="python"), args.repeats),
+        ("hoisttwin MuJoCo twin — rope slip on, same case, compiled callback",
+         ours(slip, "mujoco", callback="compiled"), args.repeats),
         ("naive: solve_ivp RK45 (ode45), default tolerances", naive(case, "RK45", 1e-3, 1e-6),
          1),
         ("naive: solve_ivp RK45 (ode45), rtol 1e-6 atol 1e-9", naive(case, "RK45", 1e-6, 1e-9),
@@ -211,6 +304,11 @@ def main() -> int:
               "at equilibrium, LSODA with tight tolerances takes one step across the whole run "
               "(4 right-hand-side calls) and returns a car that never moved, reporting success. "
               "hoisttwin restarts its solver at every jerk breakpoint of the reference."]
+    lines += first_call()
+    per_case: dict = {}
+    if not args.no_sweep:
+        lines += ["", *sweep_bench(args.sweep_cases, args.sweep_duration, per_case=per_case)]
+    lines += floors(table, dur, per_case)
     lines += cli_startup()
     text = "\n".join(lines) + "\n"
     print(text)

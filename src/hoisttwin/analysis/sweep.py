@@ -245,6 +245,10 @@ class Sweep:
     sample: int | None
     seed: int
     cases: tuple[dict[str, Any], ...]
+    #: The MuJoCo twin's per-step callback (``auto``, ``python``, ``compiled``). Not part of
+    #: :meth:`definition`: every callback gives the same results (tests/test_native.py); each
+    #: case's run description records which one ran.
+    callback: str = "auto"
 
     @property
     def numeric_axes(self) -> tuple[Axis, ...]:
@@ -291,7 +295,8 @@ class Sweep:
                 "params": self.params, "overrides": dict(self.overrides), "start": self.start,
                 "balance_torque_error_N_m": self.balance_torque_error_N_m,
                 "duration_s": self.duration_s, "sample_interval_s": self.sample_interval_s,
-                "vary": [a.key for a in self.vary]}
+                "vary": [a.key for a in self.vary],
+                "options": {"callback": self.callback} if self.model == "mujoco" else {}}
 
     def scenario(self, case: Mapping[str, Any]) -> Scenario:
         """The scenario of one case (as ``hoisttwin run`` would build it)."""
@@ -317,7 +322,7 @@ def build_sweep(loads: Axis | float | Sequence[float],
                 overrides: Mapping[str, Any] | None = None, start: str = "equilibrium",
                 balance_torque_error_N_m: float = 0.0, duration_s: float = THESIS_DURATION_S,
                 sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
-                sample: int | None = None, seed: int = 0) -> Sweep:
+                sample: int | None = None, seed: int = 0, callback: str = "auto") -> Sweep:
     """Validate a sweep and list its cases.
 
     Parameters
@@ -333,6 +338,9 @@ def build_sweep(loads: Axis | float | Sequence[float],
         Scenario names (:data:`SCENARIOS`); every case runs with each.
     model : {"analytic", "mujoco"}
         Backend.
+    callback : {"auto", "python", "compiled"}
+        The MuJoCo twin's per-step callback (``model="mujoco"`` only; auto: compiled where
+        it supports the case). Same results either way, so not part of the definition.
     params, overrides, start, balance_torque_error_N_m, duration_s, sample_interval_s
         As :func:`hoisttwin.build_case` (shared by every case; ``overrides`` may not name a
         varied key).
@@ -349,6 +357,15 @@ def build_sweep(loads: Axis | float | Sequence[float],
     """
     if model not in BACKENDS:
         raise ParameterError(f"model = {model!r}: expected one of {', '.join(BACKENDS)}")
+    if callback != "auto" and model != "mujoco":
+        raise ParameterError(f"callback = {callback!r}: applies to model = 'mujoco' only "
+                             "(leave it at auto)")
+    if model == "mujoco":
+        from hoisttwin.plant.mujoco_twin import CALLBACKS
+
+        if callback not in CALLBACKS:
+            raise ParameterError(f"callback = {callback!r}: expected one of "
+                                 f"{', '.join(CALLBACKS)}")
     base = params if isinstance(params, HoistParams) else \
         (load_params(params) if params is not None else thesis_params())
     overrides = dict(overrides or {})
@@ -433,7 +450,7 @@ def build_sweep(loads: Axis | float | Sequence[float],
                  model=model, params=base, overrides=overrides, start=start,
                  balance_torque_error_N_m=float(balance_torque_error_N_m),
                  duration_s=float(duration_s), sample_interval_s=float(sample_interval_s),
-                 sample=sample, seed=seed, cases=tuple(cases))
+                 sample=sample, seed=seed, cases=tuple(cases), callback=callback)
 
 
 # --------------------------------------------------------------------------------------------
@@ -487,7 +504,7 @@ def run_case(task: Mapping[str, Any]) -> dict[str, Any]:
                            f"{os.getpid()}"}
     try:
         scenario = _case_scenario(task)
-        result = simulate(scenario, task["model"])
+        result = simulate(scenario, task["model"], **task.get("options", {}))
         why = _diverged(result)
         if why:
             raise RuntimeError(why)

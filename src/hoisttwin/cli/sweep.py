@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from hoisttwin.cli.options import (
+    add_callback_option,
     add_machine_options,
     add_model_option,
     add_out,
@@ -63,6 +64,7 @@ def register(sub: Any) -> argparse.ArgumentParser:
     add_run_options(p, profile=False)
     add_machine_options(p, coupling=False)
     add_model_option(p)
+    add_callback_option(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=_whole("--workers", 1), metavar="N",
                    help="local worker processes (default: one per core; 1 runs in this "
@@ -98,7 +100,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                         params=args.params, overrides=dict(args.set), start=args.start,
                         balance_torque_error_N_m=args.balance_torque_error,
                         duration_s=args.duration, sample_interval_s=args.sample_interval,
-                        sample=args.sample, seed=args.seed)
+                        sample=args.sample, seed=args.seed, callback=args.callback)
     from hoisttwin.analysis.sweep import run_sweep
 
     summary = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
