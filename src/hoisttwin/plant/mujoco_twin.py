@@ -12,6 +12,8 @@ Structure (see ``models/README.md``):
   (:class:`~hoisttwin.plant.ropes.SlipCoupling`: joint ``rope_slip``) the callback also runs
   the stick/slide friction law on the slip joint (:meth:`MujocoTwin.make_callback`).
 * :func:`simulate_mujoco` runs a scenario and returns the common RunResult.
+* :mod:`hoisttwin.plant.native` compiles the same callback (numba); ``callback="auto"`` (the
+  default) runs the compiled one wherever it applies, the Python one otherwise.
 
 Why the rope update happens inside the control callback: MuJoCo evaluates spring forces and
 gravity (``mj_fwdVelocity``) *before* it calls ``mjcb_control``, so values written there take
@@ -246,8 +248,8 @@ class MujocoTwin:
             raise ParameterError(f"callback = 'compiled': not available for this run "
                                  f"({self.fallback_reason}); expected auto or python")
         self.callback = "python" if callback == "python" or self.fallback_reason else "compiled"
-        if self.callback == "compiled":
-            native.compile_kernel(self.data)  # once per process, outside the run's wall time
+        if callback == "compiled":  # asked for: compile now (once per process), fail early
+            native.compile_kernel(self.data)
 
     # -- state by name (thesis coordinates) -------------------------------------------------
     def get_state(self) -> tuple[np.ndarray, np.ndarray, float]:
@@ -722,6 +724,8 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     twin = MujocoTwin(scenario, timestep_s=timestep_s, integrator=integrator,
                       check_timestep=check_timestep, callback=callback)
     twin.track_energy = track_energy
+    if twin.callback == "compiled":
+        native.compile_kernel(twin.data)  # once per process, outside the run's wall time
     x = twin._analytic.initial_state()  # same initial state as the analytic model
     q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
     v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if twin.slip is not None else [])

@@ -39,12 +39,15 @@ this kernel was checked against it, see :data:`MIRRORED_SOURCE_SHA256`); the twi
 Compilation: the kernel is compiled once per process, on first use, and cached on disk by
 numba (``cache=True``) for later processes; only the small entry point that knows the
 ``userdata`` offset and the address of ``mj_fwdVelocity`` is compiled in each process.
+``simulate_mujoco`` compiles before it starts the run's clock; a twin that is only built
+(modes, rendering) with the default ``callback="auto"`` imports no numba.
 """
 
 from __future__ import annotations
 
 import ctypes
 import hashlib
+import importlib.util
 import inspect
 import math
 import threading
@@ -127,9 +130,7 @@ def native_unsupported(twin: Twin) -> str | None:
     (:data:`MIRRORED_SOURCE_SHA256`); anything else falls back to Python under
     ``callback="auto"``.
     """
-    try:
-        import numba  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("numba") is None:  # (importing it costs ~0.3 s)
         return "numba is not installed (pip install numba)"
     if int(twin.model.nuserdata) < RECORD_SIZE:
         return f"the model reserves {twin.model.nuserdata} userdata slots, {RECORD_SIZE} needed"
