@@ -211,3 +211,19 @@ def test_sweep_runs_the_compiled_callback_and_equals_python_runs(tmp_path):
         build_sweep(500.0, model="mujoco", callback="numba")
     with pytest.raises(ParameterError, match="model = 'mujoco' only"):
         build_sweep(500.0, callback="compiled")
+
+
+def test_concurrent_runs_on_threads():
+    """Two compiled runs on two threads at once (a Dask worker with several threads): the one
+    callback serves both through their (m, d), and the first to finish does not uninstall it
+    under the other. Each equals its single run."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scenarios = [ht.build_case(load_kg=kg, duration_s=t) for kg, t in ((0.0, 0.5),
+                                                                        (1385.0, 2.0))]
+    singles = [simulate_mujoco(sc, callback="compiled") for sc in scenarios]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        both = list(pool.map(lambda sc: simulate_mujoco(sc, callback="compiled"), scenarios))
+    for got, ref in zip(both, singles, strict=True):
+        for name in COORDS:
+            assert float(np.max(np.abs(got[name] - ref[name]))) <= TOL_M, name

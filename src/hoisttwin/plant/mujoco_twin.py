@@ -631,7 +631,10 @@ class MujocoTwin:
         self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
         warn_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(self._mj_log.append)
-        mujoco.set_mjcb_control(cb)
+        if record is None:
+            mujoco.set_mjcb_control(cb)
+        else:  # shared by concurrent compiled runs (threads): installed while any runs
+            native.acquire(cb)
         cause = step_cause(self.params, self.scenario.load_kg, h, self.integrator,
                            speed_loop_step_limit(self.params, self.integrator))
         try:
@@ -672,7 +675,10 @@ class MujocoTwin:
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
-            mujoco.set_mjcb_control(None)
+            if record is None:
+                mujoco.set_mjcb_control(None)
+            else:
+                native.release()
             mujoco.set_mju_user_warning(warn_handler)
             if record is not None:  # the state the compiled callback integrated
                 back = native.read_back(record)

@@ -66,7 +66,8 @@ if TYPE_CHECKING:
 Twin = Any
 
 __all__ = ["RECORD_SIZE", "native_unsupported", "install", "profile_tables", "compile_kernel",
-           "first_call_s", "step_many", "BACKEND_NAME", "MIRRORED_SOURCE_SHA256"]
+           "first_call_s", "step_many", "acquire", "release", "read_back", "BACKEND_NAME",
+           "MIRRORED_SOURCE_SHA256"]
 
 #: What the solver JSON of a run says about the callback.
 BACKEND_NAME = "compiled (numba)"
@@ -89,11 +90,18 @@ _state: dict[str, Any] = {}
 
 def callback_source_sha256(twin_class: type) -> str:
     """SHA-256 of the Python callback's source in ``twin_class`` (``MujocoTwin``; see
-    :data:`MIRRORED_SOURCE_SHA256`)."""
-    text = "".join(inspect.getsource(f) for f in (twin_class.make_callback,
-                                                  twin_class._drive_step,
-                                                  twin_class._excitations))
-    return hashlib.sha256(text.encode()).hexdigest()
+    :data:`MIRRORED_SOURCE_SHA256`).
+
+    Computed once per class and process: ``inspect`` reads the source file from disk, which
+    may be edited while a long process runs with the code it imported before.
+    """
+    cache = _state.setdefault("sha", {})
+    if twin_class not in cache:
+        text = "".join(inspect.getsource(f) for f in (twin_class.make_callback,
+                                                      twin_class._drive_step,
+                                                      twin_class._excitations))
+        cache[twin_class] = hashlib.sha256(text.encode()).hexdigest()
+    return cache[twin_class]
 
 
 def profile_tables(profile: Profile) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -327,6 +335,26 @@ def install(twin: Twin) -> tuple[Any, np.ndarray, np.ndarray]:
     for name, value in floats.items():
         R[_FIELDS.index(name)] = float(value)
     return entry.ctypes, R, tables
+
+
+def acquire(callback: Any) -> None:
+    """Install the compiled callback for one more run (``mujoco.set_mjcb_control`` is global).
+
+    Concurrent compiled runs on threads share the one entry point (each is served through
+    its own (m, d)); it stays installed until the last of them calls :func:`release`.
+    """
+    with _lock:
+        if _state.get("holders", 0) == 0:
+            mujoco.set_mjcb_control(callback)
+        _state["holders"] = _state.get("holders", 0) + 1
+
+
+def release() -> None:
+    """End one run's hold on the compiled callback; the last one uninstalls it."""
+    with _lock:
+        _state["holders"] = max(_state.get("holders", 0) - 1, 0)
+        if _state["holders"] == 0:
+            mujoco.set_mjcb_control(None)
 
 
 def read_back(record: np.ndarray) -> dict[str, Any]:
