@@ -246,6 +246,10 @@ class Sweep:
     seed: int
     cases: tuple[dict[str, Any], ...]
     controller: str = "thesis"
+    #: The MuJoCo twin's per-step callback (``auto``, ``python``, ``compiled``). Not part of
+    #: :meth:`definition`: every callback gives the same results (tests/test_native.py); each
+    #: case's run description records which one ran.
+    callback: str = "auto"
 
     @property
     def numeric_axes(self) -> tuple[Axis, ...]:
@@ -294,7 +298,8 @@ class Sweep:
                 "params": self.params, "overrides": dict(self.overrides), "start": self.start,
                 "balance_torque_error_N_m": self.balance_torque_error_N_m,
                 "duration_s": self.duration_s, "sample_interval_s": self.sample_interval_s,
-                "vary": [a.key for a in self.vary], "controller": self.controller}
+                "vary": [a.key for a in self.vary], "controller": self.controller,
+                "options": {"callback": self.callback} if self.model == "mujoco" else {}}
 
     def scenario(self, case: Mapping[str, Any]) -> Scenario:
         """The scenario of one case (as ``hoisttwin run`` would build it)."""
@@ -320,7 +325,8 @@ def build_sweep(loads: Axis | float | Sequence[float],
                 overrides: Mapping[str, Any] | None = None, start: str = "equilibrium",
                 balance_torque_error_N_m: float = 0.0, duration_s: float = THESIS_DURATION_S,
                 sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
-                sample: int | None = None, seed: int = 0, controller: str = "thesis") -> Sweep:
+                sample: int | None = None, seed: int = 0, controller: str = "thesis",
+                callback: str = "auto") -> Sweep:
     """Validate a sweep and list its cases.
 
     Parameters
@@ -336,6 +342,9 @@ def build_sweep(loads: Axis | float | Sequence[float],
         Scenario names (:data:`SCENARIOS`); every case runs with each.
     model : {"analytic", "mujoco"}
         Backend.
+    callback : {"auto", "python", "compiled"}
+        The MuJoCo twin's per-step callback (``model="mujoco"`` only; auto: compiled where
+        it supports the case). Same results either way, so not part of the definition.
     params, overrides, start, balance_torque_error_N_m, duration_s, sample_interval_s
         As :func:`hoisttwin.build_case` (shared by every case; ``overrides`` may not name a
         varied key).
@@ -354,6 +363,15 @@ def build_sweep(loads: Axis | float | Sequence[float],
     """
     if model not in BACKENDS:
         raise ParameterError(f"model = {model!r}: expected one of {', '.join(BACKENDS)}")
+    if callback != "auto" and model != "mujoco":
+        raise ParameterError(f"callback = {callback!r}: applies to model = 'mujoco' only "
+                             "(leave it at auto)")
+    if model == "mujoco":
+        from hoisttwin.plant.mujoco_twin import CALLBACKS
+
+        if callback not in CALLBACKS:
+            raise ParameterError(f"callback = {callback!r}: expected one of "
+                                 f"{', '.join(CALLBACKS)}")
     base = params if isinstance(params, HoistParams) else \
         (load_params(params) if params is not None else thesis_params())
     overrides = dict(overrides or {})
@@ -438,7 +456,8 @@ def build_sweep(loads: Axis | float | Sequence[float],
                  model=model, params=base, overrides=overrides, start=start,
                  balance_torque_error_N_m=float(balance_torque_error_N_m),
                  duration_s=float(duration_s), sample_interval_s=float(sample_interval_s),
-                 sample=sample, seed=seed, cases=tuple(cases), controller=controller)
+                 sample=sample, seed=seed, cases=tuple(cases), controller=controller,
+                 callback=callback)
 
 
 # --------------------------------------------------------------------------------------------
@@ -493,7 +512,7 @@ def run_case(task: Mapping[str, Any]) -> dict[str, Any]:
                            f"{os.getpid()}"}
     try:
         scenario = _case_scenario(task)
-        result = simulate(scenario, task["model"])
+        result = simulate(scenario, task["model"], **task.get("options", {}))
         why = _diverged(result)
         if why:
             raise RuntimeError(why)
