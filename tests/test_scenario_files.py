@@ -127,3 +127,25 @@ def test_event_run_reads_back_and_reports_its_events(tmp_path: Path):
     assert back.scenario.start_position_m == sc.start_position_m < 0.0
     assert cli.main(["report", str(run), "--no-static", "--out", str(tmp_path / "rep")]) == 0
     assert (tmp_path / "rep" / "run_events.png").stat().st_size > 10_000
+
+
+def test_trips_by_floor_from_a_start_floor(tmp_path: Path):
+    """[[trips]] by from_floor/to_floor with start_floor: the distances of the floor table,
+    the reference starting at that landing; mixing floors and distances is refused."""
+    from hoisttwin.params import ParameterError
+
+    text = ('[scenario]\nload_kg = 200\nduration_s = 30\nstart_floor = "M"\n'
+            '[set]\n"landings.heights_m" = [0.0, 20.0, 49.7]\n'
+            '"landings.names" = ["B", "M", "T"]\n'
+            '[[trips]]\nstart_s = 1\nfrom_floor = "M"\nto_floor = "B"\n'
+            '[[trips]]\nstart_s = 12\nfrom_floor = "B"\nto_floor = 2\n')
+    path = tmp_path / "f.toml"
+    path.write_text(text, "utf-8")
+    sc = build_scenario(load_scenario_file(path))
+    assert sc.start_position_m == pytest.approx(-29.7, abs=1e-12)
+    assert [round(t[1], 9) for t in sc.trips] == [-20.0, 49.7]
+    assert sc.reference.position_at(30.0) == pytest.approx(0.0, abs=1e-12)
+    path.write_text(text.replace('from_floor = "B"\nto_floor = 2', 'distance_m = 49.7'),
+                    "utf-8")
+    with pytest.raises(ParameterError, match="every trip by floors"):
+        build_scenario(load_scenario_file(path))

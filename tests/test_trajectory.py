@@ -631,8 +631,8 @@ def test_floor_trips_build_the_reference_between_landings():
     ([(1.0, "PH", 5)], ["trips[0].to_floor = 5", "index 0 … 4"]),
     ([(1.0, "PH", True)], ["trips[0].to_floor = True"]),
     ([(1.0, "roof", "B")], ["trips[0].from_floor = 'roof'", "B, 1, 2, 3, PH"]),
-    ([(1.0, "B", "PH")], ["trips[0].from_floor = 'B'", "'PH'", "top landing",
-                          "initial car position"]),
+    ([(1.0, "B", "PH")], ["trips[0].from_floor = 'B'", "'PH'", "where the car starts",
+                          "start_floor"]),
     ([(1.0, "PH", "2"), (9.0, "3", "B")], ["trips[1].from_floor = '3'", "'2'",
                                            "where trips[0] stops"]),
     ([(1.0, "PH")], ["trips[0] = (1.0, 'PH')", "(start_s, from_floor, to_floor)"]),
@@ -685,3 +685,26 @@ def test_floor_table_round_trips_through_the_machine_file(tmp_path):
     del data["landings"]
     with pytest.raises(ParameterError, match=r"missing section \[landings\]"):
         HoistParams.from_dict(data)
+
+
+def test_floor_trips_from_a_start_floor_and_a_start_position_run():
+    """``floor_trips(start_floor=...)`` leaves from that landing; a run starting there (start
+    position at the landing) is in static equilibrium at t = 0 in both models: the car stays
+    at its start within the static rope stretch, and its error is constant until the trip."""
+    from hoisttwin.params import thesis_params
+    from hoisttwin.plant.landings import floor_position_m, floor_trips
+    from hoisttwin.plant.scenario import build_case
+    from hoisttwin.plant.simulate import simulate
+
+    p = thesis_params().replace({"landings.heights_m": [0.0, 20.0, 49.7],
+                                 "landings.names": ["B", "M", "T"]})
+    trips = floor_trips(p, [(1.0, "M", "T"), (14.0, "T", "B")], start_floor="M")
+    assert np.allclose(trips, [(1.0, 29.7), (14.0, -49.7)], rtol=0, atol=1e-12)
+    start = floor_position_m(p, "M")
+    sc = build_case(load_kg=500.0, params=p, trips=trips, start_position_m=start,
+                    duration_s=1.0)
+    for model in ("analytic", "mujoco"):
+        r = simulate(sc, model)
+        err = r["car_position_error_m"]
+        assert r["car_position_ref_m"][0] == start
+        assert np.ptp(err) < 1e-9 and -5e-3 < err[0] < 0.0  # static stretch, mm

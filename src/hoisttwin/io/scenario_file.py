@@ -178,8 +178,15 @@ def _flatten(prefix: str, table: dict[str, Any], out: dict[str, Any], where: str
         key = f"{prefix}{k}"
         if isinstance(v, dict):
             _flatten(f"{key}.", v, out, where)
-        elif isinstance(v, (list, bool)) or not isinstance(v, (int, float, str)):
-            raise _bad(where, f"set.{key} = {short_repr(v)}: expected a number or a text")
+        elif isinstance(v, list):  # list-valued keys (landings, ripple orders)
+            if not all(isinstance(x, (int, float, str)) and not isinstance(x, bool)
+                       for x in v):
+                raise _bad(where, f"set.{key} = {short_repr(v)}: expected a list of numbers "
+                                  "or texts")
+            out[key] = list(v)
+        elif isinstance(v, bool) or not isinstance(v, (int, float, str)):
+            raise _bad(where, f"set.{key} = {short_repr(v)}: expected a number, a text or a "
+                              "list of them")
         else:
             out[key] = v
 
