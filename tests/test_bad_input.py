@@ -327,6 +327,18 @@ case("scenario-folder", [*RUN, "--scenario", "{in}"], 2, ["is a folder"])
 case("scenario-copy-exists", ["scenarios", "--copy", "{in}"], 2, ["--copy", "--overwrite"],
      setup=lambda c: c.file("x.txt", "mine"))
 
+# ---- traction-tests ---------------------------------------------------------------------------
+TT = ["traction-tests", "--quiet", "--out", OUT]
+case("traction-params-missing", [*TT, "--params", "{in}/none.toml"], 2,
+     ["none.toml", "cannot read"])
+case("traction-model", [*TT, "--model", "simulink"], 2, ["--model", "'simulink'"])
+case("traction-set-unknown", [*TT, "--set", "rope.nope=1"], 2, ["rope.nope",
+                                                                "unknown parameter"])
+case("traction-set-bad-mu", [*TT, "--set", "traction.friction_coefficient=-1"], 2,
+     ["friction_coefficient"])
+case("traction-out-exists", [*TT], 2, ["--out", "--overwrite"],
+     setup=lambda c: (c.tmp / "out").mkdir() or (c.tmp / "out" / "x.txt").write_text("x"))
+
 # ---- run: the output name ----------------------------------------------------------------------
 OUTC = ["run", "--quiet", "--duration", "1", "--case", "case1", "--out"]
 case("out-empty", [*OUTC, ""], 2, ["--out ''", "empty name"])

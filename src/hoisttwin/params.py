@@ -780,9 +780,10 @@ def check_time_scales(p: HoistParams) -> None:
 def bounds_table(skip: tuple[str, ...] = ("traction",)) -> str:
     """The accepted range of every machine-file value as a Markdown table
     (``docs/reliability.md`` holds a copy; a test keeps them equal). ``[traction]`` is left
-    out by default: its bounds follow EN 81-50 (:func:`check_groove`)."""
+    out by default: its bounds follow EN 81-50 (:func:`check_groove`). The optional sections
+    ``[brake]`` and ``[buffers]`` are listed after the required ones."""
     rows = ["| key | unit | required | plausible range |", "|---|---|---|---|"]
-    for sec, klass in _SECTIONS.items():
+    for sec, klass in {**_SECTIONS, **OPTIONAL_SECTIONS}.items():
         if sec in skip:
             continue
         for f in dataclasses.fields(klass):
