@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -333,6 +334,9 @@ class AnalyticModel:
         Built from the gradients of the elongations, tensions and friction force (chain rule
         on named index vectors); the test suite checks it against central differences of
         :meth:`rhs`. It is called ~100x less often than :meth:`rhs`, so clarity wins here.
+        (A scalar version for the thesis setting, equal to 1e-14, was 4x faster per call but
+        made LSODA take twice the steps on the thesis run — its method switching reacts to
+        round-off — so the vector form stays; measured 2026-12-15.)
         """
         i = STATE_INDEX
         q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
@@ -679,6 +683,30 @@ SWITCH_CHECK_INTERVAL_S = 1e-3
 SWITCH_CHECK_INTERVAL_SLIDING_S = 1e-4
 
 
+def _hybrid_odeint_functions(model: AnalyticModel, t_end_s: float
+                             ) -> tuple[Callable[..., np.ndarray], Callable[..., np.ndarray]]:
+    """odeint's (f(y, t), Dfun(y, t)) for the hybrid integrations (stick/slip, events).
+
+    Stop, not hang, if the equations are stiff beyond the tolerances. Sliding is costlier
+    than the smooth no-slip run (the rope-on-arc mode, ~500 Hz, and a restart per switch:
+    measured ~0.4 million evaluations per simulated second for a car sliding with kinetic
+    friction 0.7·static), hence 20 times the no-slip budget.
+    """
+    budget = 20 * work_budget(t_end_s)
+    evals = [0]
+
+    def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        evals[0] += 1
+        if evals[0] > budget:
+            raise too_much_work(model.scenario.params, t, evals[0])
+        return model.rhs(t, y)
+
+    def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
+        return model.jac(t, y)
+
+    return f_odeint, j_odeint
+
+
 def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
                           bounds: list[float], settings: SolverSettings, atol: np.ndarray,
                           out: np.ndarray, progress: ProgressFn | None
@@ -714,21 +742,7 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
     event.terminal = True  # type: ignore[attr-defined]
     event.direction = 1.0  # type: ignore[attr-defined]
 
-    # Stop, not hang, if the equations are stiff beyond the tolerances. Sliding is costlier
-    # than the smooth no-slip run (the rope-on-arc mode, ~500 Hz, and a restart per switch:
-    # measured ~0.4 million evaluations per simulated second for a car sliding with kinetic
-    # friction 0.7·static), hence 20 times the no-slip budget.
-    budget = 20 * work_budget(float(t_samples[-1]))
-    evals = [0]
-
-    def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
-        evals[0] += 1
-        if evals[0] > budget:
-            raise too_much_work(model.scenario.params, t, evals[0])
-        return model.rhs(t, y)
-
-    def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
-        return model.jac(t, y)
+    f_odeint, j_odeint = _hybrid_odeint_functions(model, float(t_samples[-1]))
 
     model.mode = slip.mode_after(*model.rope_tensions(x))
     t0, k = float(t_samples[0]), 1   # k: the next output sample to fill
@@ -875,17 +889,7 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
         fn.terminal = True  # type: ignore[attr-defined]
         fn.direction = 1.0  # type: ignore[attr-defined]
 
-    budget = 20 * work_budget(float(t_samples[-1]))
-    evals = [0]
-
-    def f_odeint(y: np.ndarray, t: float) -> np.ndarray:
-        evals[0] += 1
-        if evals[0] > budget:
-            raise too_much_work(model.scenario.params, t, evals[0])
-        return model.rhs(t, y)
-
-    def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
-        return model.jac(t, y)
+    f_odeint, j_odeint = _hybrid_odeint_functions(model, float(t_samples[-1]))
 
     params = model.scenario.params
     plan = model.plan

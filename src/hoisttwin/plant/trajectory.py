@@ -498,17 +498,7 @@ class Trip:
         for k in (2, 1, 0):  # segment 4 mirrors the end of 2 (= start of 3), etc.
             p, v, a = states[k + 1]
             states.append((d - p, v, 0.0 - a))  # 0.0 - a: no -0.0 at the cruise end
-        return tuple(
-            Segment(
-                t0_s=times[k],
-                t1_s=times[k + 1],
-                p0_m=position_offset_m + states[k][0],
-                v0_m_s=states[k][1],
-                a0_m_s2=states[k][2],
-                j_m_s3=jerks[k],
-            )
-            for k in range(SEGMENTS_PER_TRIP)
-        )
+        return _segments(times, states, jerks, position_offset_m, SEGMENTS_PER_TRIP)
 
     def _creep_segments(self, position_offset_m: float) -> tuple[Segment, ...]:
         """The eleven segments of a creep trip (see :meth:`segments`)."""
@@ -530,18 +520,18 @@ class Trip:
         states.append((stop_p0, vc, 0.0))
         for k in range(SEGMENTS_PER_TRIP + 1, SEGMENTS_PER_CREEP_TRIP - 1):
             states.append(_advance(*states[k], jerks[k], durations[k]))
-        return tuple(
-            Segment(
-                t0_s=times[k],
-                t1_s=times[k + 1],
-                p0_m=position_offset_m + states[k][0],
-                v0_m_s=states[k][1],
-                a0_m_s2=states[k][2],
-                j_m_s3=jerks[k],
-            )
-            for k in range(SEGMENTS_PER_CREEP_TRIP)
-        )
+        return _segments(times, states, jerks, position_offset_m, SEGMENTS_PER_CREEP_TRIP)
 
+
+
+def _segments(times: Sequence[float], states: Sequence[tuple[float, float, float]],
+              jerks: Sequence[float], position_offset_m: float, n: int) -> tuple[Segment, ...]:
+    """The first ``n`` constant-jerk segments from their start times, start states
+    (position, speed, acceleration) and jerks, positions shifted by ``position_offset_m``."""
+    return tuple(
+        Segment(t0_s=times[k], t1_s=times[k + 1], p0_m=position_offset_m + states[k][0],
+                v0_m_s=states[k][1], a0_m_s2=states[k][2], j_m_s3=jerks[k])
+        for k in range(n))
 
 def s_curve_trip(
     distance_m: float, limits: MotionLimits = DEFAULT_LIMITS, start_s: float = 0.0
