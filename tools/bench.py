@@ -170,9 +170,11 @@ def first_call(repeats: int = 1) -> list[str]:
 
 
 #: The issue's floors: real-time factors of single runs, and the sweep's per-case wall time
-#: against the single Python-callback run measured before the compiled callback (1.79 s,
-#: docs/benchmarks.md of that version) and against the one measured in this run.
+#: against "today's single run" of the issue (12.7× real time when it was written: 50 s /
+#: 12.7 = 3.94 s), against the single Python-callback run measured before the compiled
+#: callback (1.79 s, docs/benchmarks.md of that version) and against the one of this run.
 FLOOR_MUJOCO_X, FLOOR_ANALYTIC_X, FLOOR_SWEEP_FRACTION = 30.0, 200.0, 1.0 / 3.0
+ISSUE_SINGLE_RUN_X = 12.7
 PYTHON_CALLBACK_BEFORE_S = 1.79
 
 
@@ -196,9 +198,13 @@ def floors(table: list, duration_s: float, per_case: dict) -> list[str]:
     if mj:
         best_w = min(mj, key=mj.get)
         best = mj[best_w]
-        for ref, what in ((PYTHON_CALLBACK_BEFORE_S, "the single Python-callback run before "
-                           "the compiled callback"), (python_s, "the single Python-callback "
-                           "run of this benchmark")):
+        for ref, what in ((duration_s / ISSUE_SINGLE_RUN_X, "the single run when the issue "
+                           f"was written ({ISSUE_SINGLE_RUN_X:g}× real time), the floor as "
+                           "stated"),
+                          (PYTHON_CALLBACK_BEFORE_S, "the single Python-callback run before "
+                           "the compiled callback (stricter)"),
+                          (python_s, "the single Python-callback run of this benchmark "
+                           "(stricter)")):
             limit = FLOOR_SWEEP_FRACTION * ref
             lines.append(f"| MuJoCo sweep per case ≤ 1/3 of {what} ({ref:.2f} s → "
                          f"{limit:.2f} s) | {best:.2f} s ({best_w} workers) | "
