@@ -130,3 +130,35 @@ def test_default_solver_accuracy(case):
     """Default solver's car position within 10 µm of a tight-tolerance solution."""
     fast, tight = run(case), run(case, tight=True)
     assert np.max(np.abs(fast["car_position_m"] - tight["car_position_m"])) < 10e-6
+
+
+def test_scalar_jacobian_is_bit_identical_to_the_vector_form():
+    """The thesis setting's scalar Jacobian (``_jac_plain``) equals the vector form bit for
+    bit on random states (both ropes taut and either slack; ripple and imbalance on), and a
+    run with either gives the same states and solver work — equal to round-off is not
+    enough: LSODA's method switching reacts to it (docs in ``AnalyticModel.jac``)."""
+    import hoisttwin as ht
+    from hoisttwin.plant.analytic import AnalyticModel, integrate
+    from hoisttwin.plant.sampling import sample_times
+
+    rng = np.random.default_rng(7)
+    spread = np.array([1e-4, 1e-4, 3.0, 5.0, 5.0, 1e-3, 1e-2, 30.0, 6.0, 6.0, 2000.0])
+    for case, overrides in (("case1", {}), ("case3", {
+            "machine.imbalance_mass_kg": 5.0, "machine.imbalance_eccentricity_m": 0.01,
+            "drive.torque_ripple_orders": [6.0, 12.0],
+            "drive.torque_ripple_amplitudes_N_m": [40.0, 10.0]})):
+        model = AnalyticModel(ht.build_case(case=case, overrides=overrides))
+        x0 = model.initial_state()
+        for k in range(300):
+            x = x0.copy()
+            x[:11] += rng.normal(size=11) * spread
+            x[3] = np.clip(x[3], -49.0, 0.0)
+            x[0] += (0.05, -0.08, 0.0)[k % 3]  # slacken one rope or the other
+            assert np.array_equal(model._jac_plain(x), model._jac_general(0.0, x)), (case, k)
+    sc = ht.build_case(case="case2", duration_s=20.0)
+    t = sample_times(sc)
+    fast = AnalyticModel(sc)
+    slow = AnalyticModel(sc)
+    slow.jac = lambda tt, x: slow._jac_general(tt, x)
+    (xa, ia), (xb, ib) = integrate(fast, t), integrate(slow, t)
+    assert np.array_equal(xa, xb) and ia["nfev"] == ib["nfev"] and ia["njev"] == ib["njev"]

@@ -332,12 +332,148 @@ class AnalyticModel:
         """Analytic Jacobian d(rhs)/dx, shape (21, 21).
 
         Built from the gradients of the elongations, tensions and friction force (chain rule
-        on named index vectors); the test suite checks it against central differences of
-        :meth:`rhs`. It is called ~100x less often than :meth:`rhs`, so clarity wins here.
-        (A scalar version for the thesis setting, equal to 1e-14, was 4x faster per call but
-        made LSODA take twice the steps on the thesis run — its method switching reacts to
-        round-off — so the vector form stays; measured 2026-12-15.)
+        on named index vectors, :meth:`_jac_general`); the test suite checks it against
+        central differences of :meth:`rhs`. The thesis' setting (P speed loop, no slip, no
+        events) takes :meth:`_jac_plain`: the same arithmetic element by element, ≈ 4x
+        faster (the Jacobian was ≈ half of an analytic run). It must stay *bit-identical*
+        to the vector form, not just close: a version equal to 1e-14 made LSODA take twice
+        the steps on the thesis run (its method switching reacts to round-off); the tests
+        compare the two with ``array_equal``.
         """
+        if self.plain and self.slip is None and not self.events_on:
+            return self._jac_plain(x)
+        return self._jac_general(t, x)
+
+    def _jac_plain(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`_jac_general` for the P speed loop without slip and events, as scalars.
+
+        Every entry is the vector form's expression for that component, in the same order of
+        operations; terms that are exact zeros (a unit vector's other components) or exact
+        ones are left out, which changes no bit.
+        """
+        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M = x[:11].tolist()
+        r, g = self.r, self.g
+        ro = self.ropes
+        kc, kw, cc, cw, m2, m3 = ro.at(q4)
+        d, rhoA, EA = ro.damping_per_stiffness_s, ro.rho_A_kg_m, ro.EA_N
+        L_car = ro.L0_m - q4
+        L_cw = ro.L0_m + ro.travel_m + q4
+        ec = q1 + r * q3 - q4
+        ew = q1 - r * q3 + q5
+        ecd = v1 + r * v3 - v4
+        ewd = v1 - r * v3 + v5
+        dkc, dkw = kc / L_car, -kw / L_cw
+        taut_c, taut_w = ec > 0.0, ew > 0.0
+        Tc = kc * ec + cc * ecd if taut_c else 0.0
+        Tw = kw * ew + cw * ewd if taut_w else 0.0
+        # Tc_x = kc·ec_x + cc·ecd_x + (dkc·ec + d·dkc·ecd)·e4 (ec_x: q1 1, q3 r, q4 −1)
+        if taut_c:
+            sc = dkc * ec + d * dkc * ecd
+            cq1, cq3, cq4, cv1, cv3, cv4 = kc, kc * r, -kc + sc, cc, cc * r, -cc
+        else:
+            cq1 = cq3 = cq4 = cv1 = cv3 = cv4 = 0.0
+        # Tw_x = kw·ew_x + cw·ewd_x + (dkw·ew + d·dkw·ewd)·e4 (ew_x: q1 1, q3 −r, q5 1)
+        if taut_w:
+            wq1, wq3, wq4, wq5 = kw, kw * -r, dkw * ew + d * dkw * ewd, kw
+            wv1, wv3, wv5 = cw, cw * -r, cw
+        else:
+            wq1 = wq3 = wq4 = wq5 = wv1 = wv3 = wv5 = 0.0
+        dm2, dm3 = -rhoA, rhoA
+        Mt = M + r * g * (m2 - m3) + self.err
+        mb = r * g * (dm2 - dm3)  # Mt_x: M 1, q4 mb, q3 the ripple's slope
+        mq3 = 0.0
+        for rip_A, rip_n in self.ripple:
+            Mt += rip_A * math.sin(rip_n * q3)
+            mq3 = mq3 + rip_A * rip_n * math.cos(rip_n * q3)
+        J = np.zeros((_N, _N))
+        for k in range(5):
+            J[k, 5 + k] = 1.0
+        iq1, iq2, iq3, iq4, iq5, iv1, iv2, iv3, iv4, iv5, iM = range(11)
+        m1, J1, J2 = self.m1, self.J1, self.J2
+        row = J[iv1]  # (−k1·u_q1 − c1·u_v1 − Tc_x − Tw_x)/m1
+        row[iq1] = (-self.k1 - cq1 - wq1) / m1
+        row[iq3] = (-cq3 - wq3) / m1
+        row[iq4] = (-cq4 - wq4) / m1
+        row[iq5] = -wq5 / m1
+        row[iv1] = (-self.c1 - cv1 - wv1) / m1
+        row[iv3] = (-cv3 - wv3) / m1
+        row[iv4] = -cv4 / m1
+        row[iv5] = -wv5 / m1
+        if self.imb != 0.0:
+            row[iv3] += self.imb * (2.0 * v3 * math.sin(q3)) / m1
+            row[iq3] += self.imb * (v3 * v3 * math.cos(q3)) / m1
+        row = J[iv2]  # (−k2·u_q2 − c2·u_v2 − Mt_x)/J1
+        row[iq2] = -self.k2 / J1
+        row[iv2] = -self.c2 / J1
+        row[iq3] = -mq3 / J1
+        row[iq4] = -mb / J1
+        row[iM] = -1.0 / J1
+        row = J[iv3]  # (r·(Tw_x − Tc_x) + Mt_x)/J2
+        row[iq1] = r * (wq1 - cq1) / J2
+        row[iq3] = (r * (wq3 - cq3) + mq3) / J2
+        row[iq4] = (r * (wq4 - cq4) + mb) / J2
+        row[iq5] = r * wq5 / J2
+        row[iv1] = r * (wv1 - cv1) / J2
+        row[iv3] = r * (wv3 - cv3) / J2
+        row[iv4] = r * -cv4 / J2
+        row[iv5] = r * wv5 / J2
+        row[iM] = 1.0 / J2
+        row = J[iv4]  # Tc_x/m2 − Tc·dm2/m2²·e4
+        row[iq1], row[iq3], row[iv1], row[iv3], row[iv4] = (cq1 / m2, cq3 / m2, cv1 / m2,
+                                                            cv3 / m2, cv4 / m2)
+        row[iq4] = cq4 / m2 - Tc * dm2 / m2**2
+        row = J[iv5]  # −Tw_x/m3 + Tw·dm3/m3²·e4
+        row[iq1], row[iq3], row[iq5] = -wq1 / m3, -wq3 / m3, -wq5 / m3
+        row[iv1], row[iv3], row[iv5] = -wv1 / m3, -wv3 / m3, -wv5 / m3
+        row[iq4] = -wq4 / m3 + Tw * dm3 / m3**2
+        J[iM, iv3] = -self.Km / self.tau  # (−Km·u_v3 − u_M)/τ
+        J[iM, iM] = -1.0 / self.tau
+        # Energy quadratures (as the vector form).
+        i = STATE_INDEX
+        w = v3 - v2
+        row = J[i["W_motor"]]  # w·Mt_x + Mt·(u_v3 − u_v2)
+        row[iM], row[iq3], row[iq4], row[iv3], row[iv2] = w, w * mq3, w * mb, Mt, -Mt
+        J[i["W_motor_gross"]] = (1.0 if Mt * w >= 0.0 else -1.0) * row
+        row = J[i["W_gravity"]]
+        row[iq4] = g * (dm3 * v5 - dm2 * v4)
+        row[iv5] = g * m3
+        row[iv4] = -(g * m2)
+        row = J[i["W_dissipated"]]
+        row[iv1] = 2.0 * self.c1 * v1
+        row[iv2] = 2.0 * self.c2 * v2
+        if taut_c:
+            f = 2.0 * cc * ecd
+            row[iq4] += d * dkc * ecd**2
+            row[iv1] += f
+            row[iv3] += f * r
+            row[iv4] += f * -1.0
+        if taut_w:
+            f = 2.0 * cw * ewd
+            row[iq4] += d * dkw * ewd**2
+            row[iv1] += f
+            row[iv3] += f * -r
+            row[iv5] += f
+        ecp, ewp = max(ec, 0.0), max(ew, 0.0)
+        par = rhoA * (v5**2 - v4**2) + dkc * ecp**2 + dkw * ewp**2
+        tc = 2 * dkc * ecp if taut_c else 0.0
+        tw = 2 * dkw * ewp if taut_w else 0.0
+        te = 2 * EA * (ecp**2 / L_car**3 + ewp**2 / L_cw**3)
+        # par_x, component by component, summed in the vector form's order.
+        px_q1 = tc + tw
+        px_q3 = tc * r + tw * -r
+        px_q4 = tc * -1.0 + te
+        px_q5 = tw
+        px_v4 = rhoA * (0.0 - 2 * v4)
+        px_v5 = rhoA * (2 * v5)
+        h = 0.5 * v4
+        row = J[i["W_parametric"]]  # 0.5·par·u_v4 + 0.5·v4·par_x
+        row[iq1], row[iq3], row[iq4], row[iq5] = h * px_q1, h * px_q3, h * px_q4, h * px_q5
+        row[iv4] = 0.5 * par + h * px_v4
+        row[iv5] = h * px_v5
+        return J
+
+    def _jac_general(self, t: float, x: np.ndarray) -> np.ndarray:
+        """:meth:`jac` in vector form, for every setting."""
         i = STATE_INDEX
         q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
         if self.slip is None:
