@@ -15,11 +15,13 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 # The main job: the three thesis load cases on the MuJoCo twin (plus the analytic model for
-# the cross-check), written under outputs/.
+# the cross-check), the replication, report and animation, and the EN 81-50 traction tests,
+# written under outputs/.
 run: $(STAMP) gl
 	$(PY) tools/run_thesis.py --out $(OUT)
 	$(VENV)/bin/hoisttwin render --run $(OUT)/case1-mujoco --exaggerate 100 --stills 4 \
 		--overwrite --out $(OUT)/case1-mujoco/animation.mp4
+	$(VENV)/bin/hoisttwin traction-tests --quiet --overwrite --out $(OUT)/traction-tests
 
 test: $(STAMP) gl
 	$(PY) -m pytest -q
@@ -43,4 +45,4 @@ convergence: $(STAMP)
 	$(PY) tools/convergence.py --out docs/convergence.md
 
 clean:
-	rm -rf $(OUT)/case* $(OUT)/thesis*
+	rm -rf $(OUT)/case* $(OUT)/thesis* $(OUT)/traction-tests
