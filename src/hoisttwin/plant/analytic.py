@@ -819,6 +819,24 @@ SWITCH_CHECK_INTERVAL_S = 1e-3
 SWITCH_CHECK_INTERVAL_SLIDING_S = 1e-4
 
 
+def _switch_slip_mode(model: AnalyticModel, slip: SlipCoupling, x: np.ndarray,
+                      i_vs: int) -> int:
+    """The stick/slip mode after a switching event at state ``x`` (ṡ set to 0 in ``x`` where
+    the new mode or the end of a slide needs it): :meth:`SlipCoupling.mode_after`, and at
+    the boundary — where both branches agree to round-off and the law asks to stay — the
+    other branch, so that the integration makes progress."""
+    if model.mode != slip.STICK:
+        x[i_vs] = 0.0
+    new = slip.mode_after(*model.rope_tensions(x))
+    if new == model.mode:
+        Tc, Tw = model.rope_tensions(x)
+        new = (slip.SLIDE_POS if Tc > Tw else slip.SLIDE_NEG) \
+            if model.mode == slip.STICK else slip.STICK
+    if new == slip.STICK:
+        x[i_vs] = 0.0
+    return new
+
+
 def _hybrid_odeint_functions(model: AnalyticModel, t_end_s: float
                              ) -> tuple[Callable[..., np.ndarray], Callable[..., np.ndarray]]:
     """odeint's (f(y, t), Dfun(y, t)) for the hybrid integrations (stick/slip, events).
@@ -931,18 +949,7 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
                 while k < n_samples and t_samples[k] <= tb:
                     out[k] = x
                     k += 1
-            if model.mode != slip.STICK:
-                x[i_vs] = 0.0
-            new = slip.mode_after(*model.rope_tensions(x))
-            if new == model.mode:
-                # At the boundary both branches agree to round-off; the law asks to stay, so
-                # take the other branch to make progress.
-                Tc, Tw = model.rope_tensions(x)
-                new = (slip.SLIDE_POS if Tc > Tw else slip.SLIDE_NEG) \
-                    if model.mode == slip.STICK else slip.STICK
-            if new == slip.STICK:
-                x[i_vs] = 0.0
-            model.mode = new
+            model.mode = _switch_slip_mode(model, slip, x, i_vs)
             t0 = t_sw
             switches += 1
             counts["switches"] += 1
@@ -1130,16 +1137,7 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                     k += 1
             if which == 0:
                 assert slip is not None
-                if model.mode != slip.STICK:
-                    x[i_vs] = 0.0
-                new_mode = slip.mode_after(*model.rope_tensions(x))
-                if new_mode == model.mode:
-                    Tc, Tw = model.rope_tensions(x)
-                    new_mode = (slip.SLIDE_POS if Tc > Tw else slip.SLIDE_NEG) \
-                        if model.mode == slip.STICK else slip.STICK
-                if new_mode == slip.STICK:
-                    x[i_vs] = 0.0
-                model.mode = new_mode
+                model.mode = _switch_slip_mode(model, slip, x, i_vs)
                 counts["switches"] += 1
             else:
                 old_b = model.brake_mode
