@@ -60,12 +60,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             from hoisttwin.io.scenario_file import scenario_source_text
 
             (folder / "scenario.toml").write_text(scenario_source_text(args.scenario), "utf-8")
-    kf = result.summary()["key_figures"]
-    err = kf["car_position_error_m"]
+    summary = result.summary()
+    err = summary["key_figures"]["car_position_error_m"]
     print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
           f"{result.wall_time_s:.2f} s; car position error {1e3 * err['min']:+.3f} … "
           f"{1e3 * err['max']:+.3f} mm -> {args.out}")
-    summary = result.summary()
     print(drive_lines(summary["drive"], levelling=not scenario.events))
     if summary.get("events"):
         print(event_lines(summary["events"]))
