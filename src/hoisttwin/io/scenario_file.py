@@ -293,7 +293,8 @@ def parse_scenario(data: dict[str, Any], where: str, *, name: str,
         if not isinstance(ev["kind"], str):
             raise _bad(where, f"events[{i}].kind = {short_repr(ev['kind'])}: expected a text")
         if "value" in ev:
-            ev["value"] = _number(where, f"events[{i}].value", ev["value"], "(unit of the kind)")
+            ev["value"] = _number(where, f"events[{i}].value", ev["value"],
+                                  "N·m (a drive_fault's torque step)")
     tt = _table(where, data, "traction_test")
     bad = sorted(set(tt) - set(_TRACTION_TEST_KEYS))
     if bad:
