@@ -452,7 +452,8 @@ def test_segmented_ropes_refuse_the_ripple_lists():
 def test_run_prints_peak_torque_and_levelling(tmp_path, capsys):
     from hoisttwin.cli import main
 
-    code = main(["run", "--case", "case1", "--controller", "cascade", "--duration", "18.5",
+    # 19 s: the creep trip ends at 17.85 s, its levelling error is read 1 s later.
+    code = main(["run", "--case", "case1", "--controller", "cascade", "--duration", "19",
                  "--set", "profile.approach=creep", "--quiet", "--out", str(tmp_path / "r")])
     assert code == 0
     lines = capsys.readouterr().out.splitlines()

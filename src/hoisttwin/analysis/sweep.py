@@ -590,7 +590,7 @@ def case_figures(result: RunResult, assumptions: sensors.TractionAssumptions | N
     for trip in kf["trips"]:
         i = trip["index"]
         in_run = trip["start_s"] < t_end
-        complete = trip["end_s"] <= t_end
+        complete = trip["complete"]
         w = trip["car_position_error_m"] if in_run else {}
         out[f"trip{i}_car_position_error_min_m"] = w.get("min", nan)
         out[f"trip{i}_car_position_error_max_m"] = w.get("max", nan)

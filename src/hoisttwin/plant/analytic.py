@@ -54,6 +54,9 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
 from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
+from hoisttwin.plant.core import lumped
+from hoisttwin.plant.core.laws import tension
+from hoisttwin.plant.core.tables import profile_tables, ripple_table
 from hoisttwin.plant.events import EventPlan, Phase
 from hoisttwin.plant.health import (
     SimulationError,
@@ -128,6 +131,13 @@ BASE_ATOL = np.array([1e-10, 1e-9, 1e-8, 1e-8, 1e-8,
 # (controller integrals: ξ_ω to 1e-9 rad = 0.2 N·m through Ki = 2e8, ξ_x to 1e-8 m·s)
 
 
+def compiled_rhs() -> Callable[..., None]:
+    """:func:`hoisttwin.plant.core.lumped.lumped_rhs` compiled (numba, cached on disk)."""
+    from hoisttwin.plant.core import compiled
+
+    return compiled.lumped_rhs
+
+
 class AnalyticModel:
     """Right-hand side, Jacobian and initial state of eq. (11) + (13) for one scenario.
 
@@ -180,8 +190,6 @@ class AnalyticModel:
         #: that sign of q̇3 − q̇2.
         self.plan: EventPlan | None = EventPlan(scenario.events, p.brake) \
             if scenario.events else None
-        self.phase = Phase()
-        self.brake_mode: int | None = None
         self.J12 = self.J1 + self.J2
         buf = p.buffers if scenario.buffers_active else None
         self.buffers = buf
@@ -193,15 +201,20 @@ class AnalyticModel:
             self.k_buf, self.c_buf = buf.stiffness_N_m, buf.damping_N_s_m
         #: True when any event or buffer term can act (the thesis equations otherwise).
         self.events_on = self.plan is not None or buf is not None
+        self.P = self._parameter_record()
+        self.D = np.zeros(len(lumped.D_FIELDS))
+        ref_tables = profile_tables(self.reference)
+        self._tables = (*ref_tables, ripple_table(self.ripple))
+        self._rhs = compiled_rhs()
         #: Raise ShaftLimitError from :meth:`rhs` when the car leaves the shaft. Set by
         #: :func:`integrate` (our implicit solvers evaluate near the solution, so the first
         #: such state is the car really leaving; past it the rope stiffness EA/L diverges and
         #: the solver would crawl); off for other callers, e.g. explicit solvers whose trial
         #: stages may leave the shaft before the step is rejected.
         self.guard_shaft = False
-        #: Stick/slip mode of the slip coupling (SlipCoupling.STICK / SLIDE_POS / SLIDE_NEG);
-        #: set by :func:`integrate` at each switching event.
         self.mode = 0
+        self.brake_mode = None
+        self.phase = Phase()
         # Constant pieces of the Jacobian: unit vectors and the elongation gradients
         # ∂e/∂x, ∂ė/∂x (built once; jac() then only scales them).
         u = {n: np.eye(_N)[STATE_INDEX[n]] for n in STATE_NAMES}
@@ -213,6 +226,31 @@ class AnalyticModel:
         self._ewd_x = u["v1"] - self.r * u["v3"] + u["v5"] + k * u["vs"]
         self._zero = np.zeros(_N)
 
+    def _parameter_record(self) -> np.ndarray:
+        """The float64 record ``P`` of :mod:`hoisttwin.plant.core.lumped` for this scenario."""
+        ro, dr, plan, buf = self.ropes, self.drive, self.plan, self.buffers
+        values = {
+            "R": self.r, "G": self.g, "M1": self.m1, "J1": self.J1, "J2": self.J2,
+            "K1": self.k1, "C1": self.c1, "K2": self.k2, "C2": self.c2,
+            "TAU": dr.time_constant_s, "ERR": self.err, "IMB": self.imb, "L0": ro.L0_m,
+            "LTOT": ro.travel_m, "EA": ro.EA_N, "DPS": ro.damping_per_stiffness_s,
+            "RHOA": ro.rho_A_kg_m, "M2FIX": ro.car_side_fixed_kg, "M3FIX": ro.cw_side_fixed_kg,
+            "KP": dr.kp, "KI": dr.ki, "KX": dr.kx, "KXI": dr.kxi,
+            "TLIM": dr.torque_limit_N_m, "RDOT": dr.torque_rate_limit_N_m_s,
+            "THESIS": dr.kind == "thesis", "SLIP": self.slip is not None,
+            "MSLIP": self.m_slip or 1.0,
+            "GAIN_K": self.slip.kinetic_gain if self.slip is not None else 0.0,
+            "EVENTS": self.events_on, "BUFFERS": buf is not None,
+            "KB": self.k_buf if buf is not None else 0.0,
+            "CB": self.c_buf if buf is not None else 0.0,
+            "ZC": self.z_car_buffer if buf is not None else 0.0,
+            "ZW": self.z_cw_buffer if buf is not None else 0.0,
+            "BRAKE_KIN": plan.kinetic_ratio if plan is not None else 1.0,
+            "BRAKE_T": plan.brake_torque_N_m if plan is not None else 0.0,
+            "BRAKE_RISE": plan.rise_s if plan is not None else 0.0,
+        }
+        return np.array([float(values[k]) for k in lumped.P_FIELDS])
+
     def shaft_message(self, t: float, q4: float) -> str:
         """Why a run stops when the car leaves the shaft (for :class:`ShaftLimitError`)."""
         where = "above the top landing (into the machine)" if q4 > 0 else \
@@ -223,110 +261,53 @@ class AnalyticModel:
                 f"{abs(q4) if q4 > 0 else abs(q4) - self.ropes.travel_m:.2f} m {where}"
                 f"{cause}")
 
+    # -- discrete state (written into D, which the compiled right-hand side reads) --------
+    @property
+    def mode(self) -> int:
+        """Stick/slip mode of the slip coupling (SlipCoupling.STICK / SLIDE_POS / SLIDE_NEG);
+        set by :func:`integrate` at each switching event."""
+        return self._mode
+
+    @mode.setter
+    def mode(self, value: int) -> None:
+        self._mode = int(value)
+        self.D[lumped.D_MODE] = float(value)
+
+    @property
+    def brake_mode(self) -> int | None:
+        """None while no brake torque is available, 0 while the rotor is held against the
+        stator, ±1 while sliding with that sign of q̇3 − q̇2."""
+        return self._brake_mode
+
+    @brake_mode.setter
+    def brake_mode(self, value: int | None) -> None:
+        self._brake_mode = value
+        self.D[lumped.D_BRAKE_MODE] = math.nan if value is None else float(value)
+
+    @property
+    def phase(self) -> Phase:
+        """The event phase in force (set by the hybrid integrator per interval)."""
+        return self._phase
+
+    @phase.setter
+    def phase(self, ph: Phase) -> None:
+        self._phase = ph
+        D = self.D
+        D[lumped.D_DRIVE_ON] = float(ph.drive_torque_on)
+        D[lumped.D_CTRL_ON] = float(ph.controller_on)
+        D[lumped.D_OFFSET] = ph.torque_offset_N_m
+        D[lumped.D_BRAKE_START] = math.nan if ph.brake_start_s is None else ph.brake_start_s
+        D[lumped.D_HELD] = float(ph.car_held)
+
     # -- equations -------------------------------------------------------------------------
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
-        """dx/dt at time ``t`` (s) for state ``x`` (layout :data:`STATE_NAMES`)."""
-        # Python floats: arithmetic on them is ~3x faster than on numpy scalars, and this
-        # function is called ~1e5 times per run.
-        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
-        if self.slip is None:
-            s = vs = 0.0
-        if self.guard_shaft and not self.q4_min < q4 < self.q4_max:
-            raise ShaftLimitError(self.shaft_message(t, q4))
-        r, g = self.r, self.g
-        kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
-        # Rope elongations; the slip s moves the rope relative to the sheave rim (+: car side
-        # down), so it enters both sides with opposite signs (s ≡ 0 without slip).
-        ec = q1 + r * q3 - q4 - s
-        ew = q1 - r * q3 + q5 + s
-        ecd = v1 + r * v3 - v4 - vs
-        ewd = v1 - r * v3 + v5 + vs
-        # Tension-only ropes: k·e + c·ė while taut, nothing while slack (rope_tension).
-        Tc = kc * ec + cc * ecd if ec > 0.0 else 0.0
-        Tw = kw * ew + cw * ewd if ew > 0.0 else 0.0
-        if self.plain:
-            Mt = M + r * g * (m2 - m3) + self.err
-            wref = self.reference.speed_at(t) / r
-            Mdot = (self.Km * (wref - v3) - M) / self.tau
-            dxw = dxx = 0.0
-        else:
-            Mbal = r * g * (m2 - m3) + self.err
-            ref = self.reference
-            out = self.drive.evaluate(ref.position_at(t), ref.speed_at(t), q4, v3, M, Mbal,
-                                      float(x[self._ixw]), float(x[self._ixx]))
-            Mdot, Mt, dxw, dxx = out[3], out[4], out[5], out[6]
-        for rip_A, rip_n in self.ripple:
-            Mt += rip_A * math.sin(rip_n * q3)
-        # Rotor imbalance: vertical force m_u·e·ω²·sin(q3) on the stator (0 when off).
-        Fi = self.imb * v3 * v3 * math.sin(q3) if self.imb != 0.0 else 0.0
-        a2 = (-self.k2 * q2 - self.c2 * v2 - Mt) / self.J1
-        a3 = (r * (Tw - Tc) + Mt) / self.J2
-        a4 = Tc / m2 - g
-        a5 = g - Tw / m3
-        p_brake = p_buffer = 0.0
-        if self.events_on:  # -- events, brake, buffers, stall (docs/events_model.md) ------
-            ph = self.phase
-            if not ph.drive_torque_on:
-                Mt = Mdot = 0.0  # the drive is off: no motor torque (M was set to 0)
-            else:
-                Mt += ph.torque_offset_N_m
-            if not ph.controller_on:
-                Mdot = dxw = dxx = 0.0
-            F2 = -self.k2 * q2 - self.c2 * v2 - Mt
-            F3 = r * (Tw - Tc) + Mt
-            bm = self.brake_mode
-            if bm == 0:  # rotor held against the stator: one body J1 + J2
-                a2 = a3 = (F2 + F3) / self.J12
-            else:
-                Tb = 0.0 if bm is None else \
-                    -bm * self.plan.kinetic_ratio * self.plan.brake_capacity(ph, t)
-                a2 = (F2 - Tb) / self.J1
-                a3 = (F3 + Tb) / self.J2
-                p_brake = -Tb * (v3 - v2)
-            Fc = Fw = 0.0
-            if self.buffers is not None:
-                kb, cb = self.k_buf, self.c_buf
-                xc = self.z_car_buffer - q4
-                if xc > 0.0:  # unilateral: pushes only, never pulls
-                    Fc = kb * xc - cb * v4
-                    Fc = Fc if Fc > 0.0 else 0.0
-                    p_buffer += (Fc - kb * xc) * -v4
-                xw = q5 - self.z_cw_buffer
-                if xw > 0.0:
-                    Fw = kb * xw + cb * v5
-                    Fw = Fw if Fw > 0.0 else 0.0
-                    p_buffer += (Fw - kb * xw) * v5
-            a4 = 0.0 if ph.car_held else (Tc + Fc) / m2 - g
-            a5 = g - (Tw + Fw) / m3
-        L_car = self.ropes.L0_m - q4
-        L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
-        rhoA = self.ropes.rho_A_kg_m
-        ecp = ec if ec > 0.0 else 0.0
-        ewp = ew if ew > 0.0 else 0.0
-        if self.slip is not None and self.mode != 0:
-            # Sliding: kinetic friction against the slip; sticking: s and ṡ stay as they are
-            # (ṡ = 0) and the friction is whatever holds the rope (no work).
-            F = self.slip.friction_force(self.mode, Tc, Tw)
-            acc_s = (Tc - Tw + F) / self.m_slip
-        else:
-            F = acc_s = vs = 0.0
-        return np.array((
-            v1, v2, v3, 0.0 if self.events_on and self.phase.car_held else v4, v5,
-            (-self.k1 * q1 - self.c1 * v1 - Tc - Tw + Fi) / self.m1,
-            a2, a3, a4, a5,
-            Mdot,
-            vs, acc_s,
-            Mt * (v3 - v2),
-            g * (m3 * v5 - m2 * v4),
-            # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
-            self.c1 * v1 * v1 + self.c2 * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
-            + (cw * ewd * ewd if ew > 0.0 else 0.0) + p_buffer,
-            0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ecp * ecp
-                        - kw / L_cw * ewp * ewp),
-            abs(Mt * (v3 - v2)),
-            -F * vs + p_brake,
-            dxw, dxx,
-        ))
+        """dx/dt at time ``t`` (s) for state ``x`` (layout :data:`STATE_NAMES`):
+        :func:`hoisttwin.plant.core.lumped.lumped_rhs`, compiled."""
+        if self.guard_shaft and not self.q4_min < x[3] < self.q4_max:
+            raise ShaftLimitError(self.shaft_message(t, float(x[3])))
+        out = np.empty(_N)
+        self._rhs(float(t), x, self.P, self.D, *self._tables, out)
+        return out
 
     def jac(self, t: float, x: np.ndarray) -> np.ndarray:
         """Analytic Jacobian d(rhs)/dx, shape (21, 21).
@@ -622,10 +603,8 @@ class AnalyticModel:
             if self.slip is not None else (0.0, 0.0)
         r = self.r
         kc, kw, cc, cw, _m2, _m3 = self.ropes.at(q4)
-        ec, ew = q1 + r * q3 - q4 - s, q1 - r * q3 + q5 + s
-        Tc = kc * ec + cc * (v1 + r * v3 - v4 - vs) if ec > 0.0 else 0.0
-        Tw = kw * ew + cw * (v1 - r * v3 + v5 + vs) if ew > 0.0 else 0.0
-        return Tc, Tw
+        return (tension(kc, cc, q1 + r * q3 - q4 - s, v1 + r * v3 - v4 - vs),
+                tension(kw, cw, q1 - r * q3 + q5 + s, v1 - r * v3 + v5 + vs))
 
     # -- brake (docs/events_model.md) ----------------------------------------------------
     def brake_need(self, t: float, x: np.ndarray) -> float:
@@ -885,10 +864,7 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
 
     def switching(y: np.ndarray) -> float:
         """> 0 where the current mode must end (the event sits on the zero crossing)."""
-        if model.mode == slip.STICK:
-            Tc, Tw = model.rope_tensions(y)
-            return abs(Tw - Tc) - slip.limits(Tc, Tw)[0]
-        return -model.mode * y[i_vs]
+        return slip.switching(model.mode, *model.rope_tensions(y), float(y[i_vs]))
 
     def event(t: float, y: np.ndarray) -> float:
         return switching(y)
@@ -1017,10 +993,7 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
     def slip_switching(y: np.ndarray) -> float:
         if slip is None:
             return -1.0
-        if model.mode == slip.STICK:
-            Tc, Tw = model.rope_tensions(y)
-            return abs(Tw - Tc) - slip.limits(Tc, Tw)[0]
-        return -model.mode * y[i_vs]
+        return slip.switching(model.mode, *model.rope_tensions(y), float(y[i_vs]))
 
     def ev_slip(t: float, y: np.ndarray) -> float:
         return slip_switching(y)

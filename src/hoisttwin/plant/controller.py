@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hoisttwin.params import HoistParams
+from hoisttwin.plant.core.laws import drive_block
 
 __all__ = ["SpeedLoop", "thesis_balance_torque_error_N_m", "DriveController", "CONTROLLER_STATES",
            "design_pi", "rigid_body_inertia_kg_m2", "DRIVE_OUTPUT_FIELDS"]
@@ -209,42 +210,7 @@ class DriveController:
                  Mbal: float, xi_speed: float, xi_position: float) -> tuple:
         """One evaluation of the block (see the class docstring): a
         tuple of Python floats and bools in the order :data:`DRIVE_OUTPUT_FIELDS`."""
-        r = self.sheave_radius_m
-        if self.kx != 0.0 or self.kxi != 0.0:
-            e_x = x_ref - x_car
-            w_cmd = v_ref / r + (self.kx * e_x + self.kxi * xi_position) / r
-        else:
-            e_x = 0.0
-            w_cmd = v_ref / r
-        e_w = w_cmd - omega
-        u = self.kp * e_w + self.ki * xi_speed
-        u_sat = u
-        T = self.torque_limit_N_m
-        if T > 0.0:
-            if u > T - Mbal:
-                u_sat = T - Mbal
-            elif u < -T - Mbal:
-                u_sat = -T - Mbal
-        cmd_sat = u_sat != u
-        Mdot = (u_sat - M) / self.time_constant_s
-        R = self.torque_rate_limit_N_m_s
-        rate_lim = False
-        if R > 0.0:
-            if Mdot > R:
-                Mdot, rate_lim = R, True
-            elif Mdot < -R:
-                Mdot, rate_lim = -R, True
-        Mt = M + Mbal
-        out_lim = False
-        if T > 0.0:
-            if Mt > T:
-                Mt, out_lim = T, True
-            elif Mt < -T:
-                Mt, out_lim = -T, True
-        integrating = (not cmd_sat) or e_w * (u - u_sat) < 0.0
-        if self.kind == "thesis" or not integrating:
-            dxw = dxx = 0.0
-        else:
-            dxw = e_w if self.ki != 0.0 else 0.0
-            dxx = e_x if self.kxi != 0.0 else 0.0
-        return (w_cmd, u, u_sat, Mdot, Mt, dxw, dxx, cmd_sat, rate_lim, out_lim, integrating)
+        return drive_block(self.kind == "thesis", self.kp, self.ki, self.kx, self.kxi,
+                           self.torque_limit_N_m, self.torque_rate_limit_N_m_s,
+                           self.time_constant_s, self.sheave_radius_m, x_ref, v_ref, x_car,
+                           omega, M, Mbal, xi_speed, xi_position)

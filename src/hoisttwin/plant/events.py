@@ -31,7 +31,10 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from hoisttwin.params import BrakeParams, ParameterError
+from hoisttwin.plant.core.laws import brake_capacity, phase_index
 
 __all__ = ["Event", "EVENT_KINDS", "STOP_KINDS", "validate_events", "EventPlan",
            "DRIVE_FAULT_MAX_N_M"]
@@ -220,6 +223,7 @@ class EventPlan:
             ph = Phase(**kw)
             phases.append((t, ph))
         self._phase_times = [p[0] for p in phases]
+        self._times = np.array(self._phase_times)
         self._phases = [p[1] for p in phases]
         bps = {t for t, *_ in changes}
         for _t, p in phases[1:]:
@@ -237,24 +241,19 @@ class EventPlan:
         """True without events."""
         return not self.events
 
+    @property
+    def phases(self) -> list[tuple[float, Phase]]:
+        """The schedule as (start time in s, phase) pairs; the first starts at −inf."""
+        return list(zip(self._phase_times, self._phases, strict=True))
+
     def phase_at(self, t: float) -> Phase:
         """The :class:`Phase` in force at time ``t`` (s; a change at t is in force at t)."""
-        k = 0
-        times = self._phase_times
-        for j in range(len(times) - 1, -1, -1):
-            if times[j] <= t:
-                k = j
-                break
-        return self._phases[k]
+        return self._phases[phase_index(self._times, t)]
 
     def brake_capacity(self, phase: Phase, t: float) -> float:
         """Static brake torque available at time ``t`` in ``phase``, N·m (≥ 0)."""
-        t0 = phase.brake_start_s
-        if t0 is None or t < t0:
-            return 0.0
-        if self.rise_s <= 0.0 or t >= t0 + self.rise_s:
-            return self.brake_torque_N_m
-        return self.brake_torque_N_m * (t - t0) / self.rise_s
+        start = math.nan if phase.brake_start_s is None else phase.brake_start_s
+        return brake_capacity(t, start, self.rise_s, self.brake_torque_N_m)
 
     def describe(self) -> list[dict[str, Any]]:
         """The events as a list of dicts (for summaries)."""

@@ -436,22 +436,53 @@ def _window_stats(t: np.ndarray, y: np.ndarray, mask: np.ndarray) -> dict[str, f
             "max": float(yy[i_max]), "t_max_s": float(tt[i_max]), "end": float(yy[-1])}
 
 
-def key_figures(result: RunResult) -> dict[str, Any]:
-    """Extremes of car-position and rotor-angle error per trip window, and ranges."""
+#: The levelling error is read this long after the end of each trip, s.
+LEVELLING_DELAY_S = 1.0
+
+
+def trip_windows(result: RunResult) -> list[dict[str, Any]]:
+    """Each reference trip as the run saw it: the one place that decides what a trip is.
+
+    Keys per trip: ``index``, ``start_s``, ``end_s``, ``window_end_s`` (the next trip's start
+    or the run's end), ``in_run`` (it started before the run ended) and ``complete``: the
+    run reached :data:`LEVELLING_DELAY_S` after the trip's end and no event acted between its
+    start and then (an event stops the car away from the landing the reference goes to).
+    Only complete trips have a stop, a levelling error and an error at the stop.
+    """
     t = result.time_s
+    t_last = float(t[-1])
     trips = result.scenario.reference.trips
-    out: dict[str, Any] = {"trips": []}
-    starts = [tr.start_s for tr in trips]
+    event_times = [ev.time_s for ev in result.scenario.events]
+    out = []
     for i, tr in enumerate(trips):
-        t_end = starts[i + 1] if i + 1 < len(trips) else t[-1]
-        mask = (t >= tr.start_s) & (t <= t_end)
-        at_stop = int(np.searchsorted(t, tr.end_s))
-        at_stop = min(at_stop, t.size - 1)
+        t_read = tr.end_s + LEVELLING_DELAY_S
+        complete = (t_read <= t_last + 1e-9
+                    and not any(tr.start_s <= te <= t_read for te in event_times))
+        out.append({"index": i + 1, "start_s": tr.start_s, "end_s": tr.end_s,
+                    "window_end_s": float(trips[i + 1].start_s if i + 1 < len(trips)
+                                          else t_last),
+                    "in_run": tr.start_s < t_last, "complete": complete})
+    return out
+
+
+def key_figures(result: RunResult) -> dict[str, Any]:
+    """Extremes of car-position and rotor-angle error per trip window, and ranges.
+
+    ``car_position_error_at_stop_m`` is None for a trip that is not complete
+    (:func:`trip_windows`).
+    """
+    t = result.time_s
+    out: dict[str, Any] = {"trips": []}
+    for w in trip_windows(result):
+        t_end = min(w["window_end_s"], float(t[-1]))
+        mask = (t >= w["start_s"]) & (t <= t_end)
+        at_stop = min(int(np.searchsorted(t, w["end_s"])), t.size - 1)
         out["trips"].append({
-            "index": i + 1, "start_s": tr.start_s, "end_s": tr.end_s,
-            "window_end_s": float(t_end),
+            "index": w["index"], "start_s": w["start_s"], "end_s": w["end_s"],
+            "window_end_s": float(t_end), "complete": w["complete"],
             "car_position_error_m": _window_stats(t, result["car_position_error_m"], mask),
-            "car_position_error_at_stop_m": float(result["car_position_error_m"][at_stop]),
+            "car_position_error_at_stop_m": (float(result["car_position_error_m"][at_stop])
+                                             if w["complete"] else None),
             "rotor_angle_error_rad": _window_stats(t, result["rotor_angle_error_rad"], mask),
         })
     everything = np.ones_like(t, dtype=bool)
@@ -463,15 +494,11 @@ def key_figures(result: RunResult) -> dict[str, Any]:
     return out
 
 
-#: The levelling error is read this long after the end of each trip, s.
-LEVELLING_DELAY_S = 1.0
-
-
 def drive_summary(result: RunResult) -> dict[str, Any]:
     """The controller block, its peak torque, time at the torque limit and the levelling error.
 
     The levelling error of a stop is the car-position error :data:`LEVELLING_DELAY_S` after the
-    end of the trip (or at the last sample, if the run ends earlier). Keys: the block's gains
+    end of the trip; only complete trips (:func:`trip_windows`) have a stop. Keys: the block's gains
     and limits (:meth:`DriveController.describe`), ``peak_torque_N_m`` (largest |M + M_bal|
     on the rotor, ripple included) and ``peak_torque_t_s`` (when), ``stops`` (per trip:
     ``index``, ``t_s``, ``levelling_error_m``, ``car_position_ref_m`` — the landing), and with
@@ -488,13 +515,12 @@ def drive_summary(result: RunResult) -> dict[str, Any]:
     err = np.asarray(result["car_position_error_m"])
     ref_pos = np.asarray(result["car_position_ref_m"])
     stops = []
-    for i, tr in enumerate(sc.reference.trips):
-        if tr.start_s >= t[-1]:
-            continue  # the run ends before this trip starts
-        t_read = min(tr.end_s + LEVELLING_DELAY_S, float(t[-1]))
-        k = min(int(np.searchsorted(t, t_read - 1e-12)), t.size - 1)
-        stops.append({"index": i + 1, "t_s": float(t[k]), "levelling_error_m": float(err[k]),
-                      "car_position_ref_m": float(ref_pos[k])})
+    for w in trip_windows(result):
+        if not w["complete"]:
+            continue  # cut off by the run's end or by an event: no stop at a landing
+        k = min(int(np.searchsorted(t, w["end_s"] + LEVELLING_DELAY_S - 1e-12)), t.size - 1)
+        stops.append({"index": w["index"], "t_s": float(t[k]),
+                      "levelling_error_m": float(err[k]), "car_position_ref_m": float(ref_pos[k])})
     k_peak = int(np.argmax(np.abs(torque))) if torque.size else 0
     out: dict[str, Any] = {
         **drive.describe(),

@@ -30,6 +30,12 @@ import numpy as np
 
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams
+from hoisttwin.plant.core.laws import (
+    capstan_low,
+    capstan_mode_after,
+    capstan_switching,
+    rope_state,
+)
 from hoisttwin.plant.traction import Capstan
 
 __all__ = ["RopeModel", "RopeState", "RopeProperties", "rope_tension", "Coupling",
@@ -87,7 +93,7 @@ def rope_tension(stiffness: Any, damping: Any, elongation: Any, rate: Any) -> An
     """
     e = np.asarray(elongation, dtype=float)
     lin = stiffness * e + damping * np.asarray(rate, dtype=float)
-    return np.where(e > 0.0, lin, 0.0)
+    return np.where(e > 0.0, lin, 0.0)  # laws.tension over arrays
 
 
 class RopeModel:
@@ -122,14 +128,9 @@ class RopeModel:
         Unpacks as ``(k_car, k_cw, c_car, c_cw, m2, m3)``: k in N/m, c in N·s/m, m2/m3 the
         total car-side / counterweight-side masses in kg.
         """
-        L_car = self.L0_m - q4
-        L_cw = self.L0_m + self.travel_m + q4
-        k_car = self.EA_N / L_car
-        k_cw = self.EA_N / L_cw
-        d = self.damping_per_stiffness_s
-        return RopeState(k_car, k_cw, d * k_car, d * k_cw,
-                         self.car_side_fixed_kg + self.rho_A_kg_m * L_car,
-                         self.cw_side_fixed_kg + self.rho_A_kg_m * L_cw)
+        return RopeState(*rope_state(q4, self.L0_m, self.travel_m, self.EA_N,
+                                     self.damping_per_stiffness_s, self.rho_A_kg_m,
+                                     self.car_side_fixed_kg, self.cw_side_fixed_kg))
 
     def properties(self, q4: np.ndarray | float) -> RopeProperties:
         """All rope quantities at car position(s) ``q4`` in m (vectorised)."""
@@ -287,26 +288,23 @@ class SlipCoupling(NoSlipCoupling):
 
     def limits(self, t_car: float, t_cw: float) -> tuple[float, float]:
         """(static, kinetic) friction limits F_s, F_k in N; 0 when a side is slack."""
-        low = t_car if t_car < t_cw else t_cw
-        low = low if low > 0.0 else 0.0
+        low = capstan_low(t_car, t_cw)
         return low * self.static_gain, low * self.kinetic_gain
 
     def friction_force(self, mode: int, t_car: float, t_cw: float) -> float:
         """Friction force on the rope along +s in ``mode``, N (stick: what holds the rope)."""
         if mode == self.STICK:
             return t_cw - t_car
-        low = t_car if t_car < t_cw else t_cw
-        low = low if low > 0.0 else 0.0
-        return -mode * low * self.kinetic_gain
+        return -mode * capstan_low(t_car, t_cw) * self.kinetic_gain
 
     def mode_after(self, t_car: float, t_cw: float) -> int:
         """The mode to continue in at a switching instant (ṡ = 0): stick if the static
         limit holds the tension difference, else slide towards the heavier side."""
-        need = t_cw - t_car
-        f_s = self.limits(t_car, t_cw)[0]
-        if abs(need) <= f_s:
-            return self.STICK
-        return self.SLIDE_POS if t_car > t_cw else self.SLIDE_NEG
+        return capstan_mode_after(t_car, t_cw, self.static_gain)
+
+    def switching(self, mode: int, t_car: float, t_cw: float, slip_speed: float) -> float:
+        """> 0 where ``mode`` must end (:func:`~hoisttwin.plant.core.laws.capstan_switching`)."""
+        return capstan_switching(mode, t_car, t_cw, slip_speed, self.static_gain)
 
     def friction_array(self, slip_speed: np.ndarray, t_car: np.ndarray, t_cw: np.ndarray,
                        sliding: np.ndarray) -> np.ndarray:

@@ -1,0 +1,53 @@
+"""The compiled laws and kernels: this package's source, compiled by numba.
+
+Importing this module registers every law of :mod:`hoisttwin.plant.core.laws` with numba
+(``register_jitable``: a plain Python function that compiled code inlines) and compiles the
+kernels from the very functions the Python paths call — nothing is mirrored. Only the
+compiled paths import it (numba costs ~0.4 s to import), so a run with the Python callback,
+modes or rendering never loads numba.
+
+numba's disk cache (``cache=True``) is keyed on the file of each compiled function alone,
+not on the laws it inlines from other files; the cache folder is therefore named by a hash
+of this package's sources, so that an edited law is never served from stale machine code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+from numba.extending import register_jitable
+
+from hoisttwin.plant.core import laws, lumped, mujoco_step
+
+__all__ = ["before_step", "control_step", "lumped_rhs", "CACHE_DIR"]
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    for f in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+#: Where numba keeps this package's machine code (one folder per version of the sources).
+CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
+                         or os.path.join(os.path.expanduser("~"), ".cache", "hoisttwin",
+                                         "numba"), _source_hash())
+
+for _name in laws.__all__:
+    _fn = getattr(laws, _name)
+    if callable(_fn):
+        register_jitable(_fn)
+
+_saved = numba.config.CACHE_DIR
+numba.config.CACHE_DIR = CACHE_DIR
+try:
+    _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+    before_step = _jit(mujoco_step.before_step)
+    control_step = _jit(mujoco_step.control_step)
+    lumped_rhs = _jit(lumped.lumped_rhs)
+finally:
+    numba.config.CACHE_DIR = _saved

@@ -1,0 +1,225 @@
+"""The physical laws of the hoist, each written once (docs/model.md §8, the core contract).
+
+Plain functions of floats (and small float64 tables), no objects, no numpy calls: the
+analytic backend, both MuJoCo callbacks, the result's derived columns and the tests call
+them as Python; :mod:`hoisttwin.plant.core.compiled` registers every one with numba, so the
+compiled kernels inline this same source. Change a law here and every path changes with it.
+
+Sign conventions are the thesis' (docs/model.md §1): q4 car position up +, 0 at the top
+landing; q5 counterweight position down +; elongations e > 0 stretch a rope.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["rope_state", "tension", "capstan_low", "capstan_stick_slip", "capstan_switching",
+           "capstan_mode_after", "drive_block", "ripple_torque", "imbalance_force",
+           "buffer_force", "brake_capacity", "phase_index", "bisect_right", "profile_speed",
+           "profile_position"]
+
+
+# -- ropes ----------------------------------------------------------------------------------
+def rope_state(q4: float, L0: float, travel: float, EA: float, dps: float, rhoA: float,
+               m2_fixed: float, m3_fixed: float) -> tuple[float, float, float, float, float,
+                                                          float]:
+    """Rope stiffness, damping and the lumped side masses at car position ``q4`` (m).
+
+    L_car = L0 − q4, L_cw = L0 + travel + q4; k = E·A/L, c = d·k (``dps`` = d in s), and the
+    side masses m2 = car + load + ρA·L_car, m3 = counterweight + ρA·L_cw (kg).
+
+    Returns
+    -------
+    tuple
+        ``(k_car, k_cw, c_car, c_cw, m2, m3)`` in N/m, N·s/m, kg.
+    """
+    L_car = L0 - q4
+    L_cw = L0 + travel + q4
+    k_car = EA / L_car
+    k_cw = EA / L_cw
+    return k_car, k_cw, dps * k_car, dps * k_cw, m2_fixed + rhoA * L_car, m3_fixed + rhoA * L_cw
+
+
+def tension(k: float, c: float, e: float, rate: float) -> float:
+    """Tension-only rope: k·e + c·ė while taut (e > 0), else 0 (N)."""
+    return k * e + c * rate if e > 0.0 else 0.0
+
+
+# -- rope–sheave coupling: the capstan (Euler–Eytelwein) law with Coulomb stick/slip ---------
+def capstan_low(t_car: float, t_cw: float) -> float:
+    """The lower rope tension, not below 0 (N): the capstan limits scale with it."""
+    low = t_car if t_car < t_cw else t_cw
+    return low if low > 0.0 else 0.0
+
+
+def capstan_stick_slip(mode: int, hold: float, low: float, gain_s: float, gain_k: float
+                       ) -> tuple[int, float]:
+    """One evaluation of the stick/slip law: the mode after it and the friction on the rope.
+
+    Parameters
+    ----------
+    mode : int
+        0 sticking, +1 sliding with ṡ > 0 (car side down), −1 with ṡ < 0.
+    hold : float
+        The friction that would hold the rope, N (T_cw − T_car).
+    low : float
+        :func:`capstan_low` of the tensions, N.
+    gain_s, gain_k : float
+        e^(f·α) − 1 (static) and e^(f_k·α) − 1 (kinetic).
+
+    Returns
+    -------
+    tuple
+        ``(mode, F)``: sticking, F = ``hold`` while |hold| ≤ F_s = low·gain_s; beyond it the
+        rope slides towards the heavier side and F = −σ·low·gain_k.
+    """
+    if mode == 0:
+        if hold > low * gain_s or -hold > low * gain_s:
+            mode = 1 if hold < 0.0 else -1
+            return mode, -mode * low * gain_k
+        return 0, hold
+    return mode, -mode * low * gain_k
+
+
+def capstan_switching(mode: int, t_car: float, t_cw: float, slip_speed: float,
+                      gain_s: float) -> float:
+    """> 0 where the mode must end: sticking, |T_cw − T_car| beyond F_s; sliding with
+    sign σ, σ·ṡ below zero (the witness function of the hybrid integrators)."""
+    if mode == 0:
+        d = t_cw - t_car
+        return (d if d > 0.0 else -d) - capstan_low(t_car, t_cw) * gain_s
+    return -mode * slip_speed
+
+
+def capstan_mode_after(t_car: float, t_cw: float, gain_s: float) -> int:
+    """The mode at a switching instant (ṡ = 0): stick if F_s holds the tension difference,
+    else slide towards the heavier side."""
+    return capstan_stick_slip(0, t_cw - t_car, capstan_low(t_car, t_cw), gain_s, 0.0)[0]
+
+
+# -- the drive's controller block (docs/control.md) ------------------------------------------
+def drive_block(thesis: bool, kp: float, ki: float, kx: float, kxi: float, T_max: float,
+                Mdot_max: float, tau: float, r: float, x_ref: float, v_ref: float,
+                x_car: float, omega: float, M: float, Mbal: float, xi_speed: float,
+                xi_position: float) -> tuple[float, float, float, float, float, float, float,
+                                             bool, bool, bool, bool]:
+    """The controller block (thesis P loop, PI, cascade; limits; anti-windup)::
+
+        e_x   = x_ref − x_car                                  (cascade only, else 0)
+        ω_cmd = v_ref/r + (Kx·e_x + Kxi·ξ_x)/r
+        e_ω   = ω_cmd − ω
+        u     = Kp·e_ω + Ki·ξ_ω                                (thesis: Ki = 0, Kp = Km)
+        u_sat = clip(u, −T_max − M_bal, T_max − M_bal)         (T_max = 0: no limit)
+        Ṁ     = clip((u_sat − M)/τ, −Ṁ_max, Ṁ_max)             (Ṁ_max = 0: no limit)
+        torque on the rotor = clip(M + M_bal, −T_max, T_max)
+        ξ̇_ω = e_ω, ξ̇_x = e_x; 0 while u is clipped and the error drives it further into the
+        limit (conditional integration), and always 0 for the thesis loop
+
+    Returns the tuple named by :data:`hoisttwin.plant.controller.DRIVE_OUTPUT_FIELDS`
+    (rad/s, N·m, N·m, N·m/s, N·m, rad/s, m, then four flags).
+    """
+    if kx != 0.0 or kxi != 0.0:
+        e_x = x_ref - x_car
+        w_cmd = v_ref / r + (kx * e_x + kxi * xi_position) / r
+    else:
+        e_x = 0.0
+        w_cmd = v_ref / r
+    e_w = w_cmd - omega
+    u = kp * e_w + ki * xi_speed
+    u_sat = u
+    if T_max > 0.0:
+        if u > T_max - Mbal:
+            u_sat = T_max - Mbal
+        elif u < -T_max - Mbal:
+            u_sat = -T_max - Mbal
+    cmd_sat = u_sat != u
+    Mdot = (u_sat - M) / tau
+    rate_lim = False
+    if Mdot_max > 0.0:
+        if Mdot > Mdot_max:
+            Mdot, rate_lim = Mdot_max, True
+        elif Mdot < -Mdot_max:
+            Mdot, rate_lim = -Mdot_max, True
+    Mt = M + Mbal
+    out_lim = False
+    if T_max > 0.0:
+        if Mt > T_max:
+            Mt, out_lim = T_max, True
+        elif Mt < -T_max:
+            Mt, out_lim = -T_max, True
+    integrating = (not cmd_sat) or e_w * (u - u_sat) < 0.0
+    if thesis or not integrating:
+        dxw = 0.0
+        dxx = 0.0
+    else:
+        dxw = e_w if ki != 0.0 else 0.0
+        dxx = e_x if kxi != 0.0 else 0.0
+    return w_cmd, u, u_sat, Mdot, Mt, dxw, dxx, cmd_sat, rate_lim, out_lim, integrating
+
+
+# -- excitations (docs/control.md §6) -------------------------------------------------------
+def ripple_torque(q3: float, ripple: Any) -> float:
+    """Torque ripple Σ A·sin(n·q3), N·m; ``ripple`` rows (A in N·m, order n)."""
+    s = 0.0
+    for k in range(ripple.shape[0]):
+        s += ripple[k, 0] * math.sin(ripple[k, 1] * q3)
+    return s
+
+
+def imbalance_force(m_e: float, v3: float, q3: float) -> float:
+    """Vertical force of the rotor imbalance on the stator, m_u·e·ω²·sin(q3), N."""
+    return m_e * v3 * v3 * math.sin(q3) if m_e != 0.0 else 0.0
+
+
+# -- buffers, brake, events (docs/events_model.md) ------------------------------------------
+def buffer_force(k: float, c: float, compression: float, rate: float) -> float:
+    """Unilateral spring–damper buffer: k·x + c·ẋ while compressed (x > 0) and pushing,
+    never pulling (N; ``rate`` = dx/dt, + while compressing)."""
+    if compression <= 0.0:
+        return 0.0
+    f = k * compression + c * rate
+    return f if f > 0.0 else 0.0
+
+
+def brake_capacity(t: float, start: float, rise: float, torque: float) -> float:
+    """Static brake torque available at ``t`` (N·m): 0 before the rise starts at ``start``
+    (NaN: released), a linear rise over ``rise`` s, then ``torque``."""
+    if not start <= t:  # also NaN
+        return 0.0
+    if rise <= 0.0 or t >= start + rise:
+        return torque
+    return torque * (t - start) / rise
+
+
+def bisect_right(a: Any, t: float) -> int:
+    """Index where ``t`` would go in the sorted ``a``, after any equal entries."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def phase_index(times: Any, t: float) -> int:
+    """The row of the phase table in force at ``t`` (a change at t is in force at t;
+    ``times[0]`` is −inf)."""
+    return bisect_right(times, t) - 1
+
+
+# -- the reference (plant.trajectory.Profile's coefficient tables) --------------------------
+def profile_speed(starts: Any, coef: Any, t: float) -> float:
+    """Reference speed at ``t`` (m/s) from the segment table: rows (t0, v0, a0, j/2)."""
+    k = bisect_right(starts, t)
+    tau = t - coef[k, 0]
+    return coef[k, 1] + tau * (coef[k, 2] + tau * coef[k, 3])
+
+
+def profile_position(starts: Any, coef: Any, t: float) -> float:
+    """Reference position at ``t`` (m): rows (t0, p0, v0, a0/2, j/6)."""
+    k = bisect_right(starts, t)
+    tau = t - coef[k, 0]
+    return coef[k, 1] + tau * (coef[k, 2] + tau * (coef[k, 3] + tau * coef[k, 4]))

@@ -1,0 +1,168 @@
+"""The lumped-rope hoist's equations of motion, dx/dt = f(t, x): the analytic backend's RHS.
+
+Thesis eq. (11) + the drive (eq. 13 or the controller block), with the rope–sheave slip,
+brake, buffers and a held car (docs/model.md §1–3, docs/events_model.md), written with the
+laws of :mod:`hoisttwin.plant.core.laws`. The state layout is
+:data:`hoisttwin.plant.analytic.STATE_NAMES`; parameters come as the float64 record ``P``
+(slots ``P_*`` below, filled by :func:`hoisttwin.plant.analytic.AnalyticModel`), the
+discrete state that the hybrid integrator switches — stick/slip mode, brake mode, the event
+phase — as the float64 array ``D`` (slots ``D_*``).
+
+Energy integrals: the motor power (M+M_bal)(q̇3 − q̇2), the gravity power −m2 g q̇4 + m3 g q̇5,
+the dissipated power c1 q̇1² + c2 q̇2² + c3 ė_c² + c4 ė_w² (+ buffers) and the parametric power
+½ṁ2 q̇4² + ½ṁ3 q̇5² + ½k̇3 e_c² + ½k̇4 e_w², which exists because eq. (11) writes m2 q̈4 with
+masses and stiffnesses that change with q4.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hoisttwin.plant.core.laws import (
+    brake_capacity,
+    buffer_force,
+    drive_block,
+    imbalance_force,
+    profile_position,
+    profile_speed,
+    ripple_torque,
+    rope_state,
+    tension,
+)
+
+__all__ = ["lumped_rhs", "P_FIELDS", "D_FIELDS"]
+
+#: Slots of the parameter record ``P``.
+P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "IMB", "L0",
+            "LTOT", "EA", "DPS", "RHOA", "M2FIX", "M3FIX", "KP", "KI", "KX", "KXI", "TLIM",
+            "RDOT", "THESIS", "SLIP", "MSLIP", "GAIN_K", "EVENTS", "BUFFERS", "KB", "CB", "ZC",
+            "ZW", "BRAKE_KIN", "BRAKE_T", "BRAKE_RISE")
+(P_R, P_G, P_M1, P_J1, P_J2, P_K1, P_C1, P_K2, P_C2, P_TAU, P_ERR, P_IMB, P_L0, P_LTOT, P_EA,
+ P_DPS, P_RHOA, P_M2FIX, P_M3FIX, P_KP, P_KI, P_KX, P_KXI, P_TLIM, P_RDOT, P_THESIS, P_SLIP,
+ P_MSLIP, P_GAIN_K, P_EVENTS, P_BUFFERS, P_KB, P_CB, P_ZC, P_ZW, P_BRAKE_KIN, P_BRAKE_T,
+ P_BRAKE_RISE) = range(len(P_FIELDS))
+
+#: Slots of the discrete state ``D``: the slip mode (0 stick, ±1 sliding), the brake mode
+#: (NaN: no brake torque available; 0: rotor held against the stator; ±1 sliding with that
+#: sign of q̇3 − q̇2) and the phase (:data:`hoisttwin.plant.core.record.PHASE_COLUMNS`).
+D_FIELDS = ("MODE", "BRAKE_MODE", "DRIVE_ON", "CTRL_ON", "OFFSET", "BRAKE_START", "HELD")
+D_MODE, D_BRAKE_MODE, D_DRIVE_ON, D_CTRL_ON, D_OFFSET, D_BRAKE_START, D_HELD = range(7)
+
+
+def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc: Any,
+               ripple: Any, out: Any) -> None:
+    """Write dx/dt at time ``t`` (s) for state ``x`` into ``out`` (both of length 21)."""
+    q1, q2, q3, q4, q5 = x[0], x[1], x[2], x[3], x[4]
+    v1, v2, v3, v4, v5 = x[5], x[6], x[7], x[8], x[9]
+    M = x[10]
+    slip = P[P_SLIP] != 0.0
+    s = x[11] if slip else 0.0
+    vs = x[12] if slip else 0.0
+    r, g = P[P_R], P[P_G]
+    kc, kw, cc, cw, m2, m3 = rope_state(q4, P[P_L0], P[P_LTOT], P[P_EA], P[P_DPS], P[P_RHOA],
+                                        P[P_M2FIX], P[P_M3FIX])
+    # Rope elongations; the slip s moves the rope relative to the sheave rim (+: car side
+    # down), so it enters both sides with opposite signs (s ≡ 0 without slip).
+    ec = q1 + r * q3 - q4 - s
+    ew = q1 - r * q3 + q5 + s
+    ecd = v1 + r * v3 - v4 - vs
+    ewd = v1 - r * v3 + v5 + vs
+    Tc = tension(kc, cc, ec, ecd)
+    Tw = tension(kw, cw, ew, ewd)
+    Mbal = r * g * (m2 - m3) + P[P_ERR]
+    x_ref = profile_position(starts, posc, t) if (P[P_KX] != 0.0 or P[P_KXI] != 0.0) else 0.0
+    dr = drive_block(P[P_THESIS] != 0.0, P[P_KP], P[P_KI], P[P_KX], P[P_KXI], P[P_TLIM],
+                     P[P_RDOT], P[P_TAU], r, x_ref, profile_speed(starts, speedc, t), q4, v3,
+                     M, Mbal, x[19], x[20])
+    Mdot, Mt, dxw, dxx = dr[3], dr[4], dr[5], dr[6]
+    Mt += ripple_torque(q3, ripple)
+    Fi = imbalance_force(P[P_IMB], v3, q3)
+    J1, J2 = P[P_J1], P[P_J2]
+    F2 = -P[P_K2] * q2 - P[P_C2] * v2 - Mt
+    F3 = r * (Tw - Tc) + Mt
+    a2 = F2 / J1
+    a3 = F3 / J2
+    a4 = Tc / m2 - g
+    a5 = g - Tw / m3
+    p_brake = 0.0
+    p_buffer = 0.0
+    held = False
+    if P[P_EVENTS] != 0.0:  # -- events, brake, buffers, stall (docs/events_model.md) -------
+        if D[D_DRIVE_ON] == 0.0:
+            Mt = 0.0  # the drive is off: no motor torque (M was set to 0)
+            Mdot = 0.0
+        else:
+            Mt += D[D_OFFSET]
+        if D[D_CTRL_ON] == 0.0:
+            Mdot = 0.0
+            dxw = 0.0
+            dxx = 0.0
+        F2 = -P[P_K2] * q2 - P[P_C2] * v2 - Mt
+        F3 = r * (Tw - Tc) + Mt
+        bm = D[D_BRAKE_MODE]
+        if bm == 0.0:  # rotor held against the stator: one body J1 + J2
+            a2 = (F2 + F3) / (J1 + J2)
+            a3 = a2
+        else:
+            Tb = 0.0
+            if bm == bm:  # sliding (not NaN): the kinetic torque against the relative speed
+                Tb = -bm * P[P_BRAKE_KIN] * brake_capacity(t, D[D_BRAKE_START],
+                                                           P[P_BRAKE_RISE], P[P_BRAKE_T])
+            a2 = (F2 - Tb) / J1
+            a3 = (F3 + Tb) / J2
+            p_brake = -Tb * (v3 - v2)
+        Fc = 0.0
+        Fw = 0.0
+        if P[P_BUFFERS] != 0.0:  # unilateral: pushes only, never pulls
+            kb, cb = P[P_KB], P[P_CB]
+            xc = P[P_ZC] - q4
+            if xc > 0.0:
+                Fc = buffer_force(kb, cb, xc, -v4)
+                p_buffer += (Fc - kb * xc) * -v4
+            xw = q5 - P[P_ZW]
+            if xw > 0.0:
+                Fw = buffer_force(kb, cb, xw, v5)
+                p_buffer += (Fw - kb * xw) * v5
+        held = D[D_HELD] != 0.0
+        a4 = 0.0 if held else (Tc + Fc) / m2 - g
+        a5 = g - (Tw + Fw) / m3
+    L_car = P[P_L0] - q4
+    L_cw = P[P_L0] + P[P_LTOT] + q4
+    rhoA = P[P_RHOA]
+    ecp = ec if ec > 0.0 else 0.0
+    ewp = ew if ew > 0.0 else 0.0
+    F = 0.0
+    acc_s = 0.0
+    if slip and D[D_MODE] != 0.0:
+        # Sliding: kinetic friction against the slip; sticking: s and ṡ stay as they are
+        # (ṡ = 0) and the friction is whatever holds the rope (no work).
+        low = Tc if Tc < Tw else Tw
+        low = low if low > 0.0 else 0.0
+        F = -D[D_MODE] * low * P[P_GAIN_K]
+        acc_s = (Tc - Tw + F) / P[P_MSLIP]
+    else:
+        vs = 0.0
+    out[0] = v1
+    out[1] = v2
+    out[2] = v3
+    out[3] = 0.0 if held else v4
+    out[4] = v5
+    out[5] = (-P[P_K1] * q1 - P[P_C1] * v1 - Tc - Tw + Fi) / P[P_M1]
+    out[6] = a2
+    out[7] = a3
+    out[8] = a4
+    out[9] = a5
+    out[10] = Mdot
+    out[11] = vs
+    out[12] = acc_s
+    out[13] = Mt * (v3 - v2)
+    out[14] = g * (m3 * v5 - m2 * v4)
+    # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
+    out[15] = (P[P_C1] * v1 * v1 + P[P_C2] * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
+               + (cw * ewd * ewd if ew > 0.0 else 0.0) + p_buffer)
+    out[16] = 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ecp * ecp
+                          - kw / L_cw * ewp * ewp)
+    out[17] = abs(Mt * (v3 - v2))
+    out[18] = -F * vs + p_brake
+    out[19] = dxw
+    out[20] = dxx

@@ -1,0 +1,230 @@
+"""The MuJoCo twin's per-step callback body: one source for the Python and compiled callbacks.
+
+MuJoCo calls ``mjcb_control`` once per Euler step, after the position and velocity stages
+(tendon lengths and velocities, passive forces) and before the accelerations. The callback
+applies the laws of :mod:`hoisttwin.plant.core.laws` to MuJoCo's arrays:
+
+1. :func:`before_step` — state changes that need MuJoCo's velocity stage again: a rope slide
+   that stopped within the last step (ṡ := 0) and a car hold that begins (q̇4 := 0, its
+   kinetic energy booked as dissipated). It returns True when the caller must run
+   ``mj_fwdVelocity`` before :func:`control_step`.
+2. :func:`control_step` — rope stick/slip, brake and held car (events), the drive's
+   controller block with the balance torque, imbalance and ripple, the energy integrals,
+   and the rope stiffness, damping and masses for the next evaluation.
+
+The Python callback (``MujocoTwin`` with ``callback="python"``) calls these functions with
+memoryviews of MuJoCo's arrays; the compiled one (:mod:`hoisttwin.plant.native`) compiles
+this file with numba and calls them from a ``cfunc`` with arrays over the same memory. Both
+read the parameters and keep their states in the case record (:mod:`.record`) in
+``mjData.userdata``.
+
+The motor actuator is ``filterexact`` with ``actearly``: this step's force uses
+M' = M + (ctrl − M)·(1 − e^(−h/τ)), so the torque-rate limit clips that increment to
+±Ṁ_max·h and ctrl is chosen to produce it; the torque limit clips M' + M_bal through the
+balance actuator (ctrl = clip(M' + M_bal) − M'). Semi-implicit Euler updates q with the new
+velocity, so velocities live half a step behind positions: the speed reference is read at
+t − h/2 (``TSHIFT``), which makes the position update the midpoint rule.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hoisttwin.plant.core import record as rec
+from hoisttwin.plant.core.laws import (
+    brake_capacity,
+    buffer_force,
+    capstan_low,
+    capstan_stick_slip,
+    drive_block,
+    imbalance_force,
+    phase_index,
+    profile_position,
+    profile_speed,
+    ripple_torque,
+    rope_state,
+    tension,
+)
+
+__all__ = ["before_step", "control_step"]
+
+
+def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, phf: Any
+                ) -> bool:
+    """Velocity resets due at this step; True if the velocity stage must be evaluated again.
+
+    ``R``, ``I``: the case record as float64 and int64; ``qvel``, ``bmass``: MuJoCo's arrays;
+    ``pht``, ``phf``: the phase table (times, rows of :data:`record.PHASE_COLUMNS`).
+    """
+    again = False
+    if I[rec.SLIP] != 0:
+        mode = I[rec.MODE]
+        js = I[rec.JS]
+        if mode != 0 and mode * qvel[js] <= 0.0:  # the slide stopped within the last step
+            qvel[js] = 0.0
+            I[rec.STOPPED] = 1
+            again = True
+    if I[rec.EVENTS] != 0:
+        held = phf[phase_index(pht, time), 4] != 0.0
+        if held and I[rec.HELD] == 0:  # the car stops at once (as the analytic model)
+            I[rec.HELD] = 1
+            j4 = I[rec.J4]
+            if I[rec.TRACK] != 0:  # its kinetic energy: dissipated in the impact
+                R[rec.W0 + 2] += 0.5 * bmass[I[rec.BC]] * qvel[j4] * qvel[j4]
+            qvel[j4] = 0.0
+            again = True
+    return again
+
+
+def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, act: Any,
+                 tlen: Any, tvel: Any, tstiff: Any, tdamp: Any, tfric: Any, passive: Any,
+                 applied: Any, bias: Any, bmass: Any, starts: Any, speedc: Any, posc: Any,
+                 ripple: Any, pht: Any, phf: Any) -> None:
+    """One evaluation of the callback (module docstring); arrays are MuJoCo's, by index."""
+    tc, tw, bc, bw = I[rec.TC], I[rec.TW], I[rec.BC], I[rec.BW]
+    am, ab, aa = I[rec.AM], I[rec.AB], I[rec.AA]
+    j1, j2, j3, j4 = I[rec.J1], I[rec.J2], I[rec.J3], I[rec.J4]
+    h = R[rec.H]
+    I[rec.CALLS] += 1
+    F = 0.0
+    vs = 0.0
+    # The tendon lengths are the rope elongations (slip included), from MuJoCo's position
+    # stage; the stiffness and damping in force were set by the previous call.
+    ec, ew = tlen[tc], tlen[tw]
+    if I[rec.SLIP] != 0:  # -- rope slip: the capstan stick/slip law on the slip joint ------
+        js = I[rec.JS]
+        before = I[rec.MODE]
+        mode = before
+        vs = qvel[js]
+        if I[rec.STOPPED] != 0:  # before_step set ṡ = 0: the law as from a stick
+            I[rec.STOPPED] = 0
+            mode = 0
+            vs = 0.0
+        Tc = tension(tstiff[tc], tdamp[tc], ec, tvel[tc])
+        Tw = tension(tstiff[tw], tdamp[tw], ew, tvel[tw])
+        # Sticking, −(passive force) on the slip joint (T_cw − T_car) holds it: s̈ = 0.
+        mode, F = capstan_stick_slip(mode, -passive[js], capstan_low(Tc, Tw), R[rec.GAIN_S],
+                                     R[rec.GAIN_K])
+        applied[js] = F
+        if mode != before:
+            I[rec.MODE] = mode
+            I[rec.SWITCHES] += 1
+    drive_on = True
+    ctrl_on = True
+    offset = 0.0
+    brake_now = 0.0
+    if I[rec.EVENTS] != 0:  # -- events: brake, held car, drive off (docs/events_model.md) --
+        k = phase_index(pht, time)
+        drive_on = phf[k, 0] != 0.0
+        ctrl_on = phf[k, 1] != 0.0
+        offset = phf[k, 2]
+        brake_now = brake_capacity(time, phf[k, 3], R[rec.BRAKE_RISE], R[rec.BRAKE_T])
+        # MuJoCo makes the friction constraint in the position stage, before this call, so
+        # the friction loss written here acts at the next step: the torque at t + h.
+        tn = time + h
+        cap = brake_capacity(tn, phf[phase_index(pht, tn), 3], R[rec.BRAKE_RISE],
+                             R[rec.BRAKE_T])
+        w = qvel[j3] - qvel[j2]
+        ws = R[rec.W_STICK]
+        tfric[I[rec.TG]] = cap if -ws < w < ws else R[rec.BRAKE_KIN] * cap
+        if phf[k, 4] != 0.0:
+            applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
+        elif I[rec.HELD] != 0:
+            I[rec.HELD] = 0
+            applied[j4] = 0.0
+    # -- the controller block, balance torque, excitations -----------------------------------
+    v3 = qvel[j3]
+    q4 = qpos[I[rec.I4]]
+    v4 = qvel[j4]
+    m2, m3 = bmass[bc], bmass[bw]  # in force during this evaluation (set at the previous)
+    r = R[rec.RADIUS]
+    filt = R[rec.FILT]
+    M = act[aa]
+    Mt = 0.0
+    if ctrl_on:
+        Mbal = R[rec.RG] * (m2 - m3) + R[rec.ERR]
+        v_ref = profile_speed(starts, speedc, time - R[rec.TSHIFT])
+        x_ref = profile_position(starts, posc, time) if I[rec.POSLOOP] != 0 else 0.0
+        out = drive_block(I[rec.THESIS] != 0, R[rec.KP], R[rec.KI], R[rec.KX], R[rec.KXI],
+                          R[rec.TLIM], 0.0, R[rec.TAU], r, x_ref, v_ref, q4, v3, M, Mbal,
+                          R[rec.XI0], R[rec.XI1])
+        u_sat = out[2]
+        dM = (u_sat - M) * filt
+        Rh = R[rec.RH]
+        if Rh > 0.0:  # the rate limit on the discrete filter increment
+            if dM > Rh:
+                dM = Rh
+            elif dM < -Rh:
+                dM = -Rh
+            ctrl[am] = M + dM / filt
+        else:
+            ctrl[am] = u_sat
+        Mn = M + dM
+        Mt = Mn + Mbal
+        T = R[rec.TLIM]
+        if T > 0.0:
+            if Mt > T:
+                Mt = T
+            elif Mt < -T:
+                Mt = -T
+            ctrl[ab] = Mt - Mn
+        else:
+            ctrl[ab] = Mbal
+        R[rec.XI0] += h * out[5]
+        R[rec.XI1] += h * out[6]
+    rip = 0.0
+    if I[rec.EXCITE] != 0:
+        q3 = qpos[I[rec.I3]]
+        if I[rec.NRIP] > 0:
+            rip = ripple_torque(q3, ripple)
+            ctrl[ab] += rip
+        applied[j1] = imbalance_force(R[rec.IMB], v3, q3)
+    if I[rec.EVENTS] != 0:  # the drive off: no torque (M = 0), or a fault's offset added
+        if not drive_on:
+            act[aa] = 0.0
+            ctrl[am] = 0.0
+            ctrl[ab] = 0.0
+        else:
+            ctrl[ab] += offset
+    L0, Ltot, ea, rhoA = R[rec.LBEYOND], R[rec.LTOT], R[rec.EA], R[rec.RHOA]
+    if I[rec.TRACK] != 0:  # -- energy integrals (rectangle rule per step) ------------------
+        v1, v2, v5 = qvel[j1], qvel[j2], qvel[I[rec.J5]]
+        ecd, ewd = tvel[tc], tvel[tw]
+        L_car, L_cw = L0 - q4, L0 + Ltot + q4
+        ecp = ec if ec > 0.0 else 0.0
+        ewp = ew if ew > 0.0 else 0.0
+        w32 = v3 - v2
+        p_motor = (Mt + rip) * w32
+        if I[rec.EVENTS] != 0:  # the drive's torque as applied: 0 while off
+            p_motor = (p_motor + offset * w32) if drive_on else 0.0
+        W = rec.W0
+        R[W] += h * p_motor
+        R[W + 1] += h * R[rec.G] * (m3 * v5 - m2 * v4)
+        R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
+                         + tdamp[tw] * ewd * ewd)
+        R[W + 3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + ea / L_car**2.0 * ecp * ecp
+                                    - ea / L_cw**2.0 * ewp * ewp)
+        R[W + 4] -= h * F * vs  # rope friction work: 0 without slip and while sticking
+        R[W + 5] += h * abs(p_motor)
+        if I[rec.EVENTS] != 0 and not -R[rec.W_STICK] < w32 < R[rec.W_STICK]:
+            # Brake dissipation by its law: sliding, kinetic torque × |q̇3 − q̇2|.
+            R[W + 4] += h * R[rec.BRAKE_KIN] * brake_now * abs(w32)
+        if I[rec.BUFFERS] != 0:  # the buffers' damping work, (F − k·x)·ẋ while compressed
+            kb, cb = R[rec.KB], R[rec.CB]
+            xb = R[rec.ZC] - q4
+            if xb > 0.0:
+                R[W + 2] += h * (buffer_force(kb, cb, xb, -v4) - kb * xb) * -v4
+            xb = qpos[I[rec.I5]] - R[rec.ZW]
+            if xb > 0.0:
+                R[W + 2] += h * (buffer_force(kb, cb, xb, v5) - kb * xb) * v5
+    # -- rope properties for the next evaluation, at the predicted car position --------------
+    kc, kw, cc, cw, m2n, m3n = rope_state(q4 + h * v4, L0, Ltot, ea, R[rec.DPS], rhoA,
+                                          R[rec.M2FIX], R[rec.M3FIX])
+    tstiff[tc] = kc
+    tstiff[tw] = kw
+    # Tension-only ropes: the spring has a dead band below zero elongation
+    # (NoSlipCoupling.install); the damping acts only while the rope is taut.
+    tdamp[tc] = cc if ec > 0.0 else 0.0
+    tdamp[tw] = cw if ew > 0.0 else 0.0
+    bmass[bc] = m2n
+    bmass[bw] = m3n

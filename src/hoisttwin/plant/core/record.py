@@ -1,0 +1,45 @@
+"""The case record of the MuJoCo per-step callback: one float64/int64 slot per name.
+
+:meth:`MujocoTwin.write_record <hoisttwin.plant.mujoco_twin.MujocoTwin.write_record>` fills
+it in ``mjData.userdata`` before a run; the callback (:mod:`hoisttwin.plant.core.mujoco_step`,
+Python or compiled) reads its parameters and integrates its states (stick/slip mode, ξ,
+energies) there, so both callbacks share one layout and one state. Plain integers, no
+imports, so that numba freezes them as constants.
+"""
+
+FIELDS = (
+    # addresses of this (m, d)'s arrays and of the tables (the compiled entry point only)
+    "D_SELF", "M_SELF", "A_TIME", "A_QPOS", "A_QVEL", "A_CTRL", "A_ACT", "A_TLEN", "A_TVEL",
+    "A_PASSIVE", "A_APPLIED", "A_BIAS", "A_TSTIFF", "A_TDAMP", "A_TFRIC", "A_BMASS",
+    "A_STARTS", "A_SPEEDC", "A_POSC", "A_RIPPLE", "A_PHT", "A_PHF",
+    # array sizes
+    "N_STARTS", "NQ", "NV", "NU", "NA", "NTEN", "NBODY", "NRIP", "NPH",
+    # indices into MuJoCo's arrays
+    "I3", "I4", "I5", "J1", "J2", "J3", "J4", "J5", "TC", "TW", "TG", "BC", "BW", "AM", "AB",
+    "AA", "JS",
+    # switches (0/1)
+    "SLIP", "TRACK", "EXCITE", "THESIS", "POSLOOP", "EVENTS", "BUFFERS",
+    # state the callback integrates
+    "MODE", "SWITCHES", "STOPPED", "HELD", "CALLS", "XI0", "XI1", "W0", "W1", "W2", "W3",
+    "W4", "W5",
+    # numbers (float64)
+    "RADIUS", "G", "RG", "ERR", "H", "C1", "C2", "RHOA", "EA", "DPS", "LBEYOND", "LTOT",
+    "M2FIX", "M3FIX", "FILT", "IMB", "GAIN_S", "GAIN_K", "TSHIFT", "KP", "KI", "KX", "KXI",
+    "TLIM", "RH", "TAU",
+    # brake and buffers
+    "BRAKE_T", "BRAKE_RISE", "BRAKE_KIN", "W_STICK", "KB", "CB", "ZC", "ZW",
+)
+for _i, _name in enumerate(FIELDS):
+    globals()[_name] = _i
+del _i, _name
+
+#: Doubles of ``mjData.userdata`` the record needs (the twin's models reserve them).
+RECORD_SIZE = 128
+assert len(FIELDS) <= RECORD_SIZE
+#: Energy slots, in the order of ``ENERGY_KEYS`` + gross motor work.
+N_ENERGY = 6
+#: Columns of the phase table (``A_PHF``): drive torque on, controller on, torque offset
+#: (N·m), brake rise start (s, NaN while released), car held — as
+#: :class:`~hoisttwin.plant.events.Phase`.
+PHASE_COLUMNS = ("drive_torque_on", "controller_on", "torque_offset_N_m", "brake_start_s",
+                 "car_held")
