@@ -1,8 +1,9 @@
-"""The compiled per-step callback (plant/native.py) against the Python one it mirrors.
+"""The compiled per-step callback (plant/native.py) against the Python one: one source.
 
-Tolerance: every recorded coordinate (q1..q5, s) within 1e-9 m (rad for q2, q3) and the other
-columns within 1e-9 relative — the issue's bound. The kernel repeats the Python arithmetic
-operation by operation, so the runs agree to the last bit in practice (measured: 0.0).
+Both run :mod:`hoisttwin.plant.core.mujoco_step` — as Python on memoryviews, or compiled by
+numba. Tolerance: every recorded coordinate (q1..q5, s) within 1e-9 m (rad for q2, q3) and
+the other columns within 1e-9 relative. Compiled and Python arithmetic are the same IEEE
+operations in the same order, so the runs agree to the last bit in practice (measured: 0.0).
 """
 
 from __future__ import annotations
@@ -96,22 +97,39 @@ def test_imbalance_and_ripple():
     assert_same(c, p)
 
 
-def test_ripple_at_several_orders_and_events_fall_back():
+def test_ripple_at_several_orders():
     """Ripple terms at orders 6 and 12 plus the single-order keys (three terms) run compiled
-    and equal the Python callback; a run with events (or buffers) falls back to Python under
-    auto, with the reason in the solver JSON, and is refused under "compiled"."""
+    and equal the Python callback."""
     sc = ht.build_case(case="case2", duration_s=3.0, overrides={
         "drive.torque_ripple_amplitude_N_m": 80.0,
         "drive.torque_ripple_orders": [6.0, 12.0],
         "drive.torque_ripple_amplitudes_N_m": [400.0, 150.0]})
     c, p = pair(sc, track_energy=True)
     assert_same(c, p)
-    ev = ht.build_case(case="case3", duration_s=3.0, events=[(2.0, "emergency_stop")])
-    r = simulate_mujoco(ev, callback="auto")
-    assert r.solver["callback"] == "Python" and "events" in r.solver["callback_fallback"]
-    from hoisttwin.params import ParameterError
-    with pytest.raises(ParameterError, match="events"):
-        simulate_mujoco(ev, callback="compiled")
+
+
+@pytest.mark.parametrize("events", [
+    [(2.0, "emergency_stop")],
+    [(1.0, "drive_fault", 300.0), (2.0, "power_loss")],
+    [(0.5, "brake"), (1.5, "release_brake"), (2.0, "emergency_stop")],
+])
+def test_events_run_compiled(events):
+    """Events, brake and buffers run in the compiled callback (auto picks it) and equal the
+    Python callback, energies included."""
+    ev = ht.build_case(case="case3", duration_s=3.0, events=events)
+    assert simulate_mujoco(ev, callback="auto").solver["callback"] == native.BACKEND_NAME
+    c, p = pair(ev, track_energy=True)
+    assert_same(c, p)
+
+
+def test_stall_and_buffer_run_compiled():
+    """The EN 81-50 car-stalled scenario (slip, held car, counterweight on its buffer, drive
+    turning up) compiled equals Python."""
+    from hoisttwin.io.scenario_file import build_scenario, load_scenario_file
+
+    sc = build_scenario(load_scenario_file("en81_car_stalled"), duration_s=2.0)
+    c, p = pair(sc, track_energy=True)
+    assert_same(c, p)
 
 
 def test_slip_slide_and_stop():
@@ -141,12 +159,7 @@ def test_rk4_calls_four_times_per_step():
 
 
 def test_auto_is_compiled_for_the_thesis_run():
-    """The default path: if this fails after an edit of MujocoTwin.make_callback, port the
-    change to plant/_native_kernel.py, make these tests pass and set
-    native.MIRRORED_SOURCE_SHA256 to the value printed here."""
     twin = MujocoTwin(ht.build_case(case="case2", duration_s=0.1))
-    assert native.callback_source_sha256(MujocoTwin) == native.MIRRORED_SOURCE_SHA256, (
-        native.callback_source_sha256(MujocoTwin))
     assert native.native_unsupported(twin) is None
     assert twin.callback == "compiled"
     r = simulate_mujoco(ht.build_case(case="case2", duration_s=0.1))
@@ -155,17 +168,45 @@ def test_auto_is_compiled_for_the_thesis_run():
 
 
 def test_fallback_and_refusal(monkeypatch):
-    """A scenario the kernel does not implement: auto runs Python and says why; compiled is
-    a ParameterError naming the reason."""
-    monkeypatch.setattr(native, "MIRRORED_SOURCE_SHA256", "0" * 64)
+    """Where the compiled path is unavailable: auto runs Python and says why; compiled is a
+    ParameterError naming the reason."""
+    monkeypatch.setattr(native, "native_unsupported", lambda twin: "libmujoco was not found")
     sc = ht.build_case(case="case2", duration_s=0.1)
     r = simulate_mujoco(sc)
     assert r.solver["callback"] == "Python"
-    assert "has changed" in r.solver["callback_fallback"]
+    assert "libmujoco" in r.solver["callback_fallback"]
     with pytest.raises(ParameterError, match="callback = 'compiled'"):
         MujocoTwin(sc, callback="compiled")
     with pytest.raises(ParameterError, match="callback = 'numba'"):
         MujocoTwin(sc, callback="numba")
+
+
+def test_lumped_rhs_compiled_equals_python():
+    """The analytic right-hand side: core.lumped compiled and as Python give the same bits at
+    random states, in every discrete mode (slip sliding, brake held/sliding, car held,
+    drive off, buffers compressed)."""
+    from hoisttwin.plant.analytic import AnalyticModel
+    from hoisttwin.plant.core import compiled, lumped
+    from hoisttwin.plant.events import Phase
+
+    rng = np.random.default_rng(7)
+    sc = ht.build_case(case="case3", coupling="slip", controller="cascade", duration_s=3.0,
+                       events=[(1.0, "emergency_stop")], buffers=True)
+    m = AnalyticModel(sc)
+    for k in range(200):
+        x = m.initial_state() + rng.normal(0.0, 1.0, 21) * np.r_[
+            1e-6, 1e-5, 1e-2, 1e-2, 1e-2, 1e-4, 1e-3, 1.0, 1.0, 1.0, 1e2, 1e-3, 1e-2,
+            np.zeros(6), 1e-3, 1e-3]
+        x[3] = -49.7 - 0.5 * rng.random() if k % 4 == 0 else x[3]  # on the car buffer
+        m.mode = int(rng.integers(-1, 2))
+        m.brake_mode = [None, 0, 1, -1][k % 4]
+        m.phase = Phase(drive_torque_on=bool(k % 3), controller_on=bool(k % 5),
+                        torque_offset_N_m=10.0 * (k % 2), brake_start_s=0.5 if k % 2 else None,
+                        car_held=k % 7 == 0)
+        a, b = np.empty(21), np.empty(21)
+        compiled.lumped_rhs(1.7, x, m.P, m.D, *m._tables, a)
+        lumped.lumped_rhs(1.7, x, m.P, m.D, *m._tables, b)
+        assert np.array_equal(a, b), k
 
 
 def test_cli_choices_match():
@@ -192,8 +233,9 @@ def test_callback_finds_its_case_from_d():
         M0 = float(x[STATE_INDEX["M"]])
         mujoco.mj_resetData(tw.model, tw.data)
         tw.set_state(q0, v0, M0)
-        cb, record, tables = native.install(tw)
-        twins.append((tw, record, tables))
+        tables = tw.write_record()
+        cb = native.install(tw, tables)
+        twins.append((tw, tw.data.userdata, tables))
     mujoco.set_mjcb_control(cb)
     try:
         n = int(round(0.25 / twins[0][0].timestep_s))

@@ -61,10 +61,9 @@ def test_car_loading_verdict_flips_at_the_capstan_limit(factor: float, holds: bo
 @pytest.mark.parametrize("machine", ["thesis_machine", "mx_rope_corrected"])
 def test_simulated_verdicts_beside_the_hand_formula(machine: str):
     """Car loading and both emergency-braking tests: simulated verdict = hand verdict on both
-    machines. Car stalled: equal for the rope-corrected machine; for the thesis machine (heavy
-    ropes) the lumped model lets the buffer carry the counterweight-side rope mass, so the
-    tension at the sheave falls below that rope's weight and the ropes slip where the hand
-    formula says they hold — checked here as the explanation, and named in the verdict."""
+    machines. Car stalled: not evaluable with lumped ropes on either machine — the buffer
+    carries the counterweight-side rope mass, so the tension at the sheave falls below that
+    rope's weight (checked here as the reason); the row names the hand verdict instead."""
     report = run_traction_tests(machine)
     rows = {r["check"]: r for r in report.rows}
     assert set(TABLE_COLUMNS) <= set(next(iter(rows.values())))
@@ -72,15 +71,25 @@ def test_simulated_verdicts_beside_the_hand_formula(machine: str):
                  "emergency braking, rated load down"):
         assert rows[name]["simulated_met"] == rows[name]["hand_met"], rows[name]
     stalled = rows["car stalled"]
-    if machine == "mx_rope_corrected":
-        assert stalled["simulated_met"] == stalled["hand_met"] is True
-        return
-    assert stalled["hand_met"] is False and stalled["simulated_met"] is True
-    assert "lumped" in stalled["verdict_reason"]
+    assert stalled["simulated_met"] is None and stalled["simulated_verdict"] == "not evaluable"
+    assert "not evaluable with lumped ropes" in stalled["verdict_reason"]
+    assert stalled["hand_met"] is (machine == "mx_rope_corrected")
+    assert report.summary()["all_simulated_met"] is False
+    assert report.summary()["not_evaluable"] == ["car stalled"]
     test = next(t for t in report.tests if t.hand["name"] == "car stalled")
     late = test.result.time_s > test.result.time_s[-1] - 1.0  # on the buffer, drive stopped
     # The hand formula's T2 is the hanging counterweight-side rope's weight.
     assert np.max(test.result["rope_tension_cw_N"][late]) < test.hand["rope_tension_cw_N"]
+
+
+def test_car_loading_not_met_when_the_brake_slides():
+    """A brake too weak for 125 % load at the bottom landing: the ropes hold but the car
+    slides with the sliding brake — not met, with the car's movement in the reason."""
+    report = run_traction_tests("thesis_machine", names=("en81_car_loading",),
+                                overrides={"brake.torque_N_m": 3000.0})
+    row = report.rows[0]
+    assert row["car_movement_after_brake_m"] > 1e-3
+    assert row["simulated_met"] is False and "brake did not hold" in row["verdict_reason"]
 
 
 @pytest.mark.slow

@@ -16,9 +16,12 @@ slip coupling, and judges the simulated motion:
 * **must slip** (car stalled): once the counterweight rests on its buffer (after the buffer
   contact its speed first falls below :data:`REST_SPEED_M_S`), the car must not be lifted by
   more than ``tolerance_m`` while the drive keeps turning upwards — the ropes slip instead.
-  Model limit: the lumped rope mass of the counterweight side rides on the counterweight
-  body, so the buffer carries it too and the tension at the sheave falls below the hanging
-  rope's weight that the hand formula keeps (docs/events.md §3).
+  With lumped ropes this verdict is **not evaluable**: the counterweight-side rope mass
+  rides on the counterweight body, so the buffer carries it too and the tension at the
+  sheave falls below the hanging rope's weight that the hand formula keeps (docs/events.md
+  §3) — a simulated "met" there would be a pass the physics does not support. The row then
+  reports the simulated lift and slip for information, ``simulated_met`` None and the hand
+  formula as the verdict to use.
 
 Beside each simulated verdict stands the hand formula of the standard (T1/T2 against
 e^(f·α)) for the same machine, so a difference between them is a finding about dynamics
@@ -39,7 +42,7 @@ from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import ShaftLimitError
 from hoisttwin.plant.result import RunResult, events_summary
 
-__all__ = ["TractionTestResult", "TractionTestReport", "traction_test_scenarios",
+__all__ = ["verdict_text", "TractionTestResult", "TractionTestReport", "traction_test_scenarios",
            "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
            "MAX_DECEL_M_S2", "REST_SPEED_M_S"]
 
@@ -56,9 +59,11 @@ _STOP_EVENTS = ("emergency_stop", "power_loss")
 #: Columns of the table (``traction_tests.csv``), with units in the names.
 TABLE_COLUMNS = (
     "test", "scenario", "model", "check", "must", "friction_coefficient",
-    "hand_ratio", "hand_available_ratio", "hand_met", "simulated_met", "verdict_reason",
+    "hand_ratio", "hand_available_ratio", "hand_met", "simulated_met", "simulated_verdict",
+    "verdict_reason",
     "slip_distance_m", "stopping_distance_m", "stopping_time_s", "mean_decel_m_s2",
-    "peak_decel_m_s2", "car_lift_m", "peak_tension_car_N", "peak_tension_cw_N",
+    "peak_decel_m_s2", "car_lift_m", "car_movement_after_brake_m", "peak_tension_car_N",
+    "peak_tension_cw_N",
     "min_tension_N", "slack", "counterweight_buffer_peak_force_N", "wall_time_s",
 )
 
@@ -106,7 +111,9 @@ class TractionTestReport:
         return {"machine": self.machine, "model": self.model,
                 "columns": list(TABLE_COLUMNS), "tests": self.rows,
                 "hand_checks": [t.hand for t in self.tests],
-                "all_simulated_met": all(t.row["simulated_met"] for t in self.tests),
+                "all_simulated_met": all(t.row["simulated_met"] is True for t in self.tests),
+                "not_evaluable": [t.row["test"] for t in self.tests
+                                  if t.row["simulated_met"] is None],
                 "criteria": {"min_emergency_decel_m_s2": MIN_EMERGENCY_DECEL_M_S2,
                              "max_decel_m_s2": MAX_DECEL_M_S2,
                              "rest_speed_m_s": REST_SPEED_M_S}}
@@ -115,6 +122,11 @@ class TractionTestReport:
 def traction_test_scenarios() -> tuple[str, ...]:
     """Names of the shipped scenarios that carry a ``[traction_test]`` table."""
     return tuple(n for n in _shipped() if load_scenario_file(n).traction_test)
+
+
+def verdict_text(met: bool | None) -> str:
+    """``met``, ``NOT met`` or ``not evaluable`` (None: the model cannot support a verdict)."""
+    return "not evaluable" if met is None else ("met" if met else "NOT met")
 
 
 def _decisive_time(sf: ScenarioFile) -> float | None:
@@ -142,7 +154,7 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
         "counterweight_buffer_peak_force_N": float(np.max(buf)) if buf is not None else None,
         "wall_time_s": result.wall_time_s,
         "stopping_distance_m": None, "stopping_time_s": None, "mean_decel_m_s2": None,
-        "peak_decel_m_s2": None, "car_lift_m": None,
+        "peak_decel_m_s2": None, "car_lift_m": None, "car_movement_after_brake_m": None,
     }
     if hand["must"] == "hold":
         t0 = _decisive_time(sf)
@@ -156,6 +168,17 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
         reasons = [] if held else [f"ropes slipped {1e3 * row['slip_distance_m']:.1f} mm "
                                    f"(> {1e3 * tol:g} mm)"]
         met = held
+        if hand["name"] == "car loading":
+            # The brake must hold the car, not only the ropes the sheave: from the instant the
+            # brake has its full torque, the car moves no more than the tolerance.
+            b = result.scenario.params.brake
+            t_full = t0 + (b.delay_s + b.rise_time_s if b is not None else 0.0)
+            i1 = min(int(np.searchsorted(t, t_full)), t.size - 1)
+            row["car_movement_after_brake_m"] = move = float(np.max(np.abs(x[i1:] - x[i1])))
+            if move > tol:
+                met = False
+                reasons.append(f"the car moved {1e3 * move:.1f} mm after the brake reached "
+                               f"full torque (> {1e3 * tol:g} mm): the brake did not hold")
         if hand["name"].startswith("emergency braking"):
             # The stop as the run's summary measures it (plant.result.events_summary): the
             # decisive event's entry.
@@ -205,12 +228,17 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
                 f"{1e3 * row['slip_distance_m']:.0f} mm" if met else
                 f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
                 f"buffer (> {1e3 * tol:g} mm)")
-    if row["simulated_met"] != hand["met"] and hand["must"] == "slip":
-        row["verdict_reason"] += (
-            "; differs from the hand formula: the lumped counterweight-side rope mass rests "
-            "on the buffer with the counterweight, so the tension at the sheave is below the "
-            "hanging rope's weight the hand formula keeps (a model limit; trust the hand "
-            "formula here)")
+    if hand["must"] == "slip" and row.get("car_lift_m") is not None:
+        # Lumped ropes (the only kind these runs have): the counterweight-side rope mass
+        # rests on the buffer with the counterweight, so the simulated tension at the sheave
+        # is below the hanging rope's weight — the verdict cannot be trusted either way.
+        row["verdict_reason"] = (
+            f"not evaluable with lumped ropes: the counterweight-side rope mass rests on the "
+            f"buffer with the counterweight, so the tension at the sheave lacks the hanging "
+            f"rope's weight (simulated: {row['verdict_reason']}); use the hand formula "
+            f"({verdict_text(hand['met'])})")
+        row["simulated_met"] = None
+    row["simulated_verdict"] = verdict_text(row["simulated_met"])
     return {k: row.get(k) for k in TABLE_COLUMNS}
 
 
@@ -220,7 +248,7 @@ def _overrun_row(sf: ScenarioFile, hand: dict[str, Any], model: str, why: str
     row.update(test=hand["name"], scenario=sf.name, model=model, check=hand["name"],
                must=hand["must"], friction_coefficient=hand["friction_coefficient"],
                hand_ratio=hand["ratio"], hand_available_ratio=hand["available_ratio"],
-               hand_met=hand["met"], simulated_met=False,
+               hand_met=hand["met"], simulated_met=False, simulated_verdict="NOT met",
                verdict_reason=f"the car left the shaft beyond a buffer's stroke ({why})")
     return row
 

@@ -36,7 +36,7 @@ def cmd_traction_tests(args: argparse.Namespace) -> int:
         write_traction_tests(report, folder)
     for r in report.rows:
         print(f"{r['test']:<36} hand {'met' if r['hand_met'] else 'NOT met':<8} simulated "
-              f"{'met' if r['simulated_met'] else 'NOT met':<8} {r['verdict_reason']}")
+              f"{r['simulated_verdict']:<8} {r['verdict_reason']}")
     print(f"-> {args.out}")
     return 0
 

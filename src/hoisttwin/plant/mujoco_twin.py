@@ -38,6 +38,10 @@ from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant import native
 from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, ShaftLimitError
 from hoisttwin.plant.controller import DriveController, SpeedLoop
+from hoisttwin.plant.core import mujoco_step
+from hoisttwin.plant.core import record as rec
+from hoisttwin.plant.core.laws import brake_capacity, phase_index
+from hoisttwin.plant.core.tables import phase_table, profile_tables, ripple_table
 from hoisttwin.plant.events import EventPlan
 from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
 from hoisttwin.plant.result import BRAKE_SLIDING_SPEED_RAD_S, ENERGY_KEYS, RunResult, make_result
@@ -426,297 +430,101 @@ class MujocoTwin:
         return self.slip.friction_force(mode, *self.rope_tensions())
 
     # -- the per-step callback ------------------------------------------------------------
-    def _excitations(self) -> tuple[float, tuple[tuple[float, float], ...]]:
-        """(m_u·e in kg·m, ripple terms ((A in N·m, n), ...)) — docs/control.md §6.
+    def write_record(self) -> tuple[np.ndarray, ...]:
+        """Write the case record (:mod:`hoisttwin.plant.core.record`) into ``d->userdata``.
 
-        The callbacks apply the imbalance force m_u·e·ω²·sin(q3) to the stator's vertical
-        joint (``qfrc_applied``) and add the ripple Σ A·sin(n·q3) to the balance actuator
-        (same transmission as the motor: on the rotor, reversed on the stator)."""
-        m = self.params.machine
-        return (m.imbalance_mass_kg * m.imbalance_eccentricity_m,
-                self.params.drive.ripple_terms())
-
-    def _drive_step(self, t_shift: float) -> Any:
-        """The controller block for the callbacks (not used by the plain thesis loop).
-
-        Returns ``step(t, q4, v3, m2, m3, M) -> (M + M_bal applied, M_bal)``, which writes both
-        actuators' ctrl and integrates ξ_ω, ξ_x (explicit Euler, step h). The motor actuator is
-        ``filterexact`` with ``actearly``: this step's force uses
-        M' = M + (ctrl − M)·(1 − e^(−h/τ)), so the torque-rate limit clips that increment to
-        ±Ṁ_max·h and ctrl is chosen to produce it; the torque limit clips M' + M_bal through the
-        balance actuator's ctrl (= clip(M' + M_bal) − M').
+        Both callbacks read their parameters and keep their states (stick/slip mode and
+        switches, ξ, energies, the held car) there. Call after ``mj_resetData`` (which clears
+        ``userdata``) and after the state and the stick/slip mode are set for the run.
+        Returns the tables the callback reads (reference segments, ripple, phase table);
+        they must stay alive while the twin steps.
         """
         d = self.data
-        ctrl = memoryview(d.ctrl)
-        am, ab = self.act_motor, self.act_balance
-        ref = self.scenario.reference
-        speed_at, position_at = ref.speed_at, ref.position_at
-        loop, drive, xi = self.loop, self.drive, self.xi
-        rg = loop.sheave_radius_m * loop.gravity_m_s2
-        err = loop.balance_torque_error_N_m
+        R = d.userdata
+        I = R.view(np.int64)
+        R[:] = 0.0
+        p, loop, ro, drive = self.params, self.loop, self.ropes, self.drive
+        m = p.machine
         h = self.timestep_s
-        filt = 1.0 - math.exp(-h / loop.time_constant_s)
-        evaluate = drive.evaluate
-        Rh = drive.torque_rate_limit_N_m_s * h
-        T = drive.torque_limit_N_m
-
-        def step(t: float, q4: float, v3: float, m2: float, m3: float, M: float
-                 ) -> tuple[float, float]:
-            Mbal = rg * (m2 - m3) + err
-            out = evaluate(position_at(t), speed_at(t - t_shift), q4, v3, M, Mbal,
-                           xi[0], xi[1])
-            dM = (out[2] - M) * filt
-            if Rh > 0.0:
-                if dM > Rh:
-                    dM = Rh
-                elif dM < -Rh:
-                    dM = -Rh
-            Mn = M + dM
-            ctrl[am] = M + dM / filt
-            Mt = Mn + Mbal
-            if T > 0.0:
-                if Mt > T:
-                    Mt = T
-                elif Mt < -T:
-                    Mt = -T
-            ctrl[ab] = Mt - Mn
-            xi[0] += h * out[5]
-            xi[1] += h * out[6]
-            return Mt, Mbal
-
-        return step
-
-    def make_callback(self) -> Any:
-        """The ``mjcb_control`` function: speed loop, balance torque, rope update, energy.
-
-        It runs once per step (four times under RK4), so it works on memoryviews of MuJoCo's
-        arrays (indexing one yields a Python float, ~3x cheaper than a numpy scalar) and
-        inlines :meth:`RopeModel.at <hoisttwin.plant.ropes.RopeModel.at>`; ``tests`` check both
-        against the reference implementations. With the slip coupling the
-        same function also runs the hybrid stick/slide law on the slip joint (below).
-
-        **Rope slip** (:class:`~hoisttwin.plant.ropes.SlipCoupling`, joint ``rope_slip``, in
-        the mode :attr:`mode`, updated as the run switches):
-
-        MuJoCo has computed the passive forces (the rope tendons' spring and damper, with the
-        stiffness and damping set by the previous call) when it calls this, and adds
-        ``qfrc_applied`` in the acceleration stage. The slip joint's mass is diagonal (a body
-        of its own on the world) and nothing else acts on it, so:
-
-        * **stick**: ``qfrc_applied = −qfrc_passive`` on the slip dof gives s̈ = 0 exactly;
-          ṡ stays exactly 0. The friction is −qfrc_passive = T_cw − T_car. The rope starts
-          to slide when |T_cw − T_car| > F_s = T_low·(e^(f·α) − 1): then this same step
-          applies the kinetic force, towards the heavier side (``mode_after``).
-        * **slide** σ: ``qfrc_applied = −σ·F_k``, F_k = T_low·(e^(f_k·α) − 1). When a step
-          finds σ·ṡ ≤ 0 the slide has stopped: ṡ is set to 0, the velocity-dependent forces
-          are evaluated again (``mj_fwdVelocity``) and the law continues from ṡ = 0 as from
-          a stick (stick if F_s holds, else slide towards the heavier side) — the analytic
-          model's ``mode_after``.
-
-        T_car, T_cw are MuJoCo's own tendon forces of this evaluation, k·max(e, 0) + c·ė with
-        the stiffness and damping in force, so the switching sees the forces MuJoCo applies.
-        Energy (``track_energy``): W_friction += h·(−F·ṡ).
-        """
-        d, mdl = self.data, self.model
-        qpos, qvel = memoryview(d.qpos), memoryview(d.qvel)
-        ctrl, act = memoryview(d.ctrl), memoryview(d.act)
-        tstiff, tdamp = memoryview(mdl.tendon_stiffness), memoryview(mdl.tendon_damping)
-        # The tendon lengths are the rope elongations (slip included), computed by MuJoCo's
-        # position stage before it calls this.
-        tlen, tvel = memoryview(d.ten_length), memoryview(d.ten_velocity)
-        passive, applied = memoryview(d.qfrc_passive), memoryview(d.qfrc_applied)
-        bmass = memoryview(mdl.body_mass)
-        i3, i4, i5 = self.qadr[2], self.qadr[3], self.qadr[4]
-        j1, j2, j3, j4, j5 = self.dadr
-        tc, tw, bc, bw = self.tendon_car, self.tendon_cw, self.body_car, self.body_cw
-        am, ab, aa = self.act_motor, self.act_balance, self.act_adr
-        speed_at = self.scenario.reference.speed_at
-        loop = self.loop
-        Km, r, g = loop.gain_N_m_s, loop.sheave_radius_m, loop.gravity_m_s2
-        rg = r * g
-        err = loop.balance_torque_error_N_m
-        h = self.timestep_s
-        c1 = self.params.machine.support_damping_N_s_per_m
-        c2 = self.params.machine.support_rotational_damping_N_m_s_per_rad
-        ro = self.ropes
-        rhoA, EA, dps = ro.rho_A_kg_m, ro.EA_N, ro.damping_per_stiffness_s
-        L0, Ltot = ro.L0_m, ro.travel_m
-        m2_fix, m3_fix = ro.car_side_fixed_kg, ro.cw_side_fixed_kg
-        filt = 1.0 - math.exp(-h / loop.time_constant_s)  # filterexact gain per step
-        W = self.energy
-        track = self.track_energy
-        # Semi-implicit Euler updates q with the *new* velocity (q_{n+1} = q_n + h·v_{n+1}),
-        # so its velocities live half a step behind the positions (as in leapfrog). Comparing
-        # them with the reference half a step earlier turns the position update into the
-        # midpoint rule instead of a right Riemann sum, removing an O(h) lag of h/2·ω
-        # (1.5e-3 rad at 30 rad/s, h = 1e-4 s). RK4 has no such staggering.
-        t_shift = 0.0 if self.integrator == "RK4" else 0.5 * h
-        plain = self.drive.plain
-        drive_step = None if plain else self._drive_step(t_shift)
-        imb, ripple = self._excitations()
-        excite = imb != 0.0 or bool(ripple)
-        sin = math.sin
-        slip = self.slip is not None
-        js = self.slip_dadr
-        gain_s, gain_k = (self.slip.static_gain, self.slip.kinetic_gain) if slip else (0, 0)
-        fwd_velocity = mujoco.mj_fwdVelocity
-        twin = self
-        mode = self.mode
-        # Events (docs/events_model.md): the phase now, the brake's friction loss for the next
-        # step (MuJoCo makes the friction constraint in the position stage, before this
-        # callback, so the value written here acts one step later: it is the torque available
-        # at t + h), the car held by cancelling every force on its joint.
+        tables = (*profile_tables(self.scenario.reference),
+                  ripple_table(p.drive.ripple_terms()), *phase_table(self.plan))
+        imb = m.imbalance_mass_kg * m.imbalance_eccentricity_m
+        buf = p.buffers if self.scenario.buffers_active else None
         plan = self.plan
-        events = plan is not None
-        phase_at = plan.phase_at if events else None
-        capacity = plan.brake_capacity if events else None
-        kin = plan.kinetic_ratio if events else 1.0
-        tfric = memoryview(mdl.tendon_frictionloss)
-        tg = self.tendon_gap
-        bias = memoryview(d.qfrc_bias)
-        w_stick = BRAKE_SLIDING_SPEED_RAD_S
-        held = False
-        buf = self.params.buffers if self.scenario.buffers_active else None
-        if buf is not None:  # the buffer law, for the energy integrals only
-            kb, cb = buf.stiffness_N_m, buf.damping_N_s_m
-            zc, zw = -Ltot - buf.car_runby_m, buf.counterweight_runby_m
-        if events:
-            ph0 = plan.phase_at(d.time)
-            mdl.tendon_frictionloss[tg] = plan.brake_capacity(ph0, d.time)
+        ints = {
+            "N_STARTS": tables[0].size, "NRIP": tables[3].shape[0], "NPH": tables[4].size,
+            "NQ": self.model.nq, "NV": self.model.nv, "NU": self.model.nu, "NA": self.model.na,
+            "NTEN": self.model.ntendon, "NBODY": self.model.nbody,
+            "I3": self.qadr[2], "I4": self.qadr[3], "I5": self.qadr[4],
+            "TC": self.tendon_car, "TW": self.tendon_cw, "TG": self.tendon_gap,
+            "BC": self.body_car, "BW": self.body_cw, "AM": self.act_motor,
+            "AB": self.act_balance, "AA": self.act_adr,
+            "JS": self.slip_dadr if self.slip is not None else 0,
+            "SLIP": self.slip is not None, "TRACK": self.track_energy,
+            "EXCITE": imb != 0.0 or tables[3].shape[0] > 0, "THESIS": drive.kind == "thesis",
+            "POSLOOP": drive.kx != 0.0 or drive.kxi != 0.0, "EVENTS": plan is not None,
+            "BUFFERS": buf is not None, "MODE": self.mode, "SWITCHES": self.switches,
+        }
+        for name, j in zip(("J1", "J2", "J3", "J4", "J5"), self.dadr, strict=True):
+            ints[name] = j
+        floats = {
+            "RADIUS": loop.sheave_radius_m, "G": loop.gravity_m_s2,
+            "RG": loop.sheave_radius_m * loop.gravity_m_s2, "ERR": loop.balance_torque_error_N_m,
+            "H": h, "C1": m.support_damping_N_s_per_m,
+            "C2": m.support_rotational_damping_N_m_s_per_rad,
+            "RHOA": ro.rho_A_kg_m, "EA": ro.EA_N, "DPS": ro.damping_per_stiffness_s,
+            "LBEYOND": ro.L0_m, "LTOT": ro.travel_m, "M2FIX": ro.car_side_fixed_kg,
+            "M3FIX": ro.cw_side_fixed_kg, "FILT": 1.0 - math.exp(-h / loop.time_constant_s),
+            "IMB": imb, "TAU": drive.time_constant_s,
+            "GAIN_S": self.slip.static_gain if self.slip is not None else 0.0,
+            "GAIN_K": self.slip.kinetic_gain if self.slip is not None else 0.0,
+            "TSHIFT": 0.0 if self.integrator == "RK4" else 0.5 * h,
+            "KP": drive.kp, "KI": drive.ki, "KX": drive.kx, "KXI": drive.kxi,
+            "TLIM": drive.torque_limit_N_m, "RH": drive.torque_rate_limit_N_m_s * h,
+            "BRAKE_T": plan.brake_torque_N_m if plan is not None else 0.0,
+            "BRAKE_RISE": plan.rise_s if plan is not None else 0.0,
+            "BRAKE_KIN": plan.kinetic_ratio if plan is not None else 1.0,
+            "W_STICK": BRAKE_SLIDING_SPEED_RAD_S,
+            "KB": buf.stiffness_N_m if buf is not None else 0.0,
+            "CB": buf.damping_N_s_m if buf is not None else 0.0,
+            "ZC": -ro.travel_m - buf.car_runby_m if buf is not None else 0.0,
+            "ZW": buf.counterweight_runby_m if buf is not None else 0.0,
+        }
+        if drive.sheave_radius_m != loop.sheave_radius_m:  # one r for both, as in the params
+            raise RuntimeError("controller and speed loop radii differ")
+        for name, value in ints.items():
+            I[getattr(rec, name)] = int(value)
+        for name, value in floats.items():
+            R[getattr(rec, name)] = float(value)
+        if plan is not None:
+            # The brake's friction loss at the start (the callback sets it one step ahead).
+            k = phase_index(tables[4], d.time)
+            self.model.tendon_frictionloss[self.tendon_gap] = brake_capacity(
+                d.time, tables[5][k, 3], plan.rise_s, plan.brake_torque_N_m)
+        return tables
+
+    def make_callback(self, tables: tuple[np.ndarray, ...]) -> Any:
+        """The Python ``mjcb_control``: :mod:`hoisttwin.plant.core.mujoco_step` run as Python
+        on memoryviews of MuJoCo's arrays (indexing one yields a Python float, ~3x cheaper
+        than a numpy scalar); the compiled callback (:mod:`hoisttwin.plant.native`) runs the
+        same functions compiled. Needs the record written (:meth:`write_record`)."""
+        d, mdl = self.data, self.model
+        R = memoryview(d.userdata)
+        I = memoryview(d.userdata.view(np.int64))
+        arrays = tuple(memoryview(a) for a in (
+            d.qpos, d.qvel, d.ctrl, d.act, d.ten_length, d.ten_velocity,
+            mdl.tendon_stiffness, mdl.tendon_damping, mdl.tendon_frictionloss,
+            d.qfrc_passive, d.qfrc_applied, d.qfrc_bias, mdl.body_mass))
+        qvel, bmass = arrays[1], arrays[12]
+        pht, phf = tables[4], tables[5]
+        before, step = mujoco_step.before_step, mujoco_step.control_step
+        fwd_velocity = mujoco.mj_fwdVelocity
 
         def callback(_m: Any, _d: Any) -> None:
-            nonlocal mode, held
-            F = vs = 0.0
-            if slip:  # -- rope slip (SlipCoupling's hybrid law) ------------------------------
-                before = mode
-                vs = qvel[js]
-                if mode != 0 and mode * vs <= 0.0:
-                    # The slide stopped within the last step: ṡ = 0 and the tendon velocities
-                    # and passive forces again for it; then the law as from a stick, below.
-                    qvel[js] = 0.0
-                    vs = 0.0
-                    fwd_velocity(mdl, d)
-                    mode = 0
-                ec, ew = tlen[tc], tlen[tw]
-                Tc = (tstiff[tc] * ec if ec > 0.0 else 0.0) + tdamp[tc] * tvel[tc]
-                Tw = (tstiff[tw] * ew if ew > 0.0 else 0.0) + tdamp[tw] * tvel[tw]
-                low = Tc if Tc < Tw else Tw
-                if low < 0.0:
-                    low = 0.0
-                if mode == 0:
-                    F = -passive[js]  # T_cw − T_car: what holds the rope
-                    if F > low * gain_s or -F > low * gain_s:
-                        mode = 1 if F < 0.0 else -1  # slide towards the heavier side
-                        F = -mode * low * gain_k
-                else:
-                    F = -mode * low * gain_k
-                applied[js] = F
-                if mode != before:
-                    twin.mode = mode
-                    twin.switches += 1
-            if events:  # -- events: brake, stalled car (docs/events_model.md) --------------
-                tn = d.time
-                ph = phase_at(tn)
-                t_next = tn + h
-                cap = capacity(phase_at(t_next), t_next)
-                w = qvel[j3] - qvel[j2]
-                tfric[tg] = cap if -w_stick < w < w_stick else kin * cap
-                if ph.car_held:
-                    if not held:  # the car stops at once (as the analytic model)
-                        held = True
-                        if track:  # its kinetic energy: dissipated in the impact
-                            W[2] += 0.5 * bmass[bc] * qvel[j4] * qvel[j4]
-                        qvel[j4] = 0.0
-                        fwd_velocity(mdl, d)
-                    applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
-                elif held:
-                    held = False
-                    applied[j4] = 0.0
-                drive_on, ctrl_on = ph.drive_torque_on, ph.controller_on
-            else:
-                drive_on = ctrl_on = True
-            # -- speed loop (or controller block), balance torque, excitations -------------
-            v3 = qvel[j3]
-            q4 = qpos[i4]
-            v4 = qvel[j4]
-            # Masses in force during this evaluation (set at the previous one).
-            m2, m3 = bmass[bc], bmass[bw]
-            if plain:
-                u = Km * (speed_at(d.time - t_shift) / r - v3)
-                ctrl[am] = u
-                Mbal = rg * (m2 - m3) + err
-                ctrl[ab] = Mbal
-            elif ctrl_on:  # the controller block (docs/control.md)
-                Mt, Mbal = drive_step(d.time, q4, v3, m2, m3, act[aa])
-            else:  # stopped by a power loss (the drive is off too)
-                Mt = Mbal = 0.0
-            rip = 0.0
-            if excite:  # docs/control.md §6
-                q3e = qpos[i3]
-                if ripple:
-                    for ripA, ripn in ripple:
-                        rip += ripA * sin(ripn * q3e)
-                    ctrl[ab] += rip
-                applied[j1] = imb * v3 * v3 * sin(q3e)
-            if events:  # the drive off: no torque (M = 0), or a torque fault added
-                if not drive_on:
-                    act[aa] = 0.0
-                    ctrl[am] = 0.0
-                    ctrl[ab] = 0.0
-                else:
-                    ctrl[ab] += ph.torque_offset_N_m
-            ec, ew = tlen[tc], tlen[tw]
-            if track:
-                v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
-                ecd, ewd = tvel[tc], tvel[tw]
-                L_car, L_cw = L0 - q4, L0 + Ltot + q4
-                ecp = ec if ec > 0.0 else 0.0
-                ewp = ew if ew > 0.0 else 0.0
-                M = act[aa]
-                # actearly: the force this step uses is the updated filter state.
-                p_motor = (((M + (u - M) * filt + Mbal) if plain else Mt) + rip) * (v3 - v2)
-                W[0] += h * p_motor
-                W[1] += h * g * (m3 * v5 - m2 * v4)
-                W[2] += h * (c1 * v1 * v1 + c2 * v2 * v2 + tdamp[tc] * ecd * ecd
-                             + tdamp[tw] * ewd * ewd)
-                W[3] += h * 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + EA / L_car**2 * ecp * ecp
-                                        - EA / L_cw**2 * ewp * ewp)
-                W[4] -= h * F * vs  # friction work: 0 without slip and while sticking
-                W[5] += h * abs(p_motor)
-                if events or buf is not None:  # -- events: drive, brake, buffers ------------
-                    w32 = v3 - v2
-                    if events:
-                        # The drive's torque as applied (0 while off, + a fault's offset).
-                        p_ev = p_motor + ph.torque_offset_N_m * w32 if drive_on else 0.0
-                        W[0] += h * (p_ev - p_motor)
-                        W[5] += h * (abs(p_ev) - abs(p_motor))
-                        # Brake dissipation by its law: sliding, kinetic torque × |q̇3 − q̇2|.
-                        if not -w_stick < w32 < w_stick:
-                            W[4] += h * kin * capacity(ph, d.time) * abs(w32)
-                    if buf is not None:  # (F − k·x)·ẋ ≥ 0 while compressed
-                        xb = zc - q4
-                        if xb > 0.0:
-                            fb = kb * xb - cb * v4
-                            W[2] += h * ((fb if fb > 0.0 else 0.0) - kb * xb) * -v4
-                        xb = qpos[i5] - zw
-                        if xb > 0.0:
-                            fb = kb * xb + cb * v5
-                            W[2] += h * ((fb if fb > 0.0 else 0.0) - kb * xb) * v5
-            # Rope properties for the next evaluation, at the predicted car position
-            # (RopeModel.at inlined: k = EA/L, c = d·k, rope mass ρA·L).
-            qn = q4 + h * v4
-            L_car = L0 - qn
-            L_cw = L0 + Ltot + qn
-            kc = EA / L_car
-            kw = EA / L_cw
-            tstiff[tc] = kc
-            tstiff[tw] = kw
-            # Tension-only ropes: the spring has a dead band below zero elongation
-            # (NoSlipCoupling.install); the damping acts only while the rope is taut.
-            tdamp[tc] = dps * kc if ec > 0.0 else 0.0
-            tdamp[tw] = dps * kw if ew > 0.0 else 0.0
-            bmass[bc] = m2_fix + rhoA * L_car
-            bmass[bw] = m3_fix + rhoA * L_cw
+            t = d.time
+            if before(R, I, t, qvel, bmass, pht, phf):
+                fwd_velocity(mdl, d)
+            step(R, I, t, *arrays, *tables)
 
         return callback
 
@@ -763,16 +571,17 @@ class MujocoTwin:
         d, mdl = self.data, self.model
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
-        record = None
+        tables = self.write_record()  # alive while stepping
+        record = d.userdata
+        self.energy, self.xi = native.energy_view(record), native.xi_view(record)
         if self.callback == "compiled":
-            cb, record, _tables = native.install(self)  # _tables: alive while stepping
-            self.energy, self.xi = native.energy_view(record), native.xi_view(record)
+            cb = native.install(self, tables)
         else:
-            cb = self.make_callback()
+            cb = self.make_callback(tables)
         self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
         warn_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(self._mj_log.append)
-        if record is None:
+        if self.callback == "python":
             mujoco.set_mjcb_control(cb)
         else:  # shared by concurrent compiled runs (threads): installed while any runs
             native.acquire(cb)
@@ -817,15 +626,14 @@ class MujocoTwin:
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
-            if record is None:
+            if self.callback == "python":
                 mujoco.set_mjcb_control(None)
             else:
                 native.release()
             mujoco.set_mju_user_warning(warn_handler)
-            if record is not None:  # the state the compiled callback integrated
-                back = native.read_back(record)
-                self.mode, self.switches = back["mode"], back["switches"]
-                self.energy, self.xi = back["energy"], [float(x) for x in back["xi"]]
+            back = native.read_back(record)  # the state the callback integrated
+            self.mode, self.switches = back["mode"], back["switches"]
+            self.energy, self.xi = back["energy"], [float(x) for x in back["xi"]]
         out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
                "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1]}
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):

@@ -1,144 +1,65 @@
-"""The compiled per-step callback of the MuJoCo twin (numba), a mirror of the Python one.
+"""The compiled per-step callback of the MuJoCo twin: the Python callback's source, compiled.
 
-:meth:`MujocoTwin.make_callback <hoisttwin.plant.mujoco_twin.MujocoTwin.make_callback>` is the
-specification; this module compiles the same arithmetic, in the same order, with numba's
-``cfunc`` and installs it as MuJoCo's ``mjcb_control`` through a ctypes function pointer, so
-MuJoCo calls it without the Python interpreter (no GIL, no boxing of floats).
-
-What is compiled (everything the Python callback does, per call):
-
-* the plain thesis speed loop ``ctrl = Km·(v_ref(t − h/2)/r − ω)`` and the balance torque, or
-  the controller block (:class:`~hoisttwin.plant.controller.DriveController`: thesis, pi,
-  cascade, torque and rate limits, the integrals ξ_ω, ξ_x with conditional integration);
-* the imbalance force and the torque ripple (up to 8 orders);
-* the rope stiffness, damping and masses at the predicted car position, with the
-  tension-only dead band of the damping;
-* the slip coupling's stick/slide law, including the re-evaluation of the velocity stage
-  (``mj_fwdVelocity``, called in libmujoco through ctypes) when a slide stops;
-* the energy integrals (``track_energy``);
-* the reference :class:`~hoisttwin.plant.trajectory.Profile`: its coefficient tables (read
-  through :func:`profile_tables`) are evaluated with the same ``bisect_right`` choice of segment
-  and the same Horner forms as ``Profile.speed_at``/``position_at``, so the values are
-  bit-identical.
+:mod:`hoisttwin.plant.core.mujoco_step` is the callback body, written once;
+:mod:`hoisttwin.plant.core.compiled` compiles it (with the laws it calls) by numba, and this
+module installs it as MuJoCo's ``mjcb_control`` through a numba ``cfunc`` and a ctypes
+function pointer, so MuJoCo calls it without the Python interpreter (no GIL, no boxing of
+floats). Nothing here restates a law: the entry point only finds this (m, d)'s arrays and
+calls the compiled ``before_step`` (then ``mj_fwdVelocity`` in libmujoco when it asks for
+it) and ``control_step``.
 
 How (m, d) find their case: every twin's model reserves :data:`RECORD_SIZE` doubles of
-``mjData.userdata`` (``MujocoTwin`` sets ``nuserdata``). Before a run, :func:`install` writes
-the case record there: the parameters of the step, the addresses of the MuJoCo arrays the
-callback reads and writes (``qpos``, ``ctrl``, ``tendon_stiffness``, …, of *this* (m, d)),
-the addresses of the profile tables, and the state the callback integrates (mode, switches,
-ξ, energies). The callback reads ``d->userdata`` (its offset in ``mjData`` is found once per
-process by scanning the struct for the known array address) and checks that the record names
-this ``d`` and this ``m``. Nothing is global, so several twins can step in one process and
-in several threads at once (:func:`step_many`).
+``mjData.userdata`` (``MujocoTwin`` sets ``nuserdata``) for the case record
+(:mod:`hoisttwin.plant.core.record`), written by ``MujocoTwin.write_record`` for both
+callbacks. :func:`install` adds the addresses of *this* (m, d)'s arrays and of the run's
+tables. The entry point reads ``d->userdata`` (its offset in ``mjData`` is found once per
+process by scanning the struct for the known array address) and checks that the record
+names this ``d`` and this ``m``. Nothing is global, so several twins can step in one process
+and in several threads at once (:func:`step_many`).
 
 Fallback: :func:`native_unsupported` says why a twin cannot use the compiled path (numba
-missing, a reference that is not a ``Profile``, or a Python callback that has changed since
-this kernel was checked against it, see :data:`MIRRORED_SOURCE_SHA256`); the twin's
-``callback="auto"`` then runs the Python callback, ``callback="compiled"`` raises.
+missing, a reference that is not a ``Profile``, libmujoco not found); ``callback="auto"``
+then runs the Python callback, ``callback="compiled"`` raises.
 
-Compilation: the kernel is compiled once per process, on first use, and cached on disk by
-numba (``cache=True``) for later processes; only the small entry point that knows the
-``userdata`` offset and the address of ``mj_fwdVelocity`` is compiled in each process.
-``simulate_mujoco`` compiles before it starts the run's clock; a twin that is only built
-(modes, rendering) with the default ``callback="auto"`` imports no numba.
+Compilation: the kernels are compiled once per process, on first use, and cached on disk by
+numba for later processes (:data:`hoisttwin.plant.core.compiled.CACHE_DIR`); only the small
+entry point is compiled in each process. ``simulate_mujoco`` compiles before it starts the
+run's clock; a twin that is only built (modes, rendering) imports no numba.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import importlib.util
-import inspect
-import math
 import threading
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from hoisttwin.plant import _native_record as rec
-
-if TYPE_CHECKING:
-    from hoisttwin.plant.trajectory import Profile
+from hoisttwin.plant.core import record as rec
+from hoisttwin.plant.core.tables import profile_tables
 
 #: A :class:`~hoisttwin.plant.mujoco_twin.MujocoTwin` (not imported: the twin imports this).
 Twin = Any
 
-__all__ = ["RECORD_SIZE", "native_unsupported", "install", "profile_tables", "compile_kernel",
-           "first_call_s", "step_many", "acquire", "release", "read_back", "BACKEND_NAME",
-           "MIRRORED_SOURCE_SHA256"]
+__all__ = ["RECORD_SIZE", "native_unsupported", "install", "compile_kernel", "first_call_s",
+           "step_many", "acquire", "release", "read_back", "BACKEND_NAME"]
 
 #: What the solver JSON of a run says about the callback.
 BACKEND_NAME = "compiled (numba)"
 
-# The case record's layout (slot numbers) lives in its own small module, shared with the
-# kernel; the number of userdata doubles it needs:
+#: Doubles of ``mjData.userdata`` the case record needs.
 RECORD_SIZE = rec.RECORD_SIZE
-_FIELDS = rec.FIELDS
-
-#: SHA-256 of the source of the Python callback (``make_callback``, ``_drive_step`` and
-#: ``_excitations`` of :class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`) that this kernel mirrors
-#: and that ``tests/test_native.py`` compared it with. When that source changes (a new feature
-#: in the callback), ``callback="auto"`` falls back to Python until the kernel is updated to
-#: match, the equality tests pass again, and this value is renewed (the tests print it).
-MIRRORED_SOURCE_SHA256 = "735eef32983a1790c93a62a112ebc7b1dafb7c5bdd7b12fe0c310e1a1464cb26"
 
 _lock = threading.Lock()
 _state: dict[str, Any] = {}
 
 
-def callback_source_sha256(twin_class: type) -> str:
-    """SHA-256 of the Python callback's source in ``twin_class`` (``MujocoTwin``; see
-    :data:`MIRRORED_SOURCE_SHA256`).
-
-    Computed once per class and process: ``inspect`` reads the source file from disk, which
-    may be edited while a long process runs with the code it imported before.
-    """
-    cache = _state.setdefault("sha", {})
-    if twin_class not in cache:
-        text = "".join(inspect.getsource(f) for f in (twin_class.make_callback,
-                                                      twin_class._drive_step,
-                                                      twin_class._excitations))
-        cache[twin_class] = hashlib.sha256(text.encode()).hexdigest()
-    return cache[twin_class]
-
-
-def profile_tables(profile: Profile) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The coefficient tables of a reference profile, as contiguous float64 arrays.
-
-    Returns ``(starts_s, speed_coef, position_coef)``: the segment starts that
-    ``Profile.speed_at`` bisects (``bisect_right``), and per segment ``(t0, v0, a0, j/2)`` and
-    ``(t0, p0, v0, a0/2, j/6)`` — the very numbers of its scalar path, so the compiled
-    evaluation is bit-identical. Read-only access to the profile's private tables (the
-    trajectory module owns them).
-
-    Raises
-    ------
-    TypeError
-        If ``profile`` does not carry these tables (not a ``Profile``, or a changed layout).
-    """
-    try:
-        starts = np.array(profile._starts_list, dtype=np.float64)
-        speed = np.array(profile._speed_coef, dtype=np.float64).reshape(-1, 4)
-        position = np.array(profile._position_coef, dtype=np.float64).reshape(-1, 5)
-    except (AttributeError, ValueError) as exc:
-        raise TypeError(f"reference {type(profile).__name__}: no coefficient tables "
-                        f"({exc})") from None
-    if not (speed.shape[0] == position.shape[0] == starts.size + 1):
-        raise TypeError(f"reference {type(profile).__name__}: coefficient tables of "
-                        f"{speed.shape[0]} segments for {starts.size} starts")
-    return starts, np.ascontiguousarray(speed), np.ascontiguousarray(position)
-
-
 def native_unsupported(twin: Twin) -> str | None:
-    """Why ``twin`` cannot run the compiled callback, or None if it can.
-
-    The compiled kernel implements exactly the Python callback it was checked against
-    (:data:`MIRRORED_SOURCE_SHA256`); anything else falls back to Python under
-    ``callback="auto"``.
-    """
-    if importlib.util.find_spec("numba") is None:  # (importing it costs ~0.3 s)
+    """Why ``twin`` cannot run the compiled callback, or None if it can."""
+    if importlib.util.find_spec("numba") is None:  # (importing it costs ~0.4 s)
         return "numba is not installed (pip install numba)"
     if int(twin.model.nuserdata) < RECORD_SIZE:
         return f"the model reserves {twin.model.nuserdata} userdata slots, {RECORD_SIZE} needed"
@@ -146,18 +67,6 @@ def native_unsupported(twin: Twin) -> str | None:
         profile_tables(twin.scenario.reference)
     except TypeError as exc:
         return str(exc)
-    try:
-        sha = callback_source_sha256(type(twin))
-    except (OSError, TypeError):
-        return "the Python callback's source is not readable (cannot check the mirror)"
-    if sha != MIRRORED_SOURCE_SHA256:
-        return ("the Python callback (MujocoTwin.make_callback) has changed since the compiled "
-                "kernel was checked against it")
-    if getattr(twin, "plan", None) is not None or twin.scenario.buffers_active:
-        return ("events, brake and buffers are not in the compiled kernel (the Python "
-                "callback runs them)")
-    if len(twin._excitations()[1]) > rec.MAX_RIPPLE_TERMS:
-        return f"more than {rec.MAX_RIPPLE_TERMS} torque-ripple terms"
     if _libmujoco() is None:
         return "libmujoco was not found next to the mujoco package (for mj_fwdVelocity)"
     return None
@@ -230,23 +139,15 @@ def compile_kernel(data: mujoco.MjData) -> Any:
         from numba import types
 
         t0 = _time.perf_counter()
-        from hoisttwin.plant import _native_kernel as kernel
+        from hoisttwin.plant.core import compiled
 
-        if tuple(kernel.layout_probe()) != tuple(range(len(_FIELDS))):
-            # Cached code built against another record layout (native.py changed, the
-            # kernel file did not): compile afresh.
-            for f in (kernel.layout_probe, kernel.speed_at, kernel.position_at,
-                      kernel.slide_stopped, kernel.step, kernel.bisect_right):
-                f.recompile()
-            if tuple(kernel.layout_probe()) != tuple(range(len(_FIELDS))):
-                raise RuntimeError("compiled callback: _native_kernel.layout_probe does not "
-                                   "list the record fields of _native_record.FIELDS")
-        as_ptr, as_int = kernel.as_ptr, kernel.as_int
-        slide_stopped, step = kernel.slide_stopped, kernel.step
+        before_step, control_step = compiled.before_step, compiled.control_step
+        as_ptr, as_int = compiled.as_ptr, compiled.as_int
         ud_word = _layout(data)["userdata"]
         fwd_velocity = _libmujoco().mj_fwdVelocity
         n_words = ud_word + 1
         carray = numba.carray
+        f8 = np.float64
 
         @numba.cfunc(types.void(types.voidptr, types.voidptr), nopython=True,
                      error_model="numpy")
@@ -254,14 +155,36 @@ def compile_kernel(data: mujoco.MjData) -> Any:
             address = carray(d, (n_words,), np.int64)[ud_word]
             if address == 0:
                 return
-            R = carray(as_ptr(address), (RECORD_SIZE,), np.float64)
+            R = carray(as_ptr(address), (RECORD_SIZE,), f8)
             I = carray(as_ptr(address), (RECORD_SIZE,), np.int64)
             if I[rec.D_SELF] != as_int(d) or I[rec.M_SELF] != as_int(m):
                 return  # not a record written by install() for this (m, d)
-            stopped = slide_stopped(R, I)
-            if stopped:
+            nv, nten, nb = I[rec.NV], I[rec.NTEN], I[rec.NBODY]
+            time = carray(as_ptr(I[rec.A_TIME]), (1,), f8)[0]
+            qvel = carray(as_ptr(I[rec.A_QVEL]), (nv,), f8)
+            bmass = carray(as_ptr(I[rec.A_BMASS]), (nb,), f8)
+            nph = I[rec.NPH]
+            pht = carray(as_ptr(I[rec.A_PHT]), (nph,), f8)
+            phf = carray(as_ptr(I[rec.A_PHF]), (nph, 5), f8)
+            if before_step(R, I, time, qvel, bmass, pht, phf):
                 fwd_velocity(m, d)
-            step(R, I, stopped)
+            ns = I[rec.N_STARTS]
+            control_step(
+                R, I, time, carray(as_ptr(I[rec.A_QPOS]), (I[rec.NQ],), f8), qvel,
+                carray(as_ptr(I[rec.A_CTRL]), (I[rec.NU],), f8),
+                carray(as_ptr(I[rec.A_ACT]), (I[rec.NA],), f8),
+                carray(as_ptr(I[rec.A_TLEN]), (nten,), f8),
+                carray(as_ptr(I[rec.A_TVEL]), (nten,), f8),
+                carray(as_ptr(I[rec.A_TSTIFF]), (nten,), f8),
+                carray(as_ptr(I[rec.A_TDAMP]), (nten,), f8),
+                carray(as_ptr(I[rec.A_TFRIC]), (nten,), f8),
+                carray(as_ptr(I[rec.A_PASSIVE]), (nv,), f8),
+                carray(as_ptr(I[rec.A_APPLIED]), (nv,), f8),
+                carray(as_ptr(I[rec.A_BIAS]), (nv,), f8), bmass,
+                carray(as_ptr(I[rec.A_STARTS]), (ns,), f8),
+                carray(as_ptr(I[rec.A_SPEEDC]), (ns + 1, 4), f8),
+                carray(as_ptr(I[rec.A_POSC]), (ns + 1, 5), f8),
+                carray(as_ptr(I[rec.A_RIPPLE]), (I[rec.NRIP], 2), f8), pht, phf)
 
         _state["cfunc"] = entry
         _state["first_call_s"] = _time.perf_counter() - t0
@@ -273,14 +196,12 @@ def first_call_s() -> float | None:
     return _state.get("first_call_s")
 
 
-def install(twin: Twin) -> tuple[Any, np.ndarray, np.ndarray]:
-    """Write ``twin``'s case record into its ``d->userdata`` and return the callback.
+def install(twin: Twin, tables: tuple[np.ndarray, ...]) -> Any:
+    """Add this (m, d)'s array addresses to ``twin``'s case record and return the callback.
 
-    Call after ``mj_resetData`` (which clears ``userdata``) and after the twin's state, mode
-    and switch count are set for the run. Returns ``(cfunc, record, tables)``: the record
-    (float64 view of ``userdata``) holds the integrated state (:func:`read_back`), ``tables``
-    must stay alive while the twin steps. The callback is the ctypes function pointer of the
-    compiled entry point, for ``mujoco.set_mjcb_control``.
+    Call after ``MujocoTwin.write_record`` (which returned ``tables``; they must stay alive
+    while the twin steps). Returns the ctypes function pointer of the compiled entry point,
+    for ``mujoco.set_mjcb_control``.
     """
     why = native_unsupported(twin)
     if why is not None:
@@ -288,62 +209,25 @@ def install(twin: Twin) -> tuple[Any, np.ndarray, np.ndarray]:
     d, mdl = twin.data, twin.model
     entry = compile_kernel(d)
     lay = _layout(d)
-    R = d.userdata  # a view of MuJoCo's memory
-    I = R.view(np.int64)
-    R[:] = 0.0
-    starts, speed, position = tables = profile_tables(twin.scenario.reference)
-    p, loop, ro, drive = twin.params, twin.loop, twin.ropes, twin.drive
-    h = twin.timestep_s
-    imb, ripple = twin._excitations()
-    ints = {
+    I = d.userdata.view(np.int64)
+    starts, speed, position, ripple, pht, phf = tables
+    addresses = {
         "D_SELF": d._address, "M_SELF": mdl._address, "A_TIME": d._address + 8 * lay["time"],
-        "A_QPOS": d.qpos.ctypes.data, "A_QVEL": d.qvel.ctypes.data,
-        "A_CTRL": d.ctrl.ctypes.data, "A_ACT": d.act.ctypes.data,
-        "A_TLEN": d.ten_length.ctypes.data, "A_TVEL": d.ten_velocity.ctypes.data,
-        "A_PASSIVE": d.qfrc_passive.ctypes.data, "A_APPLIED": d.qfrc_applied.ctypes.data,
-        "A_TSTIFF": mdl.tendon_stiffness.ctypes.data, "A_TDAMP": mdl.tendon_damping.ctypes.data,
-        "A_BMASS": mdl.body_mass.ctypes.data, "A_STARTS": starts.ctypes.data,
-        "A_SPEEDC": speed.ctypes.data, "A_POSC": position.ctypes.data, "N_STARTS": starts.size,
-        "NQ": mdl.nq, "NV": mdl.nv, "NU": mdl.nu, "NA": mdl.na, "NTEN": mdl.ntendon,
-        "NBODY": mdl.nbody,
-        "I3": twin.qadr[2], "I4": twin.qadr[3], "TC": twin.tendon_car, "TW": twin.tendon_cw,
-        "BC": twin.body_car, "BW": twin.body_cw, "AM": twin.act_motor, "AB": twin.act_balance,
-        "AA": twin.act_adr, "JS": twin.slip_dadr if twin.slip is not None else 0,
-        "PLAIN": drive.plain, "SLIP": twin.slip is not None, "TRACK": twin.track_energy,
-        "EXCITE": imb != 0.0 or bool(ripple), "THESIS": drive.kind == "thesis",
-        "NRIP": len(ripple),
-        "POSLOOP": drive.kx != 0.0 or drive.kxi != 0.0,
-        "MODE": twin.mode, "SWITCHES": twin.switches,
+        "A_QPOS": d.qpos, "A_QVEL": d.qvel, "A_CTRL": d.ctrl, "A_ACT": d.act,
+        "A_TLEN": d.ten_length, "A_TVEL": d.ten_velocity, "A_PASSIVE": d.qfrc_passive,
+        "A_APPLIED": d.qfrc_applied, "A_BIAS": d.qfrc_bias,
+        "A_TSTIFF": mdl.tendon_stiffness, "A_TDAMP": mdl.tendon_damping,
+        "A_TFRIC": mdl.tendon_frictionloss, "A_BMASS": mdl.body_mass,
+        "A_STARTS": starts, "A_SPEEDC": speed, "A_POSC": position, "A_RIPPLE": ripple,
+        "A_PHT": pht, "A_PHF": phf,
     }
-    for name, j in zip(("J1", "J2", "J3", "J4", "J5"), twin.dadr, strict=True):
-        ints[name] = j
-    for name, value in ints.items():
-        I[_FIELDS.index(name)] = int(value)
-    gain_s, gain_k = ((twin.slip.static_gain, twin.slip.kinetic_gain) if twin.slip is not None
-                      else (0.0, 0.0))
-    # The same Python expressions as make_callback/_drive_step, so every number is identical.
-    floats = {
-        "KM": loop.gain_N_m_s, "RADIUS": loop.sheave_radius_m, "G": loop.gravity_m_s2,
-        "RG": loop.sheave_radius_m * loop.gravity_m_s2, "ERR": loop.balance_torque_error_N_m,
-        "H": h, "C1": p.machine.support_damping_N_s_per_m,
-        "C2": p.machine.support_rotational_damping_N_m_s_per_rad,
-        "RHOA": ro.rho_A_kg_m, "EA": ro.EA_N, "DPS": ro.damping_per_stiffness_s,
-        "LBEYOND": ro.L0_m, "LTOT": ro.travel_m, "M2FIX": ro.car_side_fixed_kg,
-        "M3FIX": ro.cw_side_fixed_kg, "FILT": 1.0 - math.exp(-h / loop.time_constant_s),
-        "IMB": imb, "GAIN_S": gain_s, "GAIN_K": gain_k,
-        "TSHIFT": 0.0 if twin.integrator == "RK4" else 0.5 * h,
-        "KP": drive.kp, "KI": drive.ki, "KX": drive.kx, "KXI": drive.kxi,
-        "TLIM": drive.torque_limit_N_m, "RH": drive.torque_rate_limit_N_m_s * h,
-        "XI0": twin.xi[0], "XI1": twin.xi[1],
-    }
-    if drive.sheave_radius_m != loop.sheave_radius_m:  # one r for both, as in the params
-        raise RuntimeError("compiled callback: controller and speed loop radii differ")
-    for k, (amp, order) in enumerate(ripple):
-        R[rec.RIP0 + 2 * k] = float(amp)
-        R[rec.RIP0 + 2 * k + 1] = float(order)
-    for name, value in floats.items():
-        R[_FIELDS.index(name)] = float(value)
-    return entry.ctypes, R, tables
+    for name, value in addresses.items():
+        if isinstance(value, np.ndarray):
+            if not (value.flags.c_contiguous and value.dtype == np.float64):
+                raise RuntimeError(f"compiled callback: {name} is not contiguous float64")
+            value = value.ctypes.data
+        I[getattr(rec, name)] = int(value)
+    return entry.ctypes
 
 
 def acquire(callback: Any) -> None:

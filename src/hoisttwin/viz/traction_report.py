@@ -53,7 +53,7 @@ def traction_table_markdown(report: TractionTestReport) -> str:
         lines.append(
             f"| {r['test']} | {r['friction_coefficient']:.4g} | {r['hand_ratio']:.3f} vs "
             f"{r['hand_available_ratio']:.3f} | {'met' if r['hand_met'] else 'NOT met'} | "
-            f"**{'met' if r['simulated_met'] else 'NOT met'}** | {_mm(r['slip_distance_m'])} | "
+            f"**{r['simulated_verdict']}** | {_mm(r['slip_distance_m'])} | "
             f"{_cell(r['stopping_distance_m'])} | {dec} | {_mm(r['car_lift_m'])} | "
             f"{_kn(r['peak_tension_car_N'])} / {_kn(r['peak_tension_cw_N'])} | "
             f"{r['verdict_reason']} |")

@@ -16,13 +16,36 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Any
 
 import numba
-from numba.extending import register_jitable
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic, register_jitable
 
 from hoisttwin.plant.core import laws, lumped, mujoco_step
 
-__all__ = ["before_step", "control_step", "lumped_rhs", "CACHE_DIR"]
+__all__ = ["before_step", "control_step", "lumped_rhs", "CACHE_DIR", "as_ptr", "as_int"]
+
+
+@intrinsic
+def as_ptr(typingctx: Any, address: Any) -> Any:
+    """int64 → void* in compiled code (the case record holds array addresses)."""
+    sig = types.voidptr(types.int64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
+    return sig, codegen
+
+
+@intrinsic
+def as_int(typingctx: Any, pointer: Any) -> Any:
+    """void* → int64 in compiled code (to check that a record names this (m, d))."""
+    sig = types.int64(types.voidptr)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.ptrtoint(args[0], ir.IntType(64))
+    return sig, codegen
 
 
 def _source_hash() -> str:
