@@ -174,9 +174,9 @@ CALLBACKS = ("auto", "python", "compiled")
 def add_callback_option(p: argparse.ArgumentParser) -> None:
     """``--callback auto|python|compiled`` (MuJoCo twin's per-step callback)."""
     p.add_argument("--callback", choices=CALLBACKS, default="auto",
-                   help="MuJoCo per-step callback: compiled (numba) mirror of the Python one, "
-                        "the Python one, or auto: compiled where it supports the run "
-                        "(default: auto)")
+                   help="MuJoCo per-step callback: the compiled (numba) one, the Python one "
+                        "(the same source, plant/core/mujoco_step.py), or auto: compiled "
+                        "where numba is available (default: auto)")
 
 
 def add_out(p: argparse.ArgumentParser, metavar: str = "DIR", what: str = "output folder"

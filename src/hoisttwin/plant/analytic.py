@@ -1155,13 +1155,19 @@ def simulate_analytic(scenario: Scenario, *, progress: bool = False,
     model = AnalyticModel(scenario)
     t = sample_times(scenario)
     cb = stderr_progress(scenario.duration_s, f"analytic {scenario.label}") if progress else None
+    # The compiled right-hand side is loaded from numba's cache (or compiled) at its first
+    # call: a cost per process, kept outside the run's clock as the MuJoCo twin does.
+    t_load = time.perf_counter()
+    model.rhs(0.0, model.initial_state())
+    load_s = time.perf_counter() - t_load
     wall0 = time.perf_counter()
     x, info = integrate(model, t, settings, progress=cb)
     wall = time.perf_counter() - wall0
     qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
     vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
     energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
-    solver = {"backend": "analytic (thesis eq. 11 + 13, scipy)", **settings.describe(), **info}
+    solver = {"backend": "analytic (thesis eq. 11 + 13, scipy)", **settings.describe(), **info,
+              "rhs": "plant.core.lumped, compiled (numba)", "rhs_load_s": load_s}
     drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
     return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
                        energy, solver, wall, drive_states=drive)

@@ -231,8 +231,8 @@ class MujocoTwin:
     check_timestep : bool
         Refuse a step above :func:`speed_loop_step_limit` (off only to study divergence).
     callback : {"auto", "python", "compiled"}
-        Which per-step callback runs: the Python one (:meth:`make_callback`), its compiled
-        mirror (:mod:`hoisttwin.plant.native`), or ``auto``: compiled unless
+        Which per-step callback runs: the Python one (:meth:`make_callback`), the same source
+        compiled (:mod:`hoisttwin.plant.native`), or ``auto``: compiled unless
         :func:`~hoisttwin.plant.native.native_unsupported` names a reason, then Python.
     """
 

@@ -64,6 +64,7 @@ from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import AnalyticModel, ShaftLimitError
 from hoisttwin.plant.controller import DriveController, SpeedLoop
+from hoisttwin.plant.core.laws import drive_block, rope_state
 from hoisttwin.plant.mujoco_twin import (
     DEFAULT_TIMESTEP_S,
     INTEGRATORS,
@@ -650,6 +651,7 @@ class SegmentedTwin:
         dn_c, dn_w = self.node_dadr["car"], self.node_dadr["cw"]
         b_car, b_cw, b_sh = self.body_end["car"], self.body_end["cw"], self.body_sheave
         filt = 1.0 - math.exp(-h / loop.time_constant_s)
+        tau = loop.time_constant_s
         W = self.energy
         track = self.track_energy
         t_shift = 0.5 * h  # semi-implicit: velocities half a step behind (models/README.md)
@@ -669,7 +671,8 @@ class SegmentedTwin:
             v3 = qvel[j3]
             q4 = qpos[i4]
             v4 = qvel[j4]
-            u = Km * (speed_at(d.time - t_shift) / r - v3)
+            u = drive_block(True, Km, 0.0, 0.0, 0.0, 0.0, 0.0, tau, r, 0.0,
+                            speed_at(d.time - t_shift), q4, v3, act[aa], 0.0, 0.0, 0.0)[2]
             ctrl[am] = u
             Mbal = rg * (masses["m2"] - masses["m3"]) + err
             ctrl[ab] = Mbal
@@ -714,7 +717,8 @@ class SegmentedTwin:
             # Rope numbers for the next evaluation, at the predicted car position.
             qn = q4 + h * v4
             L_c, L_w = L0 - qn, L0 + Ltot + qn
-            k_c, k_w = n * EA / L_c, n * EA / L_w
+            kc, kw, _cc, _cw, m2n, m3n = rope_state(qn, L0, Ltot, EA, dps, rhoA, m_car, m_cw)
+            k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
             mc, mw = rhoA * L_c / n, rhoA * L_w / n
             tstiff[sc] = k_c
             tstiff[sw] = k_w
@@ -729,8 +733,8 @@ class SegmentedTwin:
             binertia[b_sh] = J_rotor + r * r * m_top
             applied[j1] = -g * m_top
             applied[j3] = -rg * 0.5 * (mc - mw)
-            masses["m2"] = m_car + rhoA * L_c
-            masses["m3"] = m_cw + rhoA * L_w
+            masses["m2"] = m2n
+            masses["m3"] = m3n
 
         return callback
 
