@@ -60,15 +60,28 @@ def cmd_run(args: argparse.Namespace) -> int:
             from hoisttwin.io.scenario_file import scenario_source_text
 
             (folder / "scenario.toml").write_text(scenario_source_text(args.scenario), "utf-8")
-    summary = result.summary()
-    err = summary["key_figures"]["car_position_error_m"]
-    print(f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
-          f"{result.wall_time_s:.2f} s; car position error {1e3 * err['min']:+.3f} … "
-          f"{1e3 * err['max']:+.3f} mm -> {args.out}")
-    print(drive_lines(summary["drive"], levelling=not scenario.events))
-    if summary.get("events"):
-        print(event_lines(summary["events"]))
+        # The printout is made before the folder is committed: a failure here leaves none.
+        summary = result.summary()
+        err = summary["key_figures"]["car_position_error_m"]
+        lo, hi, where = err["min"], err["max"], ""
+        if scenario.events:  # after an event the reference goes on without the car
+            t_ev = scenario.events[0].time_s
+            before = result["car_position_error_m"][result.time_s <= t_ev]
+            lo, hi = float(before.min()), float(before.max())
+            where = f" before the first event ({t_ev:g} s)"
+        text = [f"{args.model} {scenario.label}: {scenario.duration_s:g} s simulated in "
+                f"{result.wall_time_s:.2f} s; car position error{where} {1e3 * lo:+.3f} … "
+                f"{1e3 * hi:+.3f} mm -> {args.out}",
+                drive_lines(summary["drive"], levelling=not scenario.events)]
+        if summary.get("events"):
+            text.append(event_lines(summary["events"]))
+    print("\n".join(text))
     return 0
+
+
+def _num(x: float | None, fmt: str) -> str:
+    """``x`` formatted, or "–" where the quantity has no value."""
+    return "–" if x is None else format(x, fmt)
 
 
 def event_lines(events: dict[str, Any]) -> str:
@@ -78,10 +91,10 @@ def event_lines(events: dict[str, Any]) -> str:
         line = f"{ev['kind']} at {ev['time_s']:.2f} s"
         if ev.get("stopped"):
             line += (f": car stopped in {ev['stopping_distance_m']:.3f} m, "
-                     f"{ev['stopping_time_s']:.2f} s (mean {ev['mean_decel_m_s2']:.2f}, peak "
-                     f"{ev['peak_decel_m_s2']:.2f} m/s²)")
+                     f"{ev['stopping_time_s']:.2f} s (mean {_num(ev['mean_decel_m_s2'], '.2f')}"
+                     f", peak {_num(ev['peak_decel_m_s2'], '.2f')} m/s²)")
         elif "stopped" in ev:
-            line += ": the car did not stop within the run"
+            line += ": the car did not stop and stay stopped within the run"
         line += f"; rope slip {1e3 * ev['slip_during_event_m']:+.1f} mm"
         if ev["slack"]:
             line += "; a rope went slack"

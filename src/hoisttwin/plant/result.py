@@ -618,6 +618,35 @@ def _crossing(t: np.ndarray, y: np.ndarray, i0: int, sign: float) -> float | Non
     return float(t[j - 1] + (t[j] - t[j - 1]) * ya / (ya - yb)) if ya != yb else float(t[j])
 
 
+#: A stop is one the car stays in: after it, within the event's window, the car moves no more
+#: than this (m). The rope bounce of an emergency stop held by the brake is ~1.5 mm.
+HOLD_TOLERANCE_M = 0.01
+#: Car speed (m/s) above which the car is moving again after a stop that did not hold.
+MOVING_SPEED_M_S = 1e-3
+
+
+def _held_stop(t: np.ndarray, v: np.ndarray, x: np.ndarray, i0: int, sign: float,
+               t_event: float, moving: bool) -> float | None:
+    """The time of the first stop after sample ``i0`` that the car stays in, or None.
+
+    A candidate is a zero crossing of the car speed (or the event itself, for a car at rest
+    then); it counts only if the car then moves less than :data:`HOLD_TOLERANCE_M` until the
+    window's end — a speed that crosses zero once while the car moves on (no brake torque,
+    a released brake) is no stop.
+    """
+    t_stop = _crossing(t, v, i0, sign) if moving else t_event
+    while t_stop is not None:
+        k = min(int(np.searchsorted(t, t_stop)), t.size - 1)
+        if np.max(np.abs(x[k:] - _at(t, x, t_stop))) <= HOLD_TOLERANCE_M:
+            return t_stop
+        again = np.flatnonzero(np.abs(v[k:]) > MOVING_SPEED_M_S)
+        if again.size == 0:
+            return None
+        j = k + int(again[0])
+        t_stop = _crossing(t, v, j, 1.0 if v[j] > 0.0 else -1.0)
+    return None
+
+
 def _at(t: np.ndarray, y: np.ndarray, tk: float) -> float:
     return float(np.interp(tk, t, y))
 
@@ -661,7 +690,7 @@ def events_summary(result: RunResult) -> dict[str, Any] | None:
             v0 = _at(t, v, ev.time_s)
             x0 = _at(t, x, ev.time_s)
             sign = 1.0 if v0 >= 0.0 else -1.0
-            t_stop = _crossing(t[:i1], v[:i1], i0, sign) if abs(v0) > 1e-6 else ev.time_s
+            t_stop = _held_stop(t[:i1], v[:i1], x[:i1], i0, sign, ev.time_s, abs(v0) > 1e-6)
             item["speed_at_event_m_s"] = v0
             if t_stop is None:
                 item.update({"stopped": False, "stopping_distance_m": None,
