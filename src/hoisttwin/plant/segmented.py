@@ -54,7 +54,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -63,6 +62,14 @@ import numpy as np
 from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import AnalyticModel, ShaftLimitError
+from hoisttwin.plant.chain_ropes import (
+    DEFAULT_SEGMENTS,
+    MAX_SEGMENTS,
+    ChainState,
+    SegmentedRopes,
+    chain_link_columns,
+    link_elongations,
+)
 from hoisttwin.plant.controller import DriveController, SpeedLoop
 from hoisttwin.plant.core.laws import drive_block, rope_state
 from hoisttwin.plant.mujoco_twin import (
@@ -73,7 +80,6 @@ from hoisttwin.plant.mujoco_twin import (
     speed_loop_step_limit,
 )
 from hoisttwin.plant.result import ENERGY_KEYS, RunResult, energy_balance, make_result
-from hoisttwin.plant.ropes import RopeModel
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
@@ -83,10 +89,6 @@ __all__ = ["DEFAULT_SEGMENTS", "MAX_SEGMENTS", "SEGMENTED_INTEGRATOR", "ChainSta
            "static_stretch", "rope_only_model", "rope_only_equilibrium",
            "rope_only_frequencies", "node_joint", "link_tendon"]
 
-#: Links per rope by default (docs/ropes.md: the first two modes within 0.2 % at N = 20).
-DEFAULT_SEGMENTS = 20
-#: Most links per rope accepted.
-MAX_SEGMENTS = 200
 #: MuJoCo integrator of the segmented twin (implicit link damping, see the module docstring).
 SEGMENTED_INTEGRATOR = "implicitfast"
 #: Lower end of the link springs' dead band (tension-only links), m.
@@ -104,85 +106,6 @@ def node_joint(side: str, j: int) -> str:
 def link_tendon(side: str, i: int) -> str:
     """Name of link ``i`` (1 … N, from the sheave down) of rope ``side``."""
     return f"rope_{side}_link{i}"
-
-
-# -- rope numbers ----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ChainState:
-    """One rope of N links at one car position.
-
-    Attributes
-    ----------
-    length_m : float
-        Free rope length L, m.
-    link_length_m : float
-        ℓ = L/N, m.
-    link_stiffness_N_per_m, link_damping_N_s_per_m : float
-        N·E·A/L and d·N·E·A/L.
-    node_mass_kg : float
-        ρ·A·ℓ, each interior node (the end body and the sheave carry half of it each).
-    """
-
-    length_m: float
-    link_length_m: float
-    link_stiffness_N_per_m: float
-    link_damping_N_s_per_m: float
-    node_mass_kg: float
-
-
-class SegmentedRopes:
-    """Rope numbers of both sides at a car position (the segmented :class:`RopeModel`).
-
-    Parameters
-    ----------
-    params : HoistParams
-        Machine parameters.
-    load_kg : float
-        Load in the car, kg.
-    segments : int
-        Links per rope, N.
-    """
-
-    def __init__(self, params: HoistParams, load_kg: float, segments: int) -> None:
-        if isinstance(segments, bool) or not isinstance(segments, int) or \
-                not 1 <= segments <= MAX_SEGMENTS:
-            raise ParameterError(f"rope_segments = {segments!r}: expected a whole number from "
-                                 f"1 to {MAX_SEGMENTS}")
-        self.n = segments
-        self.lumped = RopeModel(params, load_kg)
-        self.EA_N = self.lumped.EA_N
-        self.rho_A_kg_m = self.lumped.rho_A_kg_m
-        self.d_s = self.lumped.damping_per_stiffness_s
-        self.g = params.environment.gravity_m_s2
-        self.end_fixed_kg = {"car": self.lumped.car_side_fixed_kg,
-                             "cw": self.lumped.cw_side_fixed_kg}
-
-    def lengths(self, q4: float) -> dict[str, float]:
-        """Free rope lengths by side at car position ``q4`` (m)."""
-        L_car, L_cw = self.lumped.lengths(q4)
-        return {"car": float(L_car), "cw": float(L_cw)}
-
-    def chain(self, side: str, q4: float) -> ChainState:
-        """The :class:`ChainState` of rope ``side`` at car position ``q4`` (m)."""
-        L = self.lengths(q4)[side]
-        ell = L / self.n
-        k = self.EA_N / ell
-        return ChainState(L, ell, k, self.d_s * k, self.rho_A_kg_m * ell)
-
-    def end_mass(self, side: str, q4: float) -> float:
-        """Mass of the end body (car + load, or counterweight) with its half-node, kg."""
-        return self.end_fixed_kg[side] + 0.5 * self.chain(side, q4).node_mass_kg
-
-    def static_tensions(self, side: str, q4: float) -> np.ndarray:
-        """Link tensions in static equilibrium, N, from the sheave down (shape (N,)):
-        the weight below each link, T_i = g·(M + ρAℓ/2 + (N − i)·ρAℓ)."""
-        c = self.chain(side, q4)
-        i = np.arange(1, self.n + 1)
-        return self.g * (self.end_mass(side, q4) + (self.n - i) * c.node_mass_kg)
-
-    def static_elongations(self, side: str, q4: float) -> np.ndarray:
-        """Link elongations in static equilibrium, m (shape (N,))."""
-        return self.static_tensions(side, q4) / self.chain(side, q4).link_stiffness_N_per_m
 
 
 def static_stretch(length_m: float, end_mass_kg: float, EA_N: float, rho_A_kg_m: float,
@@ -590,15 +513,9 @@ class SegmentedTwin:
 
     def link_elongations(self, side: str, q: np.ndarray, qn: np.ndarray) -> np.ndarray:
         """Link elongations (m), shape (samples, N), from the thesis coordinates ``q``
-        (samples × 5) and the node coordinates ``qn`` (samples × (N − 1)) of rope ``side``
-        (the same for rates: pass the velocities)."""
-        r = self.params.machine.sheave_radius_m
-        q, qn = np.atleast_2d(q), np.atleast_2d(qn)
-        if side == "car":
-            e1 = q[:, 0] + r * q[:, 2] - q[:, 3] - qn.sum(axis=1)
-        else:
-            e1 = q[:, 0] - r * q[:, 2] + q[:, 4] - qn.sum(axis=1)
-        return np.column_stack([e1, qn])
+        (samples × 5) and the node coordinates ``qn`` of rope ``side``
+        (:func:`~hoisttwin.plant.chain_ropes.link_elongations`; rates likewise)."""
+        return link_elongations(side, self.params.machine.sheave_radius_m, q, qn)
 
     def node_speeds(self, side: str, v: np.ndarray, vn: np.ndarray) -> np.ndarray:
         """Absolute speeds of the nodes (m/s; up + car side, down + counterweight side),
@@ -607,14 +524,6 @@ class SegmentedTwin:
         v, vn = np.atleast_2d(v), np.atleast_2d(vn)
         below = np.cumsum(vn[:, ::-1], axis=1)[:, ::-1]  # Σ_{k ≥ j} u̇_k
         return v[:, [3]] + below if side == "car" else v[:, [4]] - below
-
-    def link_tensions(self, side: str, elongation: np.ndarray, rate: np.ndarray,
-                      q4: np.ndarray) -> np.ndarray:
-        """Link tensions, N, shape (samples, N): k·e + c·ė while taut, else 0."""
-        c = [self.ropes.chain(side, float(x)) for x in np.atleast_1d(q4)]
-        k = np.array([x.link_stiffness_N_per_m for x in c])[:, None]
-        cd = np.array([x.link_damping_N_s_per_m for x in c])[:, None]
-        return np.where(elongation > 0.0, k * elongation + cd * rate, 0.0)
 
     # -- the per-step callback ---------------------------------------------------------------
     def make_callback(self) -> Any:
@@ -885,18 +794,9 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                                      "car_accel_m_s2"]}
     result = make_result(scenario, "mujoco", t, rec["q"], rec["v"], rec["M"], energy, solver,
                          wall)
-    q4 = rec["q"][:, 3]
-    g = twin.ropes.g
-    cols = result.columns
-    links = {s: (twin.link_elongations(s, rec["q"], rec[f"qn_{s}"]),
-                 twin.link_elongations(s, rec["v"], rec[f"vn_{s}"])) for s in _SIDES}
-    T_car = twin.link_tensions("car", *links["car"], q4)
-    T_cw = twin.link_tensions("cw", *links["cw"], q4)
-    top = [twin.top_masses(float(x)) for x in q4]
-    cols["rope_tension_car_N"] = T_car[:, 0] + g * np.array([m["car"] for m in top])
-    cols["rope_tension_cw_N"] = T_cw[:, 0] + g * np.array([m["cw"] for m in top])
-    m_car = np.array([twin.ropes.end_mass("car", float(x)) for x in q4])
-    cols["car_accel_m_s2"] = T_car[:, -1] / m_car - g
+    result.columns.update(chain_link_columns(
+        twin.ropes, scenario.params.machine.sheave_radius_m, rec["q"], rec["v"],
+        {s: (rec[f"qn_{s}"], rec[f"vn_{s}"]) for s in _SIDES}))
     result.energy["E_mech"] = twin.mechanical_energy(rec)
     result.energy["W_integrator"] = rec["W_integrator"]
     if track_energy:

@@ -23,9 +23,10 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, register_jitable
 
-from hoisttwin.plant.core import laws, lumped, mujoco_step
+from hoisttwin.plant.core import chain, laws, lumped, mujoco_step
 
-__all__ = ["before_step", "control_step", "lumped_rhs", "CACHE_DIR", "as_ptr", "as_int"]
+__all__ = ["before_step", "control_step", "lumped_rhs", "chain_rhs", "CACHE_DIR", "as_ptr",
+           "as_int"]
 
 
 @intrinsic
@@ -60,10 +61,9 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
                          or os.path.join(os.path.expanduser("~"), ".cache", "hoisttwin",
                                          "numba"), _source_hash())
 
-for _name in laws.__all__:
-    _fn = getattr(laws, _name)
-    if callable(_fn):
-        register_jitable(_fn)
+for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
+            lumped.rotor_accelerations, lumped.buffer_forces, chain.chain_links):
+    register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR
 numba.config.CACHE_DIR = CACHE_DIR
@@ -72,5 +72,6 @@ try:
     before_step = _jit(mujoco_step.before_step)
     control_step = _jit(mujoco_step.control_step)
     lumped_rhs = _jit(lumped.lumped_rhs)
+    chain_rhs = _jit(chain.chain_rhs)
 finally:
     numba.config.CACHE_DIR = _saved

@@ -21,6 +21,7 @@ from typing import Any
 from hoisttwin.plant.core.laws import (
     brake_capacity,
     buffer_force,
+    capstan_low,
     drive_block,
     imbalance_force,
     profile_position,
@@ -30,7 +31,8 @@ from hoisttwin.plant.core.laws import (
     tension,
 )
 
-__all__ = ["lumped_rhs", "P_FIELDS", "D_FIELDS"]
+__all__ = ["lumped_rhs", "drive_torque", "rotor_accelerations", "buffer_forces", "P_FIELDS",
+           "D_FIELDS"]
 
 #: Slots of the parameter record ``P``.
 P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "IMB", "L0",
@@ -47,6 +49,81 @@ P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "I
 #: sign of q̇3 − q̇2) and the phase (:data:`hoisttwin.plant.core.record.PHASE_COLUMNS`).
 D_FIELDS = ("MODE", "BRAKE_MODE", "DRIVE_ON", "CTRL_ON", "OFFSET", "BRAKE_START", "HELD")
 D_MODE, D_BRAKE_MODE, D_DRIVE_ON, D_CTRL_ON, D_OFFSET, D_BRAKE_START, D_HELD = range(7)
+
+
+def drive_torque(t: float, q3: float, q4: float, v3: float, M: float, xi_speed: float,
+                 xi_position: float, m2: float, m3: float, P: Any, D: Any, starts: Any,
+                 speedc: Any, posc: Any, ripple: Any) -> tuple[float, float, float, float]:
+    """The drive's torque on the rotor and the drive states' rates, events applied.
+
+    The controller block with the balance torque r·g·(m2 − m3) + error from the side masses,
+    plus the torque ripple; then the event phase: the drive off (no torque), a fault's
+    offset, the controller stopped (a power loss). Returns ``(torque, Ṁ, ξ̇_ω, ξ̇_x)``.
+    """
+    r = P[P_R]
+    Mbal = r * P[P_G] * (m2 - m3) + P[P_ERR]
+    x_ref = profile_position(starts, posc, t) if (P[P_KX] != 0.0 or P[P_KXI] != 0.0) else 0.0
+    dr = drive_block(P[P_THESIS] != 0.0, P[P_KP], P[P_KI], P[P_KX], P[P_KXI], P[P_TLIM],
+                     P[P_RDOT], P[P_TAU], r, x_ref, profile_speed(starts, speedc, t), q4, v3,
+                     M, Mbal, xi_speed, xi_position)
+    Mdot, Mt, dxw, dxx = dr[3], dr[4], dr[5], dr[6]
+    Mt += ripple_torque(q3, ripple)
+    if P[P_EVENTS] != 0.0:
+        if D[D_DRIVE_ON] == 0.0:
+            Mt = 0.0  # the drive is off: no motor torque (M was set to 0)
+            Mdot = 0.0
+        else:
+            Mt += D[D_OFFSET]
+        if D[D_CTRL_ON] == 0.0:
+            Mdot = 0.0
+            dxw = 0.0
+            dxx = 0.0
+    return Mt, Mdot, dxw, dxx
+
+
+def rotor_accelerations(t: float, q2: float, v2: float, v3: float, Mt: float, F3: float,
+                        J2: float, P: Any, D: Any) -> tuple[float, float, float]:
+    """Stator tilt and rotor accelerations, with the brake between them.
+
+    ``F3`` is every torque on the rotor but the drive's (the ropes, the rope weight at the
+    rim), ``Mt`` the drive's torque (on the rotor, reacted by the stator), ``J2`` the rotor's
+    inertia (with any rope mass riding on it). The brake (``D``'s brake mode): held, rotor
+    and stator move as one body; sliding, the kinetic torque against q̇3 − q̇2. Returns
+    ``(q̈2, q̈3, brake power)``.
+    """
+    J1 = P[P_J1]
+    F2 = -P[P_K2] * q2 - P[P_C2] * v2 - Mt
+    F3 = F3 + Mt
+    if P[P_EVENTS] == 0.0:
+        return F2 / J1, F3 / J2, 0.0
+    bm = D[D_BRAKE_MODE]
+    if bm == 0.0:  # rotor held against the stator: one body J1 + J2
+        a = (F2 + F3) / (J1 + J2)
+        return a, a, 0.0
+    Tb = 0.0
+    if bm == bm:  # sliding (not NaN): the kinetic torque against the relative speed
+        Tb = -bm * P[P_BRAKE_KIN] * brake_capacity(t, D[D_BRAKE_START], P[P_BRAKE_RISE],
+                                                   P[P_BRAKE_T])
+    return (F2 - Tb) / J1, (F3 + Tb) / J2, -Tb * (v3 - v2)
+
+
+def buffer_forces(q4: float, v4: float, q5: float, v5: float, P: Any
+                  ) -> tuple[float, float, float]:
+    """(car buffer force, counterweight buffer force, their damping power), N and W."""
+    Fc = 0.0
+    Fw = 0.0
+    p = 0.0
+    if P[P_EVENTS] != 0.0 and P[P_BUFFERS] != 0.0:  # unilateral: pushes only, never pulls
+        kb, cb = P[P_KB], P[P_CB]
+        xc = P[P_ZC] - q4
+        if xc > 0.0:
+            Fc = buffer_force(kb, cb, xc, -v4)
+            p += (Fc - kb * xc) * -v4
+        xw = q5 - P[P_ZW]
+        if xw > 0.0:
+            Fw = buffer_force(kb, cb, xw, v5)
+            p += (Fw - kb * xw) * v5
+    return Fc, Fw, p
 
 
 def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc: Any,
@@ -69,63 +146,14 @@ def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc:
     ewd = v1 - r * v3 + v5 + vs
     Tc = tension(kc, cc, ec, ecd)
     Tw = tension(kw, cw, ew, ewd)
-    Mbal = r * g * (m2 - m3) + P[P_ERR]
-    x_ref = profile_position(starts, posc, t) if (P[P_KX] != 0.0 or P[P_KXI] != 0.0) else 0.0
-    dr = drive_block(P[P_THESIS] != 0.0, P[P_KP], P[P_KI], P[P_KX], P[P_KXI], P[P_TLIM],
-                     P[P_RDOT], P[P_TAU], r, x_ref, profile_speed(starts, speedc, t), q4, v3,
-                     M, Mbal, x[19], x[20])
-    Mdot, Mt, dxw, dxx = dr[3], dr[4], dr[5], dr[6]
-    Mt += ripple_torque(q3, ripple)
+    Mt, Mdot, dxw, dxx = drive_torque(t, q3, q4, v3, M, x[19], x[20], m2, m3, P, D, starts,
+                                      speedc, posc, ripple)
     Fi = imbalance_force(P[P_IMB], v3, q3)
-    J1, J2 = P[P_J1], P[P_J2]
-    F2 = -P[P_K2] * q2 - P[P_C2] * v2 - Mt
-    F3 = r * (Tw - Tc) + Mt
-    a2 = F2 / J1
-    a3 = F3 / J2
-    a4 = Tc / m2 - g
-    a5 = g - Tw / m3
-    p_brake = 0.0
-    p_buffer = 0.0
-    held = False
-    if P[P_EVENTS] != 0.0:  # -- events, brake, buffers, stall (docs/events_model.md) -------
-        if D[D_DRIVE_ON] == 0.0:
-            Mt = 0.0  # the drive is off: no motor torque (M was set to 0)
-            Mdot = 0.0
-        else:
-            Mt += D[D_OFFSET]
-        if D[D_CTRL_ON] == 0.0:
-            Mdot = 0.0
-            dxw = 0.0
-            dxx = 0.0
-        F2 = -P[P_K2] * q2 - P[P_C2] * v2 - Mt
-        F3 = r * (Tw - Tc) + Mt
-        bm = D[D_BRAKE_MODE]
-        if bm == 0.0:  # rotor held against the stator: one body J1 + J2
-            a2 = (F2 + F3) / (J1 + J2)
-            a3 = a2
-        else:
-            Tb = 0.0
-            if bm == bm:  # sliding (not NaN): the kinetic torque against the relative speed
-                Tb = -bm * P[P_BRAKE_KIN] * brake_capacity(t, D[D_BRAKE_START],
-                                                           P[P_BRAKE_RISE], P[P_BRAKE_T])
-            a2 = (F2 - Tb) / J1
-            a3 = (F3 + Tb) / J2
-            p_brake = -Tb * (v3 - v2)
-        Fc = 0.0
-        Fw = 0.0
-        if P[P_BUFFERS] != 0.0:  # unilateral: pushes only, never pulls
-            kb, cb = P[P_KB], P[P_CB]
-            xc = P[P_ZC] - q4
-            if xc > 0.0:
-                Fc = buffer_force(kb, cb, xc, -v4)
-                p_buffer += (Fc - kb * xc) * -v4
-            xw = q5 - P[P_ZW]
-            if xw > 0.0:
-                Fw = buffer_force(kb, cb, xw, v5)
-                p_buffer += (Fw - kb * xw) * v5
-        held = D[D_HELD] != 0.0
-        a4 = 0.0 if held else (Tc + Fc) / m2 - g
-        a5 = g - (Tw + Fw) / m3
+    a2, a3, p_brake = rotor_accelerations(t, q2, v2, v3, Mt, r * (Tw - Tc), P[P_J2], P, D)
+    Fc, Fw, p_buffer = buffer_forces(q4, v4, q5, v5, P)
+    held = P[P_EVENTS] != 0.0 and D[D_HELD] != 0.0
+    a4 = 0.0 if held else (Tc + Fc) / m2 - g
+    a5 = g - (Tw + Fw) / m3
     L_car = P[P_L0] - q4
     L_cw = P[P_L0] + P[P_LTOT] + q4
     rhoA = P[P_RHOA]
@@ -136,9 +164,7 @@ def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc:
     if slip and D[D_MODE] != 0.0:
         # Sliding: kinetic friction against the slip; sticking: s and ṡ stay as they are
         # (ṡ = 0) and the friction is whatever holds the rope (no work).
-        low = Tc if Tc < Tw else Tw
-        low = low if low > 0.0 else 0.0
-        F = -D[D_MODE] * low * P[P_GAIN_K]
+        F = -D[D_MODE] * capstan_low(Tc, Tw) * P[P_GAIN_K]
         acc_s = (Tc - Tw + F) / P[P_MSLIP]
     else:
         vs = 0.0

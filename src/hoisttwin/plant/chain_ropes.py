@@ -1,0 +1,149 @@
+"""Distributed ropes: the numbers of a rope cut into N links, shared by both backends.
+
+The discretisation of docs/ropes.md §2 (a moving mesh of N equal links per free rope, node
+masses ρ·A·ℓ, half-nodes on the end body and at the rim): :class:`SegmentedRopes` gives the
+link stiffness, damping and node masses at a car position and the static equilibrium;
+:func:`chain_link_columns` the output columns that come from the links (the tension where
+the rope leaves the sheave, the car's acceleration from the bottom link). The analytic
+model (:class:`hoisttwin.plant.analytic.ChainModel`) and the segmented MuJoCo twin
+(:mod:`hoisttwin.plant.segmented`) both use them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hoisttwin.params import HoistParams, ParameterError
+from hoisttwin.plant.ropes import RopeModel
+
+__all__ = ["DEFAULT_SEGMENTS", "MAX_SEGMENTS", "ChainState", "SegmentedRopes",
+           "chain_link_columns", "link_elongations"]
+
+#: Links per rope by default (docs/ropes.md: the first two modes within 0.2 % at N = 20).
+DEFAULT_SEGMENTS = 20
+#: Most links per rope accepted.
+MAX_SEGMENTS = 200
+#: Sides: car, counterweight.
+SIDES = ("car", "cw")
+
+
+@dataclass(frozen=True)
+class ChainState:
+    """One rope of N links at one car position.
+
+    Attributes
+    ----------
+    length_m : float
+        Free rope length L, m.
+    link_length_m : float
+        ℓ = L/N, m.
+    link_stiffness_N_per_m, link_damping_N_s_per_m : float
+        N·E·A/L and d·N·E·A/L.
+    node_mass_kg : float
+        ρ·A·ℓ, each interior node (the end body and the sheave carry half of it each).
+    """
+
+    length_m: float
+    link_length_m: float
+    link_stiffness_N_per_m: float
+    link_damping_N_s_per_m: float
+    node_mass_kg: float
+
+
+class SegmentedRopes:
+    """Rope numbers of both sides at a car position (the segmented :class:`RopeModel`).
+
+    Parameters
+    ----------
+    params : HoistParams
+        Machine parameters.
+    load_kg : float
+        Load in the car, kg.
+    segments : int
+        Links per rope, N.
+    """
+
+    def __init__(self, params: HoistParams, load_kg: float, segments: int) -> None:
+        if isinstance(segments, bool) or not isinstance(segments, int) or \
+                not 1 <= segments <= MAX_SEGMENTS:
+            raise ParameterError(f"rope_segments = {segments!r}: expected a whole number from "
+                                 f"1 to {MAX_SEGMENTS}")
+        self.n = segments
+        self.lumped = RopeModel(params, load_kg)
+        self.EA_N = self.lumped.EA_N
+        self.rho_A_kg_m = self.lumped.rho_A_kg_m
+        self.d_s = self.lumped.damping_per_stiffness_s
+        self.g = params.environment.gravity_m_s2
+        self.end_fixed_kg = {"car": self.lumped.car_side_fixed_kg,
+                             "cw": self.lumped.cw_side_fixed_kg}
+
+    def lengths(self, q4: float) -> dict[str, float]:
+        """Free rope lengths by side at car position ``q4`` (m)."""
+        L_car, L_cw = self.lumped.lengths(q4)
+        return {"car": float(L_car), "cw": float(L_cw)}
+
+    def chain(self, side: str, q4: float) -> ChainState:
+        """The :class:`ChainState` of rope ``side`` at car position ``q4`` (m)."""
+        L = self.lengths(q4)[side]
+        ell = L / self.n
+        k = self.EA_N / ell
+        return ChainState(L, ell, k, self.d_s * k, self.rho_A_kg_m * ell)
+
+    def end_mass(self, side: str, q4: float) -> float:
+        """Mass of the end body (car + load, or counterweight) with its half-node, kg."""
+        return self.end_fixed_kg[side] + 0.5 * self.chain(side, q4).node_mass_kg
+
+    def static_tensions(self, side: str, q4: float) -> np.ndarray:
+        """Link tensions in static equilibrium, N, from the sheave down (shape (N,)):
+        the weight below each link, T_i = g·(M + ρAℓ/2 + (N − i)·ρAℓ)."""
+        c = self.chain(side, q4)
+        i = np.arange(1, self.n + 1)
+        return self.g * (self.end_mass(side, q4) + (self.n - i) * c.node_mass_kg)
+
+    def static_elongations(self, side: str, q4: float) -> np.ndarray:
+        """Link elongations in static equilibrium, m (shape (N,))."""
+        return self.static_tensions(side, q4) / self.chain(side, q4).link_stiffness_N_per_m
+
+
+def link_elongations(side: str, r: float, q: np.ndarray, qn: np.ndarray) -> np.ndarray:
+    """Link elongations (m), shape (samples, N), from the thesis coordinates ``q`` (samples ×
+    5, or 6 with the slip s) and the node coordinates ``qn`` (samples × (N − 1)) of rope
+    ``side``, where node j's coordinate is the elongation of the link below it (u_j =
+    e_{j+1}: the segmented MuJoCo twin's joints). The same for rates: pass the velocities."""
+    q, qn = np.atleast_2d(q), np.atleast_2d(qn)
+    s = q[:, 5] if q.shape[1] > 5 else 0.0
+    if side == "car":
+        e1 = q[:, 0] + r * q[:, 2] - q[:, 3] - s - qn.sum(axis=1)
+    else:
+        e1 = q[:, 0] - r * q[:, 2] + q[:, 4] + s - qn.sum(axis=1)
+    return np.column_stack([e1, qn])
+
+
+def chain_link_columns(ropes: SegmentedRopes, r: float, q: np.ndarray, v: np.ndarray,
+                       nodes: dict[str, tuple[np.ndarray, np.ndarray]]
+                       ) -> dict[str, np.ndarray]:
+    """The columns that come from the links rather than the lumped formulas.
+
+    ``nodes``: per side, (u, u̇) of the link elongations 2…N (samples × (N − 1)). Returns
+    ``rope_tension_car_N``, ``rope_tension_cw_N`` — the tension where the rope leaves the
+    sheave (the top link's, plus the weight of the half-node at the rim) — and
+    ``car_accel_m_s2`` — the bottom link's tension on the car body, T_N/m_car − g.
+    """
+    q4 = q[:, 3]
+    g = ropes.g
+    out = {}
+    tensions = {}
+    for s in SIDES:
+        e = link_elongations(s, r, q, nodes[s][0])
+        ed = link_elongations(s, r, v, nodes[s][1])
+        c = [ropes.chain(s, float(x)) for x in q4]
+        k = np.array([x.link_stiffness_N_per_m for x in c])[:, None]
+        cd = np.array([x.link_damping_N_s_per_m for x in c])[:, None]
+        tensions[s] = np.where(e > 0.0, k * e + cd * ed, 0.0)  # laws.tension over arrays
+        out[f"rope_tension_{s}_N"] = tensions[s][:, 0] + g * 0.5 * np.array(
+            [x.node_mass_kg for x in c])
+    m_car = np.array([ropes.end_mass("car", float(x)) for x in q4])
+    out["car_accel_m_s2"] = tensions["car"][:, -1] / m_car - g
+    return out
