@@ -16,12 +16,16 @@ slip coupling, and judges the simulated motion:
 * **must slip** (car stalled): once the counterweight rests on its buffer (after the buffer
   contact its speed first falls below :data:`REST_SPEED_M_S`), the car must not be lifted by
   more than ``tolerance_m`` while the drive keeps turning upwards — the ropes slip instead.
-  With lumped ropes this verdict is **not evaluable**: the counterweight-side rope mass
-  rides on the counterweight body, so the buffer carries it too and the tension at the
-  sheave falls below the hanging rope's weight that the hand formula keeps (docs/events.md
-  §3) — a simulated "met" there would be a pass the physics does not support. The row then
-  reports the simulated lift and slip for information, ``simulated_met`` None and the hand
-  formula as the verdict to use.
+  This test runs with distributed ropes (N-link ropes, :data:`STALLED_SEGMENTS`) by default:
+  with lumped ropes the counterweight-side rope mass rides on the counterweight body, so
+  the buffer carries it too and the tension at the sheave falls below the hanging rope's
+  weight that the hand formula keeps (docs/events.md §3). Run on lumped ropes anyway
+  (``rope="lumped"``), the verdict is **not evaluable** — a simulated "met" there would be
+  a pass the physics does not support: the row then reports the simulated lift and slip
+  for information, ``simulated_met`` None and the hand formula as the verdict to use.
+* any other test in which a buffer is struck is judged with lumped ropes only as long as
+  the struck body does not come to rest on its buffer (then the same limit applies and the
+  verdict is not evaluable on lumped ropes).
 
 Beside each simulated verdict stands the hand formula of the standard (T1/T2 against
 e^(f·α)) for the same machine, so a difference between them is a finding about dynamics
@@ -30,6 +34,7 @@ e^(f·α)) for the same machine, so a difference between them is a finding about
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,7 +49,7 @@ from hoisttwin.plant.result import RunResult, events_summary
 
 __all__ = ["verdict_text", "TractionTestResult", "TractionTestReport", "traction_test_scenarios",
            "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
-           "MAX_DECEL_M_S2", "REST_SPEED_M_S"]
+           "MAX_DECEL_M_S2", "REST_SPEED_M_S", "STALLED_SEGMENTS"]
 
 #: Smallest mean car deceleration of an emergency stop, m/s² (EN 81-50 §5.11.2: the
 #: emergency-braking condition is computed with at least 0.5 m/s²).
@@ -53,12 +58,15 @@ MIN_EMERGENCY_DECEL_M_S2 = 0.5
 MAX_DECEL_M_S2 = 9.81
 #: Counterweight speed (m/s) below which it is at rest on its buffer (car-stalled test).
 REST_SPEED_M_S = 0.02
+#: Links per rope of the distributed ropes the car-stalled test runs on (docs/ropes.md: the
+#: first two rope modes within 0.2 % at 20 links).
+STALLED_SEGMENTS = 20
 #: The events after which a "must hold" test is judged (the drive is off from then on).
 _STOP_EVENTS = ("emergency_stop", "power_loss")
 
 #: Columns of the table (``traction_tests.csv``), with units in the names.
 TABLE_COLUMNS = (
-    "test", "scenario", "model", "check", "must", "friction_coefficient",
+    "test", "scenario", "model", "rope", "check", "must", "friction_coefficient",
     "hand_ratio", "hand_available_ratio", "hand_met", "simulated_met", "simulated_verdict",
     "verdict_reason",
     "slip_distance_m", "stopping_distance_m", "stopping_time_s", "mean_decel_m_s2",
@@ -144,7 +152,8 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
     tc, tw = result["rope_tension_car_N"], result["rope_tension_cw_N"]
     buf = result.columns.get("counterweight_buffer_force_N")
     row: dict[str, Any] = {
-        "test": hand["name"], "scenario": sf.name, "model": result.model, "check": hand["name"],
+        "test": hand["name"], "scenario": sf.name, "model": result.model,
+        "rope": result.solver.get("rope", "lumped"), "check": hand["name"],
         "must": hand["must"], "friction_coefficient": hand["friction_coefficient"],
         "hand_ratio": hand["ratio"], "hand_available_ratio": hand["available_ratio"],
         "hand_met": hand["met"], "peak_tension_car_N": float(np.max(tc)),
@@ -228,24 +237,57 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
                 f"{1e3 * row['slip_distance_m']:.0f} mm" if met else
                 f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
                 f"buffer (> {1e3 * tol:g} mm)")
-    if hand["must"] == "slip" and row.get("car_lift_m") is not None:
-        # Lumped ropes (the only kind these runs have): the counterweight-side rope mass
-        # rests on the buffer with the counterweight, so the simulated tension at the sheave
-        # is below the hanging rope's weight — the verdict cannot be trusted either way.
+    if row["rope"] == "lumped" and _rests_on_a_buffer(result):
+        # The rope mass lumped on a body resting on its buffer rests there too, so the
+        # simulated tension at the sheave lacks the hanging rope's weight: the verdict cannot
+        # be trusted either way.
         row["verdict_reason"] = (
-            f"not evaluable with lumped ropes: the counterweight-side rope mass rests on the "
-            f"buffer with the counterweight, so the tension at the sheave lacks the hanging "
-            f"rope's weight (simulated: {row['verdict_reason']}); use the hand formula "
-            f"({verdict_text(hand['met'])})")
+            f"not evaluable with lumped ropes: the rope mass lumped on a body resting on its "
+            f"buffer rests there too, so the tension at the sheave lacks the hanging rope's "
+            f"weight (simulated: {row['verdict_reason']}); run with distributed ropes, or "
+            f"use the hand formula ({verdict_text(hand['met'])})")
         row["simulated_met"] = None
     row["simulated_verdict"] = verdict_text(row["simulated_met"])
     return {k: row.get(k) for k in TABLE_COLUMNS}
 
 
-def _overrun_row(sf: ScenarioFile, hand: dict[str, Any], model: str, why: str
+#: The run kept for a test whose car left the shaft ends this long before it did, s.
+OVERRUN_MARGIN_S = 0.1
+
+
+def _run_until(sf: ScenarioFile, params: HoistParams, model: str, rope: str,
+               segments: int | None, t_fail_s: float | None) -> RunResult | None:
+    """The test's run up to :data:`OVERRUN_MARGIN_S` before the car left the shaft (on the
+    sample grid), or None if that instant is unknown or too early to keep anything."""
+    from hoisttwin.plant.simulate import simulate
+
+    if t_fail_s is None:
+        return None
+    dt = 0.005  # the scenarios' sample interval (a multiple of every backend's step)
+    duration = math.floor((t_fail_s - OVERRUN_MARGIN_S) / dt) * dt
+    if duration < 10 * dt:
+        return None
+    sc = build_scenario(sf, params=params, overrides={}, coupling="slip",
+                        duration_s=round(duration, 6))
+    return simulate(sc, model, rope=rope, rope_segments=segments)
+
+
+def _rests_on_a_buffer(result: RunResult) -> bool:
+    """True if the car or the counterweight comes to rest on its buffer (compressed, speed
+    below :data:`REST_SPEED_M_S`) at some sample of the run."""
+    for force, speed in (("car_buffer_force_N", "car_speed_m_s"),
+                         ("counterweight_buffer_force_N", "counterweight_speed_m_s")):
+        f = result.columns.get(force)
+        if f is not None and np.any((np.asarray(f) > 0.0)
+                                    & (np.abs(np.asarray(result[speed])) <= REST_SPEED_M_S)):
+            return True
+    return False
+
+
+def _overrun_row(sf: ScenarioFile, hand: dict[str, Any], model: str, rope: str, why: str
                  ) -> dict[str, Any]:
     row = {k: None for k in TABLE_COLUMNS}
-    row.update(test=hand["name"], scenario=sf.name, model=model, check=hand["name"],
+    row.update(test=hand["name"], scenario=sf.name, model=model, rope=rope, check=hand["name"],
                must=hand["must"], friction_coefficient=hand["friction_coefficient"],
                hand_ratio=hand["ratio"], hand_available_ratio=hand["available_ratio"],
                hand_met=hand["met"], simulated_met=False, simulated_verdict="NOT met",
@@ -256,7 +298,7 @@ def _overrun_row(sf: ScenarioFile, hand: dict[str, Any], model: str, why: str
 def run_traction_tests(params: HoistParams | str | None = None, *, model: str = "analytic",
                        overrides: dict[str, Any] | None = None,
                        names: tuple[str, ...] | None = None,
-                       progress: Any = None) -> TractionTestReport:
+                       progress: Any = None, rope: str | None = None) -> TractionTestReport:
     """Run every shipped traction-test scenario (or ``names``) on one machine.
 
     Parameters
@@ -271,6 +313,9 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         Scenario names; all of :func:`traction_test_scenarios` by default.
     progress : callable, optional
         ``progress(i, n, name)`` before each test.
+    rope : {"lumped", "segments"}, optional
+        Rope model for every test; by default the car-stalled test runs on distributed
+        ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.simulate import simulate
@@ -301,13 +346,24 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         if sf.traction_test.get("friction", "en81-50") == "en81-50":
             mu = {"traction.friction_coefficient": hand["friction_coefficient"]}
         scenario = build_scenario(sf, params=p.replace(mu), overrides={}, coupling="slip")
+        test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
+        segments = STALLED_SEGMENTS if test_rope == "segments" else None
         try:
-            result = simulate(scenario, model)
+            result = simulate(scenario, model, rope=test_rope, rope_segments=segments)
         except ShaftLimitError as exc:
             # The car ran beyond a buffer's stroke: a physical outcome of this test (the
             # traction did not stop it), reported as not met, not as a failed simulation.
-            tests.append(TractionTestResult(sf.name, sf, None, hand, _overrun_row(
-                sf, hand, model, str(exc))))
+            # The run up to shortly before that instant is kept, so that the verdict has its
+            # run folder and figure like every other.
+            row = _overrun_row(sf, hand, model, test_rope, str(exc))
+            result = _run_until(sf, p.replace(mu), model, test_rope, segments, exc.t_s)
+            if result is not None:
+                judged = judge(result, hand, sf)
+                row.update({k: judged[k] for k in (
+                    "slip_distance_m", "peak_tension_car_N", "peak_tension_cw_N",
+                    "min_tension_N", "slack", "counterweight_buffer_peak_force_N",
+                    "wall_time_s")})
+            tests.append(TractionTestResult(sf.name, sf, result, hand, row))
             continue
         tests.append(TractionTestResult(sf.name, sf, result, hand, judge(result, hand, sf)))
     return TractionTestReport(machine=machine, model=model, tests=tests)

@@ -64,7 +64,7 @@ def add_rope_options(p: argparse.ArgumentParser) -> None:
     """``--rope lumped|segments`` and ``--rope-segments N`` (run, modes)."""
     p.add_argument("--rope", choices=ROPES, default="lumped",
                    help="rope masses lumped at the rope ends (the thesis, default), or ropes "
-                        "of --rope-segments links (MuJoCo twin only)")
+                        "of --rope-segments links (both backends; modes: MuJoCo)")
     p.add_argument("--rope-segments", type=_whole("--rope-segments", 1, 200), default=20,
                    metavar="N", help="links per rope with --rope segments (default 20)")
 

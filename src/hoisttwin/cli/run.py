@@ -36,25 +36,17 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenario = scenario_from_args(args)
     size = check_output_size(scenario, args.force)
-    if args.rope == "segments" and args.model != "mujoco":
-        from hoisttwin.params import ParameterError
-
-        raise ParameterError("--rope segments: the segmented ropes exist in the MuJoCo twin "
-                             "only (add --model mujoco)")
     if args.callback != "auto" and (args.model != "mujoco" or args.rope == "segments"):
         from hoisttwin.params import ParameterError
 
         raise ParameterError(f"--callback {args.callback}: applies to --model mujoco with "
                              "lumped ropes only (leave it at auto)")
-    options = {"callback": args.callback} if args.model == "mujoco" else {}
+    options = {"callback": args.callback} if args.model == "mujoco" and args.rope == "lumped" \
+        else {}
     with staged_out(args, inputs=[args.params, args.scenario], expected_bytes=size) as folder:
-        if args.rope == "segments":  # docs/ropes.md
-            from hoisttwin.plant.segmented import simulate_segmented
-
-            result = simulate_segmented(scenario, segments=args.rope_segments,
-                                        progress=not args.quiet)
-        else:
-            result = simulate(scenario, args.model, progress=not args.quiet, **options)
+        segments = args.rope_segments if args.rope == "segments" else None
+        result = simulate(scenario, args.model, rope=args.rope, rope_segments=segments,
+                          progress=not args.quiet, **options)
         result.save(folder)
         if args.scenario:  # the run folder says what it ran: the scenario file beside it
             from hoisttwin.io.scenario_file import scenario_source_text

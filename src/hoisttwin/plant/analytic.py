@@ -75,7 +75,14 @@ __all__ = ["ShaftLimitError", "STATE_NAMES", "STATE_INDEX", "AnalyticModel", "So
            "equilibrium_state", "SOLVER_METHODS"]
 
 class ShaftLimitError(SimulationError):
-    """The car left the shaft (ran into the machine or into the pit): the run failed."""
+    """The car left the shaft (ran into the machine or into the pit): the run failed.
+
+    ``t_s``: when, s (None if not known).
+    """
+
+    def __init__(self, message: str, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.t_s = t_s
 
 
 STATE_NAMES: tuple[str, ...] = (
@@ -251,6 +258,25 @@ class AnalyticModel:
         }
         return np.array([float(values[k]) for k in lumped.P_FIELDS])
 
+    #: The analytic Jacobian :meth:`jac` exists (the integrators difference otherwise).
+    has_jacobian = True
+
+    def atol(self, scale: float = 1.0) -> np.ndarray:
+        """Absolute tolerance per state (:data:`BASE_ATOL` times ``scale``)."""
+        return BASE_ATOL * scale
+
+    def car_mass(self, x: np.ndarray) -> float:
+        """Mass of the car body in the equations at state ``x``, kg (m2 with lumped ropes)."""
+        return self.ropes.at(float(x[3]))[4]
+
+    def rotor_inertia(self, x: np.ndarray) -> float:
+        """Rotor inertia in the equations at state ``x``, kg·m² (J2 with lumped ropes)."""
+        return self.J2
+
+    def shaft_error(self, t: float, q4: float) -> ShaftLimitError:
+        """The :class:`ShaftLimitError` of the car at ``q4`` (m) leaving the shaft at ``t``."""
+        return ShaftLimitError(self.shaft_message(t, q4), t_s=float(t))
+
     def shaft_message(self, t: float, q4: float) -> str:
         """Why a run stops when the car leaves the shaft (for :class:`ShaftLimitError`)."""
         where = "above the top landing (into the machine)" if q4 > 0 else \
@@ -304,7 +330,7 @@ class AnalyticModel:
         """dx/dt at time ``t`` (s) for state ``x`` (layout :data:`STATE_NAMES`):
         :func:`hoisttwin.plant.core.lumped.lumped_rhs`, compiled."""
         if self.guard_shaft and not self.q4_min < x[3] < self.q4_max:
-            raise ShaftLimitError(self.shaft_message(t, float(x[3])))
+            raise self.shaft_error(t, float(x[3]))
         out = np.empty(_N)
         self._rhs(float(t), x, self.P, self.D, *self._tables, out)
         return out
@@ -619,7 +645,7 @@ class AnalyticModel:
         finally:
             self.brake_mode = mode
         i = STATE_INDEX
-        return float(d[i["v2"]] - d[i["v3"]]) / (1.0 / self.J1 + 1.0 / self.J2)
+        return float(d[i["v2"]] - d[i["v3"]]) / (1.0 / self.J1 + 1.0 / self.rotor_inertia(x))
 
     def brake_mode_after(self, t: float, x: np.ndarray) -> int:
         """The brake's mode at relative rest (q̇3 = q̇2): held (0) if the static torque
@@ -722,7 +748,7 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
     t_end = float(t_samples[-1])
     model.guard_shaft = settings.method in ("lsoda", "lsoda-nojac", "radau", "bdf")
     x = model.initial_state()
-    atol = BASE_ATOL * settings.atol_scale
+    atol = model.atol(settings.atol_scale)
     out = np.empty((t_samples.size, x.size))
     out[0] = x
     counts = {"nfev": 0, "njev": 0}
@@ -756,9 +782,10 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         inner = t_samples[i0:i1]
         tt = np.concatenate(([t0], inner, [t1] if (inner.size == 0 or inner[-1] < t1) else []))
         if settings.method in ("lsoda", "lsoda-nojac"):
-            sol, info = odeint(f_odeint, x, tt, Dfun=j_odeint if settings.method == "lsoda"
-                               else None, rtol=settings.rtol, atol=atol, tcrit=[t1],
-                               mxstep=10**7, full_output=True)
+            use_jac = settings.method == "lsoda" and model.has_jacobian
+            sol, info = odeint(f_odeint, x, tt, Dfun=j_odeint if use_jac else None,
+                               rtol=settings.rtol, atol=atol, tcrit=[t1], mxstep=10**7,
+                               full_output=True)
             if info["message"] != "Integration successful.":
                 raise solver_failed(model.scenario.params, t0, info["message"], x, STATE_INDEX)
             ys = sol
@@ -817,7 +844,8 @@ def _switch_slip_mode(model: AnalyticModel, slip: SlipCoupling, x: np.ndarray,
 
 
 def _hybrid_odeint_functions(model: AnalyticModel, t_end_s: float
-                             ) -> tuple[Callable[..., np.ndarray], Callable[..., np.ndarray]]:
+                             ) -> tuple[Callable[..., np.ndarray],
+                                        Callable[..., np.ndarray] | None]:
     """odeint's (f(y, t), Dfun(y, t)) for the hybrid integrations (stick/slip, events).
 
     Stop, not hang, if the equations are stiff beyond the tolerances. Sliding is costlier
@@ -837,7 +865,7 @@ def _hybrid_odeint_functions(model: AnalyticModel, t_end_s: float
     def j_odeint(y: np.ndarray, t: float) -> np.ndarray:
         return model.jac(t, y)
 
-    return f_odeint, j_odeint
+    return f_odeint, (j_odeint if model.has_jacobian else None)
 
 
 def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
@@ -907,7 +935,8 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
             # Locate the switch inside (grid[hit-1], grid[hit]].
             ta, tb = float(grid[hit - 1]), float(grid[hit])
             inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
-            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA", jac=model.jac,
+            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
+                            jac=model.jac if model.has_jacobian else None,
                             rtol=settings.rtol, atol=atol, t_eval=inner, events=event)
             if not res.success:
                 raise solver_failed(model.scenario.params, ta, res.message, ys[hit - 1],
@@ -956,7 +985,7 @@ def _enter_phase(model: AnalyticModel, t: float, x: np.ndarray, old: Phase, new:
     if old.drive_torque_on and not new.drive_torque_on:
         x[i["M"]] = 0.0
     if new.car_held and not old.car_held:
-        m2 = model.ropes.at(float(x[i["q4"]]))[4]
+        m2 = model.car_mass(x)
         x[i["W_dissipated"]] += 0.5 * m2 * float(x[i["v4"]]) ** 2
         x[i["v4"]] = 0.0
     model.phase = new
@@ -1066,8 +1095,7 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                                             & (ys[kept, STATE_INDEX["q4"]] < model.q4_max)))
             if out_of_shaft.size:
                 j = int(out_of_shaft[0])
-                raise ShaftLimitError(model.shaft_message(float(grid[j]),
-                                                          float(ys[j, STATE_INDEX["q4"]])))
+                raise model.shaft_error(float(grid[j]), float(ys[j, STATE_INDEX["q4"]]))
             check_states(params, grid[kept], ys[kept], STATE_INDEX, limits=model.limits)
             t_keep = tw_end if hit is None else grid[hit - 1]
             while k < n_samples and t_samples[k] <= t_keep:
@@ -1080,7 +1108,8 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
             inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
             try:
                 res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
-                                jac=model.jac, rtol=settings.rtol, atol=atol, t_eval=inner,
+                                jac=model.jac if model.has_jacobian else None,
+                                rtol=settings.rtol, atol=atol, t_eval=inner,
                                 events=[ev_slip, ev_brake])
             except ValueError:
                 # scipy's root bracketing found no sign change between two of its own steps
@@ -1088,7 +1117,8 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                 # the same instant): take the switch at the grid point tb (≤ one check
                 # interval late) and integrate the samples inside without events.
                 res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
-                                jac=model.jac, rtol=settings.rtol, atol=atol, t_eval=inner)
+                                jac=model.jac if model.has_jacobian else None,
+                                rtol=settings.rtol, atol=atol, t_eval=inner)
                 counts["switches_on_grid"] = counts.get("switches_on_grid", 0) + 1
             if not res.success:
                 raise solver_failed(params, ta, res.message, ys[hit - 1], STATE_INDEX)

@@ -36,7 +36,7 @@ from hoisttwin.assets import MECHANISM_FILE, SCENE_FILE, model_file
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant import native
-from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel, ShaftLimitError
+from hoisttwin.plant.analytic import STATE_INDEX, AnalyticModel
 from hoisttwin.plant.controller import DriveController, SpeedLoop
 from hoisttwin.plant.core import mujoco_step
 from hoisttwin.plant.core import record as rec
@@ -611,8 +611,7 @@ class MujocoTwin:
                     raise MujocoDivergenceError(self._divergence_message(
                         t_samples[i - 1], warned, (t_samples[:i], Q[:i], V[:i], Ms[:i]), cause))
                 if not q4_min < qp[3] < q4_max:
-                    raise ShaftLimitError(self._analytic.shaft_message(float(d.time),
-                                                                       float(qp[3])))
+                    raise self._analytic.shaft_error(float(d.time), float(qp[3]))
                 Q[i] = qp
                 V[i] = d.qvel[dadr]
                 Ms[i] = d.act[aa]

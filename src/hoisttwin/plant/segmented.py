@@ -61,7 +61,7 @@ import numpy as np
 
 from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.plant.analytic import AnalyticModel, ShaftLimitError
+from hoisttwin.plant.analytic import AnalyticModel
 from hoisttwin.plant.chain_ropes import (
     DEFAULT_SEGMENTS,
     MAX_SEGMENTS,
@@ -715,7 +715,7 @@ class SegmentedTwin:
                         f"segmented MuJoCo twin diverged between t = {t_samples[i - 1]:.4f} s "
                         f"and the next sample ({what}); time step {h:g} s, {self.n} links")
                 if not q4_min < q4 < q4_max:
-                    raise ShaftLimitError(self._analytic.shaft_message(float(d.time), q4))
+                    raise self._analytic.shaft_error(float(d.time), q4)
                 record(i)
                 if progress is not None and i % 200 == 0:
                     progress(float(t_samples[i]))

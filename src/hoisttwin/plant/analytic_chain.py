@@ -1,0 +1,198 @@
+"""The analytic backend with distributed ropes: :mod:`hoisttwin.plant.core.chain` integrated.
+
+Each rope as N links and N − 1 point masses (docs/ropes.md §2), the same discretisation as
+the segmented MuJoCo twin, so that distributed ropes have an analytic reference exactly as
+lumped ones do. Everything else — the drive, slip on the sheave, brake, buffers, events —
+is the lumped model's, through the same laws, and the run goes through the same hybrid
+integrator (:func:`hoisttwin.plant.analytic.integrate`); LSODA differences the Jacobian
+(21 + 4·(N − 1) states).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from hoisttwin.params import ParameterError
+from hoisttwin.plant.analytic import (
+    BASE_ATOL,
+    STATE_INDEX,
+    STATE_NAMES,
+    AnalyticModel,
+    SolverSettings,
+    integrate,
+)
+from hoisttwin.plant.chain_ropes import DEFAULT_SEGMENTS, SegmentedRopes, chain_link_columns
+from hoisttwin.plant.controller import CONTROLLER_STATES
+from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
+from hoisttwin.plant.sampling import sample_times, stderr_progress
+from hoisttwin.plant.scenario import Scenario
+
+__all__ = ["ChainModel", "simulate_analytic_chain", "node_state_names"]
+
+
+def node_state_names(segments: int) -> tuple[str, ...]:
+    """Names of the node states after :data:`STATE_NAMES`: ``y_car1`` … (m, car side up +),
+    ``y_cw1`` … (m, counterweight side down +), then their rates ``vy_car1`` …, ``vy_cw1`` …."""
+    j = range(1, segments)
+    return (*(f"y_car{k}" for k in j), *(f"y_cw{k}" for k in j),
+            *(f"vy_car{k}" for k in j), *(f"vy_cw{k}" for k in j))
+
+
+class ChainModel(AnalyticModel):
+    """:class:`AnalyticModel` with N-link ropes (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated run definition.
+    segments : int
+        Links per rope, N (1 … :data:`~hoisttwin.plant.chain_ropes.MAX_SEGMENTS`).
+    """
+
+    has_jacobian = False
+
+    def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS) -> None:
+        super().__init__(scenario)
+        self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments)
+        self.n = segments
+        self.state_names = (*STATE_NAMES, *node_state_names(segments))
+        self._work = np.zeros((4, segments))
+        from hoisttwin.plant.core import compiled
+
+        self._chain_rhs = compiled.chain_rhs
+
+    def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        """dx/dt (:func:`hoisttwin.plant.core.chain.chain_rhs`, compiled)."""
+        if self.guard_shaft and not self.q4_min < x[3] < self.q4_max:
+            raise self.shaft_error(t, float(x[3]))
+        out = np.empty(x.size)
+        self._chain_rhs(float(t), x, self.P, self.D, self.n, *self._tables, self._work, out)
+        return out
+
+    def jac(self, t: float, x: np.ndarray) -> np.ndarray:  # noqa: D102
+        raise NotImplementedError("the chain model has no analytic Jacobian")
+
+    def atol(self, scale: float = 1.0) -> np.ndarray:
+        """Node positions to 10 nm, their rates to 1e-7 m/s, as the lumped positions."""
+        m = self.n - 1
+        return np.concatenate([BASE_ATOL, np.full(2 * m, 1e-8), np.full(2 * m, 1e-7)]) * scale
+
+    def car_mass(self, x: np.ndarray) -> float:
+        """The car body: car + load + the bottom half-node, kg."""
+        return self.chain.end_mass("car", float(x[3]))
+
+    def rotor_inertia(self, x: np.ndarray) -> float:
+        """J2 plus the rim half-nodes' r²·m, kg·m²."""
+        q4 = float(x[3])
+        m_top = 0.5 * (self.chain.chain("car", q4).node_mass_kg
+                       + self.chain.chain("cw", q4).node_mass_kg)
+        return self.J2 + self.r * self.r * m_top
+
+    def rope_tensions(self, x: np.ndarray) -> tuple[float, float]:
+        """(T_car, T_cw) of the top links, N: the tensions on the sheave's groove."""
+        from hoisttwin.plant.core.chain import chain_links
+        from hoisttwin.plant.core.laws import tension
+
+        s, vs = (float(x[11]), float(x[12])) if self.slip is not None else (0.0, 0.0)
+        e, ed = np.zeros(self.n), np.zeros(self.n)
+        out = []
+        for side, name in ((0, "car"), (1, "cw")):
+            chain_links(x, self.n, side, self.r, s, vs, e, ed)
+            c = self.chain.chain(name, float(x[3]))
+            out.append(tension(c.link_stiffness_N_per_m, c.link_damping_N_s_per_m,
+                               float(e[0]), float(ed[0])))
+        return out[0], out[1]
+
+    def initial_state(self) -> np.ndarray:
+        """Static equilibrium with q3 = p/r (p the start position), or the zero start."""
+        x = np.zeros(len(self.state_names))
+        p = self.scenario.start_position_m
+        m = self.n - 1
+        if self.scenario.start == "zero":
+            x[STATE_INDEX["q3"]] = p / self.r
+            x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
+            x[21:21 + m] = p
+            x[21 + m:21 + 2 * m] = p
+            return x
+        ro, g = self.chain, self.g
+        q4 = p
+        for _ in range(50):
+            m2, m3 = ro.lumped.side_masses(q4)
+            q1 = -(float(m2) + float(m3)) * g / self.k1
+            new = q1 + p - float(ro.static_elongations("car", q4).sum())
+            if new == q4:
+                break
+            q4 = new
+        m2, m3 = (float(v) for v in ro.lumped.side_masses(q4))
+        q1 = -(m2 + m3) * g / self.k1
+        e_car, e_cw = ro.static_elongations("car", q4), ro.static_elongations("cw", q4)
+        q5 = -q1 + p + float(e_cw.sum())
+        x[STATE_INDEX["q1"]] = q1
+        x[STATE_INDEX["q2"]] = -self.loop.balance_torque(m2, m3) / self.k2
+        x[STATE_INDEX["q3"]] = p / self.r
+        x[STATE_INDEX["q4"]] = q4
+        x[STATE_INDEX["q5"]] = q5
+        # Node j carries the links below it: y_j = q4 + Σ_{i>j} e_i (car, up +),
+        # q5 − Σ_{i>j} e_i (counterweight, down +).
+        below_c = np.cumsum(e_car[::-1])[::-1]  # Σ_{i≥k} e_i, k = 1…N
+        below_w = np.cumsum(e_cw[::-1])[::-1]
+        x[21:21 + m] = q4 + below_c[1:]
+        x[21 + m:21 + 2 * m] = q5 - below_w[1:]
+        return x
+
+    def node_elongations(self, y: np.ndarray, vy: np.ndarray, q: np.ndarray, v: np.ndarray
+                         ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per side, (u, u̇) of links 2…N at the samples from the node states (the segmented
+        twin's node coordinates, for :func:`chain_link_columns`)."""
+        m = self.n - 1
+        out = {}
+        for side, col, sg, off in (("car", 3, 1.0, 0), ("cw", 4, -1.0, m)):
+            pos = np.column_stack([y[:, off:off + m], q[:, col]])
+            vel = np.column_stack([vy[:, off:off + m], v[:, col]])
+            out[side] = (sg * (pos[:, :-1] - pos[:, 1:]), sg * (vel[:, :-1] - vel[:, 1:]))
+        return out
+
+
+def simulate_analytic_chain(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
+                            progress: bool = False, settings: SolverSettings | None = None
+                            ) -> RunResult:
+    """Run a scenario on the analytic model with N-link ropes and return the RunResult.
+
+    Columns are those of every backend, with the rope tensions at the sheave and the car
+    acceleration from the links (:func:`~hoisttwin.plant.chain_ropes.chain_link_columns`),
+    as the segmented MuJoCo twin gives them.
+    """
+    settings = settings or SolverSettings()
+    if settings.method not in ("lsoda", "lsoda-nojac"):
+        raise ParameterError(f"method = {settings.method!r}: the chain model runs with lsoda")
+    model = ChainModel(scenario, segments)
+    t = sample_times(scenario)
+    cb = stderr_progress(scenario.duration_s, f"analytic (segments) {scenario.label}") \
+        if progress else None
+    t_load = time.perf_counter()
+    model.rhs(0.0, model.initial_state())  # compiled code loaded outside the run's clock
+    load_s = time.perf_counter() - t_load
+    wall0 = time.perf_counter()
+    x, info = integrate(model, t, settings, progress=cb)
+    wall = time.perf_counter() - wall0
+    qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
+    vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
+    energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    solver: dict[str, Any] = {
+        "backend": f"analytic with {segments}-link ropes (plant.core.chain, scipy)",
+        **settings.describe(), **info, "jacobian": "finite differences (LSODA)",
+        "rhs": "plant.core.chain, compiled (numba)", "rhs_load_s": load_s,
+        "rope": "segments", "rope_segments": segments,
+        "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N", "car_accel_m_s2"]}
+    solver.pop("atol", None)
+    drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
+    q, v = x[:, qi], x[:, vi]
+    result = make_result(scenario, "analytic", t, q, v, x[:, STATE_INDEX["M"]], energy,
+                         solver, wall, drive_states=drive)
+    m = segments - 1
+    nodes = model.node_elongations(x[:, 21:21 + 2 * m], x[:, 21 + 2 * m:21 + 4 * m], q, v)
+    result.columns.update(chain_link_columns(model.chain, model.r, q, v, nodes))
+    return result
