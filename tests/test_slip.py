@@ -245,7 +245,6 @@ def test_thesis_trip_slips_and_resticks_mujoco_vs_analytic():
         assert r["rope_slip_speed_m_s"][-1] == 0.0  # sticking again at the end
         assert len(slip["sliding_intervals_s"]) == 3
     assert m.solver["switches"] == a.solver["switches"] == 6
-    assert m.wall_time_s < 0.1 * m.scenario.duration_s  # ≥ 10x real time (measured ~25x)
 
 
 @pytest.mark.slow

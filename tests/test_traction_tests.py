@@ -60,26 +60,46 @@ def test_car_loading_verdict_flips_at_the_capstan_limit(factor: float, holds: bo
 @pytest.mark.slow
 @pytest.mark.parametrize("machine", ["thesis_machine", "mx_rope_corrected"])
 def test_simulated_verdicts_beside_the_hand_formula(machine: str):
-    """Car loading and both emergency-braking tests: simulated verdict = hand verdict on both
-    machines. Car stalled: not evaluable with lumped ropes on either machine — the buffer
-    carries the counterweight-side rope mass, so the tension at the sheave falls below that
-    rope's weight (checked here as the reason); the row names the hand verdict instead."""
+    """Every test: simulated verdict = hand verdict on both machines, the car-stalled test on
+    20-link ropes (the default), and every verdict has its run (the empty-car-up braking test,
+    whose car leaves the shaft, keeps its run up to then)."""
     report = run_traction_tests(machine)
     rows = {r["check"]: r for r in report.rows}
     assert set(TABLE_COLUMNS) <= set(next(iter(rows.values())))
-    for name in ("car loading", "emergency braking, empty car up",
-                 "emergency braking, rated load down"):
-        assert rows[name]["simulated_met"] == rows[name]["hand_met"], rows[name]
-    stalled = rows["car stalled"]
-    assert stalled["simulated_met"] is None and stalled["simulated_verdict"] == "not evaluable"
-    assert "not evaluable with lumped ropes" in stalled["verdict_reason"]
-    assert stalled["hand_met"] is (machine == "mx_rope_corrected")
-    assert report.summary()["all_simulated_met"] is False
-    assert report.summary()["not_evaluable"] == ["car stalled"]
-    test = next(t for t in report.tests if t.hand["name"] == "car stalled")
-    late = test.result.time_s > test.result.time_s[-1] - 1.0  # on the buffer, drive stopped
-    # The hand formula's T2 is the hanging counterweight-side rope's weight.
-    assert np.max(test.result["rope_tension_cw_N"][late]) < test.hand["rope_tension_cw_N"]
+    for name, row in rows.items():
+        assert row["simulated_met"] == row["hand_met"], row
+    assert rows["car stalled"]["rope"] == "segments"
+    assert rows["car stalled"]["hand_met"] is (machine == "mx_rope_corrected")
+    assert all(t.result is not None for t in report.tests)
+    assert report.summary()["not_evaluable"] == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["thesis_machine", "mx_rope_corrected"])
+def test_car_stalled_on_lumped_ropes_is_not_evaluable(machine: str):
+    """On lumped ropes the buffer carries the counterweight-side rope mass, so the tension at
+    the sheave falls below that rope's weight (checked here as the reason): the verdict is
+    not evaluable, never met, and names the hand verdict. Thesis machine (the ropes hold, the
+    counterweight rests on its buffer): on 20-link ropes the tension at the sheave is the
+    hanging rope's weight, the hand formula's T2, within 2 %; on lumped ropes it is below."""
+    lumped = run_traction_tests(machine, names=("en81_car_stalled",), rope="lumped")
+    row = lumped.rows[0]
+    assert row["simulated_met"] is None and row["simulated_verdict"] == "not evaluable"
+    assert "not evaluable with lumped ropes" in row["verdict_reason"]
+    assert lumped.summary()["all_simulated_met"] is False
+    assert lumped.summary()["not_evaluable"] == ["car stalled"]
+    if machine != "thesis_machine":
+        return  # (the ropes slide: T2 is the kinetic capstan share, not the rope's weight)
+    seg = run_traction_tests(machine, names=("en81_car_stalled",))
+    hand_T2 = lumped.tests[0].hand["rope_tension_cw_N"]
+    for rep, below in ((lumped, True), (seg, False)):
+        r = rep.tests[0].result
+        late = r.time_s > r.time_s[-1] - 1.0  # on the buffer, drive stopped
+        T2 = float(np.mean(r["rope_tension_cw_N"][late]))
+        if below:
+            assert np.max(r["rope_tension_cw_N"][late]) < hand_T2
+        else:
+            assert T2 == pytest.approx(hand_T2, rel=0.02)
 
 
 def test_car_loading_not_met_when_the_brake_slides():

@@ -271,6 +271,38 @@ def analytic_modes(model: AnalyticModel, q4: float) -> ModeSet:
     return modes_from_eigen(lam, vec[:5], masses, _COORD_FAMILY, q4, "analytic")
 
 
+def chain_modes(model: Any, q4: float, rel_step: float = 1e-7) -> ModeSet:
+    """Poles of the analytic model with N-link ropes (:class:`~hoisttwin.plant.
+    analytic_chain.ChainModel`) at car position ``q4`` (m).
+
+    The Jacobian by central differences of the compiled right-hand side at the static
+    equilibrium (step ``rel_step``·max(1, |x_i|) per state: the equations are linear in
+    every state but q4 while the ropes are taut, so the differences are exact up to
+    round-off), on the mechanical states, the drive's M and the nodes.
+    """
+    x = model.equilibrium_at(q4)
+    m = model.n - 1
+    pos = [*range(5), *range(21, 21 + 2 * m)]
+    vel = [*range(5, 10), *range(21 + 2 * m, 21 + 4 * m)]
+    idx = [*pos, *vel, STATE_INDEX["M"]]
+    J = np.empty((len(idx), len(idx)))
+    for c, i in enumerate(idx):
+        h = rel_step * max(1.0, abs(float(x[i])))
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        J[:, c] = (model.rhs(0.0, xp)[idx] - model.rhs(0.0, xm)[idx]) / (2.0 * h)
+    lam, vec = np.linalg.eig(J)
+    c_car, c_cw = model.chain.chain("car", q4), model.chain.chain("cw", q4)
+    m_top = 0.5 * (c_car.node_mass_kg + c_cw.node_mass_kg)
+    masses = np.array([model.m1 + m_top, model.J1, model.rotor_inertia(x),
+                       model.chain.end_mass("car", q4), model.chain.end_mass("cw", q4),
+                       *([c_car.node_mass_kg] * m), *([c_cw.node_mass_kg] * m)])
+    families = [*_COORD_FAMILY, *(["car_rope"] * m), *(["counterweight_rope"] * m)]
+    return modes_from_eigen(lam, vec[:len(pos)], masses, families, q4,
+                            f"analytic ({model.n}-link ropes)")
+
+
 # -- MuJoCo ----------------------------------------------------------------------------------
 def mujoco_modes(twin: Any, q4: float, eps: float = 1e-6) -> ModeSet:
     """Poles of a MuJoCo twin at car position ``q4`` (m), by ``mujoco.mjd_transitionFD``.
@@ -360,10 +392,11 @@ def modes_along_travel(scenario: Scenario, positions: Iterable[float], *,
     Parameters
     ----------
     method : {"analytic", "mujoco"}
-        Analytic Jacobian (lumped ropes only) or MuJoCo finite differences.
+        The analytic model (its Jacobian; with segments, central differences of its
+        right-hand side) or MuJoCo finite differences.
     rope : {"lumped", "segments"}
-        The thesis' lumped rope masses, or ropes of ``segments`` links (MuJoCo only,
-        :mod:`hoisttwin.plant.segmented`).
+        The thesis' lumped rope masses, or ropes of ``segments`` links
+        (:mod:`hoisttwin.plant.analytic_chain`, :mod:`hoisttwin.plant.segmented`).
     timestep_s : float, optional
         MuJoCo time step of the linearised map (default: the twin's own).
     progress : callable, optional
@@ -373,14 +406,18 @@ def modes_along_travel(scenario: Scenario, positions: Iterable[float], *,
         raise ParameterError(f"rope = {rope!r}: expected one of {', '.join(ROPES)}")
     if method not in ("analytic", "mujoco"):
         raise ParameterError(f"method = {method!r}: expected analytic or mujoco")
-    if rope == "segments" and method == "analytic":
-        raise ParameterError("rope = 'segments': the segmented ropes exist in the MuJoCo twin "
-                             "only (use method 'mujoco')")
     if scenario.coupling != "noslip":
         raise ParameterError(f"coupling = {scenario.coupling!r}: modes are computed for the "
                              "no-slip ropes only (a stick/slip law has no linearisation)")
     pos = [float(p) for p in positions]
-    if method == "analytic":
+    if method == "analytic" and rope == "segments":
+        from hoisttwin.plant.analytic_chain import ChainModel
+
+        chain = ChainModel(scenario, segments)
+
+        def one(q4: float) -> ModeSet:
+            return chain_modes(chain, q4)
+    elif method == "analytic":
         model = AnalyticModel(scenario)
 
         def one(q4: float) -> ModeSet:

@@ -110,12 +110,8 @@ def register(sub: Any) -> argparse.ArgumentParser:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     """Run ``hoisttwin modes``: exit 0 (2 for bad input, nothing written)."""
-    from hoisttwin.params import ParameterError
 
     method = args.model or ("mujoco" if args.rope == "segments" else "analytic")
-    if args.rope == "segments" and method == "analytic":
-        raise ParameterError("--model analytic with --rope segments: the segmented ropes exist "
-                             "in the MuJoCo twin only (use --model mujoco)")
     scenario = scenario_from_args(args)
     from hoisttwin.analysis.modes import modes_study
 

@@ -24,7 +24,12 @@ from hoisttwin.plant.analytic import (
     SolverSettings,
     integrate,
 )
-from hoisttwin.plant.chain_ropes import DEFAULT_SEGMENTS, SegmentedRopes, chain_link_columns
+from hoisttwin.plant.chain_ropes import (
+    DEFAULT_SEGMENTS,
+    SegmentedRopes,
+    chain_link_columns,
+    chain_mechanical_energy,
+)
 from hoisttwin.plant.controller import CONTROLLER_STATES
 from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
 from hoisttwin.plant.sampling import sample_times, stderr_progress
@@ -108,31 +113,41 @@ class ChainModel(AnalyticModel):
 
     def initial_state(self) -> np.ndarray:
         """Static equilibrium with q3 = p/r (p the start position), or the zero start."""
-        x = np.zeros(len(self.state_names))
         p = self.scenario.start_position_m
         m = self.n - 1
         if self.scenario.start == "zero":
+            x = np.zeros(len(self.state_names))
             x[STATE_INDEX["q3"]] = p / self.r
             x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
             x[21:21 + m] = p
             x[21 + m:21 + 2 * m] = p
             return x
-        ro, g = self.chain, self.g
         q4 = p
-        for _ in range(50):
-            m2, m3 = ro.lumped.side_masses(q4)
-            q1 = -(float(m2) + float(m3)) * g / self.k1
-            new = q1 + p - float(ro.static_elongations("car", q4).sum())
+        for _ in range(50):  # the car where the stretched ropes hold it (a fixed point)
+            m2, m3 = self.chain.lumped.side_masses(q4)
+            q1 = -(float(m2) + float(m3)) * self.g / self.k1
+            new = q1 + p - float(self.chain.static_elongations("car", q4).sum())
             if new == q4:
                 break
             q4 = new
+        return self.equilibrium_at(q4, p / self.r)
+
+    def equilibrium_at(self, q4: float, rotor_angle_rad: float | None = None) -> np.ndarray:
+        """Static equilibrium with the car at ``q4`` (m); the rotor angle follows from the
+        rope stretch, or is ``rotor_angle_rad`` (the car, counterweight and nodes then
+        shifted rigidly, the rope numbers still those at ``q4`` — only if the rhs were given
+        them apart; used with the angle the stretch gives)."""
+        x = np.zeros(len(self.state_names))
+        m = self.n - 1
+        ro, g, r = self.chain, self.g, self.r
         m2, m3 = (float(v) for v in ro.lumped.side_masses(q4))
         q1 = -(m2 + m3) * g / self.k1
         e_car, e_cw = ro.static_elongations("car", q4), ro.static_elongations("cw", q4)
-        q5 = -q1 + p + float(e_cw.sum())
+        q3 = (q4 - q1 + float(e_car.sum())) / r if rotor_angle_rad is None else rotor_angle_rad
+        q5 = -q1 + r * q3 + float(e_cw.sum())
         x[STATE_INDEX["q1"]] = q1
         x[STATE_INDEX["q2"]] = -self.loop.balance_torque(m2, m3) / self.k2
-        x[STATE_INDEX["q3"]] = p / self.r
+        x[STATE_INDEX["q3"]] = q3
         x[STATE_INDEX["q4"]] = q4
         x[STATE_INDEX["q5"]] = q5
         # Node j carries the links below it: y_j = q4 + Σ_{i>j} e_i (car, up +),
@@ -195,4 +210,6 @@ def simulate_analytic_chain(scenario: Scenario, *, segments: int = DEFAULT_SEGME
     m = segments - 1
     nodes = model.node_elongations(x[:, 21:21 + 2 * m], x[:, 21 + 2 * m:21 + 4 * m], q, v)
     result.columns.update(chain_link_columns(model.chain, model.r, q, v, nodes))
+    result.energy["E_mech"] = chain_mechanical_energy(model.chain, scenario.params.machine, q,
+                                                      v, nodes)
     return result

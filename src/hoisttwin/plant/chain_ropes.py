@@ -12,6 +12,7 @@ model (:class:`hoisttwin.plant.analytic.ChainModel`) and the segmented MuJoCo tw
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.ropes import RopeModel
 
 __all__ = ["DEFAULT_SEGMENTS", "MAX_SEGMENTS", "ChainState", "SegmentedRopes",
-           "chain_link_columns", "link_elongations"]
+           "chain_link_columns", "link_elongations", "chain_mechanical_energy"]
 
 #: Links per rope by default (docs/ropes.md: the first two modes within 0.2 % at N = 20).
 DEFAULT_SEGMENTS = 20
@@ -146,4 +147,36 @@ def chain_link_columns(ropes: SegmentedRopes, r: float, q: np.ndarray, v: np.nda
             [x.node_mass_kg for x in c])
     m_car = np.array([ropes.end_mass("car", float(x)) for x in q4])
     out["car_accel_m_s2"] = tensions["car"][:, -1] / m_car - g
+    return out
+
+
+def chain_mechanical_energy(ropes: SegmentedRopes, machine: Any, q: np.ndarray, v: np.ndarray,
+                            nodes: dict[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """Kinetic + elastic energy (J) at the samples, with the masses and link stiffness at
+    each sample's car position (what the model holds); ``nodes`` as for
+    :func:`chain_link_columns`. The elastic energy of the supports and the links; the rim
+    half-nodes move with the sheave (q1 inertia, r²·m on J2)."""
+    r = machine.sheave_radius_m
+    out = np.empty(q.shape[0])
+    speeds, elong = {}, {}
+    for s, col in (("car", 3), ("cw", 4)):
+        un, vn = nodes[s]
+        below = np.cumsum(np.atleast_2d(vn)[:, ::-1], axis=1)[:, ::-1]  # Σ_{k ≥ j} u̇_k
+        speeds[s] = v[:, [col]] + below if s == "car" else v[:, [col]] - below
+        elong[s] = link_elongations(s, r, q, un)
+    for i, q4 in enumerate(q[:, 3]):
+        c = {s: ropes.chain(s, float(q4)) for s in SIDES}
+        m_top = 0.5 * (c["car"].node_mass_kg + c["cw"].node_mass_kg)
+        e = 0.5 * ((machine.frame_mass_kg + m_top) * v[i, 0] ** 2
+                   + machine.stator_inertia_kg_m2 * v[i, 1] ** 2
+                   + (machine.rotor_inertia_kg_m2 + r * r * m_top) * v[i, 2] ** 2
+                   + machine.support_stiffness_N_per_m * q[i, 0] ** 2
+                   + machine.support_rotational_stiffness_N_m_per_rad * q[i, 1] ** 2)
+        for s, j in (("car", 3), ("cw", 4)):
+            w = speeds[s][i]
+            e += 0.5 * (ropes.end_mass(s, float(q4)) * v[i, j] ** 2
+                        + c[s].node_mass_kg * float(w @ w)
+                        + c[s].link_stiffness_N_per_m
+                        * float(np.sum(np.maximum(elong[s][i], 0.0) ** 2)))
+        out[i] = e
     return out

@@ -68,6 +68,7 @@ from hoisttwin.plant.chain_ropes import (
     ChainState,
     SegmentedRopes,
     chain_link_columns,
+    chain_mechanical_energy,
     link_elongations,
 )
 from hoisttwin.plant.controller import DriveController, SpeedLoop
@@ -731,31 +732,10 @@ class SegmentedTwin:
         return rec
 
     def mechanical_energy(self, rec: dict[str, Any]) -> np.ndarray:
-        """Kinetic + elastic energy (J) at the recorded samples, with the masses and link
-        stiffness at each sample's car position (what the model holds)."""
-        m = self.params.machine
-        q, v = rec["q"], rec["v"]
-        r = m.sheave_radius_m
-        out = np.empty(q.shape[0])
-        speeds = {s: self.node_speeds(s, v, rec[f"vn_{s}"]) for s in _SIDES}
-        elong = {s: self.link_elongations(s, q, rec[f"qn_{s}"]) for s in _SIDES}
-        for i, q4 in enumerate(q[:, 3]):
-            top = self.top_masses(float(q4))
-            m_top = top["car"] + top["cw"]
-            e = 0.5 * ((m.frame_mass_kg + m_top) * v[i, 0] ** 2
-                       + m.stator_inertia_kg_m2 * v[i, 1] ** 2
-                       + (m.rotor_inertia_kg_m2 + r * r * m_top) * v[i, 2] ** 2
-                       + m.support_stiffness_N_per_m * q[i, 0] ** 2
-                       + m.support_rotational_stiffness_N_m_per_rad * q[i, 1] ** 2)
-            for s, j in (("car", 3), ("cw", 4)):
-                c = self.ropes.chain(s, float(q4))
-                w = speeds[s][i]
-                e += 0.5 * (self.ropes.end_mass(s, float(q4)) * v[i, j] ** 2
-                            + c.node_mass_kg * float(w @ w)
-                            + c.link_stiffness_N_per_m
-                            * float(np.sum(np.maximum(elong[s][i], 0.0) ** 2)))
-            out[i] = e
-        return out
+        """Kinetic + elastic energy (J) at the recorded samples
+        (:func:`~hoisttwin.plant.chain_ropes.chain_mechanical_energy`)."""
+        return chain_mechanical_energy(self.ropes, self.params.machine, rec["q"], rec["v"],
+                                       {s: (rec[f"qn_{s}"], rec[f"vn_{s}"]) for s in _SIDES})
 
 
 def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
