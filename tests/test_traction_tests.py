@@ -66,7 +66,7 @@ def test_simulated_verdicts_beside_the_hand_formula(machine: str):
     report = run_traction_tests(machine)
     rows = {r["check"]: r for r in report.rows}
     assert set(TABLE_COLUMNS) <= set(next(iter(rows.values())))
-    for name, row in rows.items():
+    for row in rows.values():
         assert row["simulated_met"] == row["hand_met"], row
     assert rows["car stalled"]["rope"] == "segments"
     assert rows["car stalled"]["hand_met"] is (machine == "mx_rope_corrected")
