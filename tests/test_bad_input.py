@@ -241,7 +241,7 @@ case("params-binary", [*PAR, "{in}/m.toml"], 2, ["m.toml"],
      setup=lambda c: c.file("m.toml", bytes(range(256)) * 4))
 case("params-huge", [*PAR, "{in}/m.toml"], 2, ["larger than"],
      setup=lambda c: c.file("m.toml", "#" * 2_000_000))
-case("params-dev-zero", [*PAR, "/dev/zero"], 2, ["/dev/zero", "larger than"])
+case("params-dev-zero", [*PAR, "/dev/zero"], 2, ["/dev/zero", "character device"])
 case("params-not-toml", [*PAR, "{in}/m.toml"], 2, ["not valid TOML"],
      setup=lambda c: c.file("m.toml", "this is = = not toml"))
 case("params-json", [*PAR, "{in}/m.toml"], 2, ["not valid TOML"],
@@ -802,7 +802,7 @@ case("compare-log-not-utf8", [CM, LOG, *CMP], 2, ["not a UTF-8 text file"],
      setup=lambda c: c.file("log.csv", b"time_s,rotor_speed_rad_s\n\xff\xfe,1\n"))
 case("compare-log-missing", ["compare", "{in}/nope.csv", *CMP], 2, ["nope.csv: cannot read"])
 case("compare-log-folder", ["compare", "{in}", *CMP], 2, ["is a folder"])
-case("compare-log-device", ["compare", "/dev/zero", *CMP], 2, ["not a regular file"])
+case("compare-log-device", ["compare", "/dev/zero", *CMP], 2, ["character device"])
 case("compare-log-empty", [CM, LOG, *CMP], 2, ["no header row"],
      setup=lambda c: c.file("log.csv", ""))
 case("compare-log-comments-only", [CM, LOG, *CMP], 2, ["no header row"],
@@ -961,7 +961,8 @@ def test_new_folder_works_as_before_and_records_the_csv(tmp_path, capsys):
     digest = hashlib.sha256((out / "timeseries.csv").read_bytes()).hexdigest()
     assert s["files"]["timeseries_sha256"] == digest
     assert s["files"]["timeseries_shape"] == [201, len(s["columns"])]
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".hoisttwin-output", "summary.json",
+                                                     "timeseries.csv"]
     assert sorted(p.name for p in out.parent.iterdir()) == ["run"]  # no stage left over
     ht.load_run(out)
 
@@ -1174,7 +1175,7 @@ def test_the_make_run_tools_replace_their_outputs(tmp_path):
     with StagedOutput(tmp_path / "case1-analytic", overwrite=True) as folder:
         r.save(folder)
     assert sorted(p.name for p in (tmp_path / "case1-analytic").iterdir()) == [
-        "summary.json", "timeseries.csv"]
+        ".hoisttwin-output", "summary.json", "timeseries.csv"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case1-analytic"]
     assert "--overwrite" in (ROOT / "Makefile").read_text(encoding="utf-8")
 

@@ -249,7 +249,7 @@ def test_cli_writes_plots_and_tables(paths, tmp_path, capsys):
     assert run_cli([*paths, "--load", str(LOAD_KG), "--out", str(out), "--quiet"]) == 0
     stdout = capsys.readouterr().out.strip().splitlines()
     assert len(stdout) == 1 and "SYNTHETIC" in stdout[0]
-    names = {p.name for p in out.iterdir()}
+    names = {p.name for p in out.iterdir() if p.name != ".hoisttwin-output"}
     assert names == {"rotor_angle_rad.png", "rotor_speed_rad_s.png", "car_position_m.png",
                      "car_speed_m_s.png", "metrics.csv", "metrics.md", "summary.json",
                      "comparison.csv"}

@@ -178,7 +178,8 @@ def test_modes_command_end_to_end(tmp_path, capsys):
     out = tmp_path / "m"
     assert main(["modes", "--case", "case1", "--positions", "21", "--ripple-orders", "24",
                  "--quiet", "--no-figures", "--out", str(out)]) == 0
-    assert {p.name for p in out.iterdir()} == {"modes.csv", "crossings.csv", "summary.json"}
+    assert {p.name for p in out.iterdir()} == {"modes.csv", "crossings.csv", "summary.json",
+                                               ".hoisttwin-output"}
     with open(out / "modes.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == list(md.MODES_CSV_COLUMNS)

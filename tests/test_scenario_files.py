@@ -104,7 +104,8 @@ def test_cli_run_scenario_writes_the_file_beside_the_run_and_copy(tmp_path: Path
     assert summary["scenario"]["duration_s"] == 2.0
     copy = tmp_path / "mine"
     assert cli.main(["scenarios", "--copy", str(copy)]) == 0
-    assert sorted(p.stem for p in copy.iterdir()) == list(shipped_scenarios())
+    assert sorted(p.stem for p in copy.iterdir() if not p.name.startswith(".")) == \
+        list(shipped_scenarios())
     for name in shipped_scenarios():
         assert (copy / f"{name}.toml").read_text("utf-8") == scenario_text(name)
     assert cli.main(["scenarios"]) == 0

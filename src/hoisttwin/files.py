@@ -1,8 +1,12 @@
-"""Writing files safely: atomic renames, outputs written as a unit, JSON-ready values.
+"""Reading inputs and writing outputs safely: bounded regular files, atomic renames, outputs
+written as a unit, JSON-ready values.
 
-The lowest layer of hoisttwin (it imports only :class:`~hoisttwin.params.ParameterError`), so
+The lowest layer of hoisttwin (it imports only :class:`~hoisttwin.errors.ParameterError`), so
 every layer may use it.
 
+* :func:`open_input` / :func:`read_input` open a file the user gave only if it is a regular
+  file of bounded size: a named pipe (which would block forever), a device (which never ends)
+  or a folder is refused with one line, before anything is read.
 * :func:`write_atomic` writes one file through a temporary name and a rename.
 * :class:`StagedOutput` writes a whole output — a folder of files, or a file with its
   companions (a video and its stills) — into a hidden temporary sibling folder and renames it
@@ -22,17 +26,115 @@ import os
 import secrets
 import shutil
 import signal
+import stat
 import tempfile
 import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
-from hoisttwin.params import ParameterError
+from hoisttwin import interrupt
+from hoisttwin.errors import ParameterError
 
 __all__ = ["write_atomic", "jsonable", "StagedOutput", "OutputPathError", "OutputError",
-           "discard_pending",
+           "discard_pending", "open_input", "read_input", "check_name_lengths",
+           "OUTPUT_MARKER", "is_marked_output", "write_marker", "is_empty_dir",
+           "committed_count",
            "inside", "same_file", "size_text"]
+
+
+# -- inputs -----------------------------------------------------------------------------------
+
+def _file_kind(mode: int) -> str:
+    """What a non-regular file is, in words for a message."""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def open_input(path: str | Path, where: str, *, max_bytes: int, expected: str,
+               hint: str = "") -> BinaryIO:
+    """Open a file the user gave for reading (binary), if it is a regular file of bounded size.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (links are followed).
+    where : str
+        How messages name it, e.g. ``scenario file 'x.toml'``.
+    max_bytes : int
+        Largest size accepted, bytes.
+    expected : str
+        What the file should be, for messages (``a TOML file ...``).
+    hint : str
+        Added to the message of a file that cannot be opened (what could be meant instead).
+
+    Returns
+    -------
+    file
+        Open in binary mode, positioned at the start; the caller closes it.
+
+    Raises
+    ------
+    ParameterError
+        The file is missing or unreadable, a folder, a named pipe, a device or a socket, or
+        larger than ``max_bytes`` — one line naming it and what was expected.
+    """
+    text = os.fspath(path)
+    extra = f"; {hint}" if hint else ""
+    if "\0" in str(text):
+        raise ParameterError(f"{where}: the name contains a NUL character: expected {expected}")
+    # stat first: opening a FIFO blocks until a writer comes, opening a device may act.
+    try:
+        st = os.stat(text)
+    except OSError as exc:
+        raise ParameterError(f"{where}: cannot read ({exc.strerror or exc}{extra})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ParameterError(f"{where}: is {_file_kind(st.st_mode)}: expected {expected}")
+    try:
+        # O_NONBLOCK: if the name was swapped for a FIFO since the stat, the open still
+        # returns at once (and fstat refuses it below).
+        fd = os.open(text, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0)
+                     | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ParameterError(f"{where}: cannot read ({exc.strerror or exc}{extra})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError(f"{where}: is {_file_kind(st.st_mode)}: expected {expected}")
+        if st.st_size > max_bytes:
+            raise ParameterError(f"{where}: larger than {size_text(max_bytes)} "
+                                 f"({size_text(st.st_size)}): expected {expected}")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_input(path: str | Path, where: str, *, max_bytes: int, expected: str,
+               hint: str = "") -> bytes:
+    """The bytes of a regular file of at most ``max_bytes`` (:func:`open_input`'s checks).
+
+    A file that grows beyond ``max_bytes`` while it is read is refused too.
+    """
+    with open_input(path, where, max_bytes=max_bytes, expected=expected, hint=hint) as fh:
+        try:
+            raw = fh.read(max_bytes + 1)
+        except OSError as exc:
+            raise ParameterError(f"{where}: cannot read ({exc.strerror or exc})") from None
+    if len(raw) > max_bytes:
+        raise ParameterError(f"{where}: larger than {size_text(max_bytes)}: expected "
+                             f"{expected}")
+    return raw
 
 
 class OutputPathError(ParameterError):
@@ -102,6 +204,104 @@ def same_file(a: str | Path, b: str | Path) -> bool:
         return os.path.samefile(a, b)
     except OSError:
         return False
+
+
+#: Longest name of one path component, bytes (NAME_MAX of Linux file systems), and of a
+#: whole path (PATH_MAX less the terminating NUL).
+NAME_MAX_BYTES = 255
+PATH_MAX_BYTES = 4095
+
+
+def check_name_lengths(text: str | Path, option: str) -> None:
+    """Refuse a path with a component longer than 255 bytes or longer than 4095 bytes in all.
+
+    The file system would refuse it only when the output is moved into place, after all the
+    work; this finds it before any.
+
+    Raises
+    ------
+    OutputPathError
+        Naming the option, the component and the limit.
+    """
+    raw = os.fsencode(os.path.abspath(os.fspath(text)))
+    if len(raw) > PATH_MAX_BYTES:
+        raise OutputPathError(f"{option} {str(text)[:60]!r}…: the path is {len(raw)} bytes: "
+                              f"expected at most {PATH_MAX_BYTES} bytes")
+    for part in raw.split(b"/"):
+        if len(part) > NAME_MAX_BYTES:
+            shown = os.fsdecode(part)
+            raise OutputPathError(f"{option} {str(text)[:60]!r}…: the name {shown[:40]!r}… is "
+                                  f"{len(part)} bytes: expected at most {NAME_MAX_BYTES} "
+                                  "bytes per folder or file name")
+
+
+def is_empty_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a folder without entries (False if it cannot be read)."""
+    try:
+        with os.scandir(path) as it:
+            return next(it, None) is None
+    except OSError:
+        return False
+
+
+#: Hidden file in every output folder hoisttwin wrote (a run, a report, a sweep …): the final
+#: rename replaces a folder that appeared while a command ran only if it carries this mark.
+OUTPUT_MARKER = ".hoisttwin-output"
+
+
+def is_marked_output(folder: str | Path) -> bool:
+    """Whether ``folder`` is an output folder hoisttwin wrote (it holds :data:`OUTPUT_MARKER`)."""
+    try:
+        return stat.S_ISREG(os.lstat(os.path.join(os.fspath(folder), OUTPUT_MARKER)).st_mode)
+    except OSError:
+        return False
+
+
+def write_marker(folder: str | Path, what: str) -> None:
+    """Mark ``folder`` as written by hoisttwin (:data:`OUTPUT_MARKER`; ``what`` wrote it)."""
+    import json
+
+    from hoisttwin.version import __version__
+
+    body = json.dumps({"tool": f"hoisttwin {__version__}", "output": what}) + "\n"
+    write_atomic(Path(folder) / OUTPUT_MARKER, body)
+
+
+def _rename_noreplace(src: Path, dst: Path) -> None:
+    """Rename ``src`` to ``dst`` only if ``dst`` does not exist (FileExistsError otherwise).
+
+    Linux's renameat2(RENAME_NOREPLACE) makes the test and the rename one step, so two
+    commands finishing at once cannot both win; where it is missing (another system, a file
+    system without it) the test and the rename are two steps.
+    """
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        renameat2 = None
+    if renameat2 is not None:
+        at_fdcwd, rename_noreplace = -100, 1
+        if renameat2(at_fdcwd, os.fsencode(src), at_fdcwd, os.fsencode(dst),
+                     rename_noreplace) == 0:
+            return
+        err = ctypes.get_errno()
+        if err not in (errno.EINVAL, errno.ENOSYS, errno.EPERM):
+            raise OSError(err, os.strerror(err), str(dst))
+    if os.path.lexists(dst):
+        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(dst))
+    os.rename(src, dst)
+
+
+#: Outputs committed in this process (the CLI tells an interrupt after the output was
+#: complete from one before).
+_COMMITTED = [0]
+
+
+def committed_count() -> int:
+    """How many outputs :class:`StagedOutput` has moved into place in this process."""
+    return _COMMITTED[0]
 
 
 @contextlib.contextmanager
@@ -195,8 +395,13 @@ class StagedOutput:
         #: Sub-folder names the command itself writes (e.g. ``runs``): an output holding only
         #: these sub-folders (with files, no deeper folders) may still be replaced.
         self.own_subfolders = tuple(own_subfolders)
-        self.target = Path(os.path.abspath(self.text)) if self.text.strip() else Path()
+        # Resolved: a symlinked --out is judged (and replaced) as the folder it names, and
+        # an input reached through a link is still found to be inside it.
+        self.target = Path(os.path.realpath(os.path.abspath(self.text))) \
+            if self.text.strip() and "\0" not in self.text else Path()
         self.path: Path | None = None  #: the stage folder while prepared
+        #: (device, inode, was empty) of the target when checked; None if it did not exist.
+        self._seen: tuple[int, int, bool] | None = None
         self._created: list[Path] = []  # parent folders we made, outermost first
         self.committed = False
 
@@ -217,6 +422,7 @@ class StagedOutput:
                             "replaces it as a whole")
         if "\0" in text:
             raise self._bad("contains a NUL character")
+        check_name_lengths(text, self.option)
         target = self.target
         anc = target.parent
         while not os.path.lexists(anc):
@@ -231,9 +437,12 @@ class StagedOutput:
 
     def _check_folder(self, target: Path) -> None:
         for i in self.inputs:
-            if os.path.lexists(target) and inside(i, target):
+            if inside(i, target):
                 raise self._bad(f"the input {i!r} is inside it: the output would replace its "
                                 "own input (choose another output name)")
+            if os.path.isdir(i) and inside(target, i):
+                raise self._bad(f"is inside the input folder {i!r}: the output would change "
+                                "its own input (choose an output outside it)")
         if not os.path.lexists(target):
             return
         if not target.is_dir():
@@ -341,7 +550,17 @@ class StagedOutput:
                                   f"{what} ({exc.strerror or exc})") from None
             self.path = Path(stage)
             _PENDING.append(self)
+        self._seen = self._identity(self.target)
         return self.path
+
+    @staticmethod
+    def _identity(target: Path) -> tuple[int, int, bool] | None:
+        try:
+            st = os.lstat(target)
+        except OSError:
+            return None
+        empty = stat.S_ISDIR(st.st_mode) and is_empty_dir(target)
+        return st.st_dev, st.st_ino, empty
 
     def file(self) -> Path:
         """For ``kind="file"``: the path to write the target to inside the stage."""
@@ -354,31 +573,71 @@ class StagedOutput:
         if self.path is None:
             raise RuntimeError("StagedOutput.commit() before prepare()")
         target = self.target
+        try:
+            # A signal swallowed on its way (raised inside a C callback) still stops the
+            # output from appearing.
+            interrupt.check()
+        except BaseException:
+            self.discard()
+            raise
         with _signals_blocked():
             try:
                 if self.kind == "folder":
                     self._commit_folder(target)
                 else:
                     self._commit_file(target)
+            except OutputPathError:
+                self.discard()
+                raise
             except OSError as exc:
                 self.discard()
                 raise OutputError(exc.errno or errno.EIO,
                                   f"{self.option} {self.text!r}: cannot move the output into "
                                   f"place ({exc.strerror or exc})") from None
             self.committed = True
+            _COMMITTED[0] += 1
             self.path = None
             if self in _PENDING:
                 _PENDING.remove(self)
         return target
 
+    def _appeared(self, target: Path) -> bool:
+        """Whether ``target`` is not what :meth:`prepare` checked: it appeared, was replaced
+        or (an empty folder then) filled since — another writer, or the user's files."""
+        now = self._identity(target)
+        if now is None:
+            return False
+        if self._seen is None or now[:2] != self._seen[:2]:
+            return not now[2]  # an empty folder that appeared is used as it is
+        return self._seen[2] and not now[2]
+
+    def _refuse_appeared(self, target: Path) -> None:
+        if not self.overwrite:
+            raise self._bad("appeared while this command ran (another command writing the "
+                            "same output?): refusing to replace it; the result of this one "
+                            "was discarded (pass --overwrite, or choose a new name)")
+        if not is_marked_output(target):
+            raise self._bad("appeared while this command ran and was not written by "
+                            f"hoisttwin (no {OUTPUT_MARKER}): refusing to replace it")
+
     def _commit_folder(self, target: Path) -> None:
         stage = self.path
+        write_marker(stage, self.option)
         old = None
-        if os.path.lexists(target):
+        if self._appeared(target):
+            self._refuse_appeared(target)
+        if os.path.lexists(target) and not (self._identity(target) or (0, 0, False))[2]:
             old = target.with_name(f".{target.name[:100]}.{secrets.token_hex(4)}.old")
             os.rename(target, old)
         try:
-            os.rename(stage, target)
+            if old is None and not os.path.isdir(target):
+                try:
+                    _rename_noreplace(stage, target)
+                except FileExistsError:  # another writer got there first, just now
+                    self._refuse_appeared(target)
+                    raise
+            else:
+                os.rename(stage, target)  # over the moved-away name, or an empty folder
         except OSError:
             if old is not None:
                 os.rename(old, target)
@@ -399,7 +658,15 @@ class StagedOutput:
                     f.unlink(missing_ok=True)
         for name in [n for n in made if n != target.name] + \
                 [n for n in made if n == target.name]:
-            os.replace(stage / name, target.parent / name)
+            if self.overwrite:
+                os.replace(stage / name, target.parent / name)
+                continue
+            try:  # checked when prepared; another writer may have made it since
+                _rename_noreplace(stage / name, target.parent / name)
+            except FileExistsError:
+                raise self._bad(f"'{name}' appeared while this command ran (another command "
+                                "writing the same output?): refusing to replace it (pass "
+                                "--overwrite, or choose a new name)") from None
         os.rmdir(stage)
 
     def discard(self) -> None:

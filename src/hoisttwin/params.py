@@ -20,6 +20,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from hoisttwin.errors import ParameterError
+
 __all__ = [
     "ParameterError",
     "EnvironmentParams",
@@ -50,10 +52,6 @@ __all__ = [
 
 #: The shipped parameter file (thesis machine).
 THESIS_PARAMS_FILE = "thesis_machine.toml"
-
-
-class ParameterError(ValueError):
-    """A user-supplied value is invalid; the message names the field, value and range."""
 
 
 def _spec(unit: str, doc: str, low: float = 0.0, low_inclusive: bool = False,
@@ -949,17 +947,11 @@ def read_toml(p: Path, where: str, *, hint: str, layout: str) -> dict[str, Any]:
     ``where`` names the file in messages (e.g. ``params file 'x.toml'``), ``hint`` is added to
     a read error (what could be meant instead) and ``layout`` says what was expected.
     """
-    if p.is_dir():
-        raise ParameterError(f"{where}: is a folder: expected a TOML file ({layout})")
-    try:
-        with open(p, "rb") as fh:  # not read_text: a device (/dev/zero) never ends
-            raw = fh.read(MAX_PARAMS_FILE_BYTES + 1)
-    except (OSError, ValueError) as exc:  # ValueError: a NUL in the name
-        raise ParameterError(f"{where}: cannot read "
-                             f"({getattr(exc, 'strerror', None) or exc}; {hint})") from None
-    if len(raw) > MAX_PARAMS_FILE_BYTES:
-        raise ParameterError(f"{where}: larger than {MAX_PARAMS_FILE_BYTES // 1000} kB: "
-                             f"expected {layout}")
+    from hoisttwin.files import read_input
+
+    # Only a regular file of bounded size: a FIFO would block, /dev/zero never end.
+    raw = read_input(p, where, max_bytes=MAX_PARAMS_FILE_BYTES, hint=hint,
+                     expected=f"a TOML file ({layout})")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -129,6 +129,17 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ParameterError(f"--duration {args.duration:g}: expected > 0 s")
     # The video and its stills are written into a hidden folder next to --out and moved
     # into place when complete; the CLI's boundary removes the folder on any failure.
+    if args.run is not None:
+        from hoisttwin.files import inside
+        from hoisttwin.io.dataset import DATASET_DIR, is_dataset_case
+
+        # A video may go into its run folder (it replaces none of the files read), but not
+        # into a sweep's dataset: every file there is read as a Parquet partition.
+        if (is_dataset_case(args.run) or Path(args.run).name == DATASET_DIR) \
+                and inside(out.parent, Path(args.run).parent):
+            raise ParameterError(f"--out {args.out!r}: inside the sweep dataset of --run "
+                                 f"{args.run!r}: every file there is read as a case; choose a "
+                                 "name outside the dataset folder")
     stage = staged_out(args, kind="file", inputs=[args.run, args.params],
                        companions=[f"{glob.escape(out.stem)}_still_*.png"])
     stage.prepare()

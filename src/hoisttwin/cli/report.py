@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -99,7 +100,9 @@ def _check_run_dir(text: str, option: str = "RUN_DIR") -> Path:
     if is_dataset_case(d):  # one case of a sweep dataset (OUT/dataset/case=c0007)
         return d
     for name in ("timeseries.csv", "summary.json"):
-        if not (d / name).is_file():
+        # lexists, not is_file: a FIFO or a device under the name is refused by load_run
+        # with what it is (and never opened).
+        if not os.path.lexists(d / name):
             raise ParameterError(f"{option} {text!r}: missing {name} (expected the output "
                                  "folder of 'hoisttwin run')")
     return d

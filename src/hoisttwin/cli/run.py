@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -47,7 +48,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--callback {args.callback}: applies to --model mujoco with "
                              "lumped ropes only (leave it at auto)")
     options = {"callback": args.callback} if args.model == "mujoco" else {}
-    with staged_out(args, inputs=[args.params, args.scenario], expected_bytes=size) as folder:
+    # The machine file a scenario file names is an input too (the output may not replace it).
+    machine = scenario.params.source if os.path.isfile(scenario.params.source) else None
+    with staged_out(args, inputs=[args.params, args.scenario, machine],
+                    expected_bytes=size) as folder:
         if args.rope == "segments":  # docs/ropes.md
             from hoisttwin.plant.segmented import simulate_segmented
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import difflib
 import hashlib
+import io
 import math
 import os
 import warnings
@@ -31,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hoisttwin.constants import DEFAULT_SAMPLE_INTERVAL_S
+from hoisttwin.files import open_input
 from hoisttwin.params import ParameterError
 
 __all__ = [
@@ -250,12 +252,9 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
     column_map = check_column_map(column_map)
     scales = check_scales(scales)
     name = str(path)
-    if Path(path).is_dir():
-        raise ParameterError(f"{name}: is a folder: expected a CSV log "
-                             f"(see docs/measured_data.md)")
-    if os.path.exists(path) and not os.path.isfile(path):
-        raise ParameterError(f"{name}: not a regular file (a device or a pipe): expected a CSV "
-                             f"log file (see docs/measured_data.md)")
+    # A regular file of bounded size only (a FIFO would block, a device never end); the
+    # same check guards each of the three reads below.
+    _open_log(path).close()
     comments: list[str] = []
     header: list[str] | None = None
     header_line = 0
@@ -292,7 +291,7 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
     try:
         # Streamed line by line (universal newlines, a BOM skipped), parsed in blocks of
         # READ_BLOCK_ROWS: memory stays near the size of the numbers themselves.
-        with open(path, encoding="utf-8-sig", newline=None) as fh:
+        with io.TextIOWrapper(_open_log(path), encoding="utf-8-sig", newline=None) as fh:
             for lineno, line in enumerate(fh, start=1):
                 stripped = line.strip()
                 if not stripped:
@@ -335,6 +334,16 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
                                 if h in column_map and column_map[h] != DROP})
 
 
+#: Largest log file read, bytes (a 3.1-million-row log of 5 columns is 200 MB).
+MAX_LOG_BYTES = 4_000_000_000
+
+
+def _open_log(path: str | Path) -> Any:
+    """A log opened (binary) if it is a regular file of at most :data:`MAX_LOG_BYTES`."""
+    return open_input(path, str(path), max_bytes=MAX_LOG_BYTES,
+                      expected="a CSV log file (see docs/measured_data.md)")
+
+
 #: Data rows parsed at a time by :func:`read_log` (bounded memory for long logs).
 READ_BLOCK_ROWS = 1 << 18
 #: Comment lines kept per file (a log of comments only would otherwise fill the memory).
@@ -345,7 +354,7 @@ def _count_lines(path: str | Path) -> int:
     """Line count estimate (line breaks + 1) for the row buffer, counted in 1 MB blocks."""
     n = r = 0
     try:
-        with open(path, "rb") as fh:
+        with _open_log(path) as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 n += block.count(b"\n")
                 r += block.count(b"\r")
@@ -357,7 +366,7 @@ def _count_lines(path: str | Path) -> int:
 def _file_sha256(path: str | Path) -> str:
     h = hashlib.sha256()
     try:
-        with open(path, "rb") as fh:
+        with _open_log(path) as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 h.update(block)
     except OSError as exc:

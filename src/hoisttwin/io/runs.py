@@ -20,8 +20,10 @@ series that does not belong to its summary (``docs/reliability.md``):
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
+import os
 import warnings
 from pathlib import Path
 from typing import Any
@@ -29,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from hoisttwin.constants import TEST_LOAD_FRACTION
+from hoisttwin.files import open_input, read_input
 from hoisttwin.params import HoistParams, ParameterError, with_layout_defaults
 from hoisttwin.plant.result import ALL_COLUMNS, COLUMNS, ENERGY_KEYS, RunResult
 from hoisttwin.plant.sampling import sample_times
@@ -38,6 +41,9 @@ __all__ = ["load_run", "check_run_folder", "MAX_SUMMARY_BYTES", "MAX_ROWS"]
 
 #: Largest ``summary.json`` read, bytes (a 50 s run writes ~10 kB).
 MAX_SUMMARY_BYTES = 20_000_000
+#: Largest ``timeseries.csv`` opened, bytes (the CLI's own limit is 600 MB without --force;
+#: the row count of the summary bounds it more tightly below).
+MAX_CSV_BYTES = 20_000_000_000
 #: Most rows a run folder may claim (the CLI refuses larger runs without --force; 10x that).
 MAX_ROWS = 10_000_000
 #: Columns that may hold ±inf (a ratio with a slack rope).
@@ -53,13 +59,10 @@ def _bad(where: str, what: str) -> ParameterError:
 
 def _read_summary(json_path: Path, where: str) -> dict[str, Any]:
     try:
-        with open(json_path, "rb") as fh:
-            raw = fh.read(MAX_SUMMARY_BYTES + 1)
-    except OSError as exc:
-        raise _bad(where, f"cannot read summary.json ({exc.strerror or exc})") from None
-    if len(raw) > MAX_SUMMARY_BYTES:
-        raise _bad(where, f"summary.json is larger than {MAX_SUMMARY_BYTES // 1_000_000} MB: "
-                          "expected the summary written by 'hoisttwin run'")
+        raw = read_input(json_path, "summary.json", max_bytes=MAX_SUMMARY_BYTES,
+                         expected="the summary written by 'hoisttwin run'")
+    except ParameterError as exc:
+        raise _bad(where, str(exc)) from None
     try:
         summary = json.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
@@ -136,10 +139,19 @@ def _file_record(summary: dict[str, Any], where: str) -> tuple[str | None, list[
     return sha, shape
 
 
+def _open_csv(path: Path, where: str) -> Any:
+    """``timeseries.csv`` opened (binary) if it is a regular file (not a FIFO or a device)."""
+    try:
+        return open_input(path, "timeseries.csv", max_bytes=MAX_CSV_BYTES,
+                          expected="the time series written by 'hoisttwin run'")
+    except ParameterError as exc:
+        raise _bad(where, str(exc)) from None
+
+
 def _sha256(path: Path, where: str) -> str:
     h = hashlib.sha256()
     try:
-        with open(path, "rb") as fh:
+        with _open_csv(path, where) as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 h.update(block)
     except OSError as exc:
@@ -151,7 +163,8 @@ def _read_csv(csv_path: Path, where: str, n_expected: int,
               columns: list[str] | None) -> tuple[list[str], np.ndarray]:
     """Header and values of ``timeseries.csv`` (checked: header, row count, field count)."""
     try:
-        size = csv_path.stat().st_size
+        with _open_csv(csv_path, where) as fh:
+            size = os.fstat(fh.fileno()).st_size
         if size == 0:
             raise _bad(where, "timeseries.csv is empty: expected a header and one row per "
                               "sample")
@@ -160,7 +173,7 @@ def _read_csv(csv_path: Path, where: str, n_expected: int,
             raise _bad(where, f"timeseries.csv has {size:,} bytes, far more than "
                               f"{n_expected:,} rows: expected the file written with "
                               "summary.json")
-        with open(csv_path, encoding="utf-8") as fh:
+        with io.TextIOWrapper(_open_csv(csv_path, where), encoding="utf-8") as fh:
             header = [h.strip() for h in fh.readline().strip().split(",")]
             if not any(header):
                 raise _bad(where, "timeseries.csv has no header row")
@@ -269,7 +282,7 @@ def load_run(run_dir: str | Path, case: str | None = None) -> RunResult:
                           "timeseries.csv + summary.json)")
     csv_path, json_path = d / "timeseries.csv", d / "summary.json"
     for p in (csv_path, json_path):
-        if not p.is_file():
+        if not os.path.lexists(p):
             raise _bad(where, f"missing {p.name} (expected the output of 'hoisttwin run')")
     summary = _read_summary(json_path, where)
     scenario = _scenario(summary, json_path, where)

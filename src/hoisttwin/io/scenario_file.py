@@ -45,7 +45,14 @@ from pathlib import Path
 from typing import Any
 
 from hoisttwin.constants import CONTROLLERS, COUPLINGS, PROFILES, STARTS, TEST_LOAD_FRACTION
-from hoisttwin.params import ParameterError, read_toml, shipped_machines, short_repr
+from hoisttwin.files import read_input
+from hoisttwin.params import (
+    MAX_PARAMS_FILE_BYTES,
+    ParameterError,
+    read_toml,
+    shipped_machines,
+    short_repr,
+)
 
 __all__ = ["ScenarioFile", "load_scenario_file", "shipped_scenarios", "scenario_text",
            "SCENARIO_KEYS", "LOAD_KEYS", "MAX_LOAD_FRACTION"]
@@ -424,4 +431,10 @@ def scenario_source_text(path: str | Path) -> str:
     stem = p.name.removesuffix(".toml")
     if not p.exists() and str(path) == p.name and stem in shipped_scenarios():
         return scenario_text(stem)
-    return p.read_text("utf-8-sig")
+    raw = read_input(p, f"scenario file {str(p)!r}", max_bytes=MAX_PARAMS_FILE_BYTES,
+                     expected="a scenario file (TOML)")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"scenario file {str(p)!r}: not UTF-8 text (byte {exc.start})") \
+            from None
