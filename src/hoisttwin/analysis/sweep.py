@@ -52,6 +52,7 @@ from hoisttwin.files import jsonable
 from hoisttwin.io.dataset import (
     SweepFolder,
     partition_ok,
+    partition_sha256,
     write_cases_table,
     write_partition,
 )
@@ -133,6 +134,9 @@ class Axis:
                 raise ParameterError(f"{form}: expected a whole number N ≥ 1 in A:B:N")
             if self.count == 1 and self.low != self.high:
                 raise ParameterError(f"{form}: N = 1 needs A = B (or give one number)")
+            if self.count > MAX_CASES:  # before any grid is built: a typo costs nothing
+                raise ParameterError(f"{form}: N = {self.count} values: expected at most "
+                                     f"{MAX_CASES} (the most cases one sweep may define)")
         object.__setattr__(self, "low", float(self.low))
         object.__setattr__(self, "high", float(self.high))
 
@@ -425,15 +429,21 @@ def build_sweep(loads: Axis | float | Sequence[float],
                sample_interval_s=sample_interval_s, coupling=couplings[0], controller=controller)
     numeric = [load_axis, *axes]
     if sample is None:
-        n_points = math.prod(a.count or 0 for a in numeric)
         for a in numeric:
-            a.grid()  # a range without a count has no grid
+            if a.count is None:  # a range without a count has no grid
+                a.grid()
+        # Counted (exact integers) before any value is made: 1e9 loads must not first fill
+        # the memory with a grid only to be refused.
+        n_points = math.prod(a.count or 0 for a in numeric)
     else:
         n_points = sample
     n_cases = n_points * len(couplings) * len(scenarios)
     if n_cases > MAX_CASES:
-        raise ParameterError(f"sweep of {n_cases} cases: expected at most {MAX_CASES} (fewer "
-                             "values in --loads/--vary, or --sample N)")
+        sizes = [str(a.count) for a in numeric] if sample is None else [f"--sample {sample}"]
+        counts = " × ".join([*sizes, str(len(couplings)), str(len(scenarios))])
+        raise ParameterError(f"sweep of {n_cases} cases ({counts}: values × couplings × "
+                             f"scenarios): expected at most {MAX_CASES} (fewer values in "
+                             "--loads/--vary, or --sample N)")
     if sample is None:
         # Loads vary fastest, then the varied keys from the last to the first.
         grids = [a.grid() for a in axes] + [load_axis.grid()]
@@ -724,12 +734,10 @@ class _Dask:
             raise ParameterError("--scheduler: the 'distributed' package is not installed "
                                  "(pip install distributed)") from None
         self.address = address
+        target = _scheduler_address(address)
         try:
-            if address.endswith(".json") and Path(address).is_file():
-                self.client = Client(scheduler_file=address, timeout=f"{timeout_s}s")
-            else:
-                self.client = Client(address, timeout=f"{timeout_s}s")
-        except (OSError, TimeoutError, ValueError) as exc:
+            self.client = Client(target, timeout=f"{timeout_s}s")
+        except Exception as exc:  # noqa: BLE001 - whatever the client raises: cannot connect
             raise ParameterError(f"--scheduler {address!r}: cannot connect ({_one_line(exc)}); "
                                  "expected the address of a running Dask scheduler, e.g. "
                                  "tcp://127.0.0.1:8786, or its scheduler file") from None
@@ -758,6 +766,52 @@ class _Dask:
 
     def close(self) -> None:
         self.client.close()
+
+
+#: Largest scheduler file read, bytes (Dask writes a few hundred).
+MAX_SCHEDULER_FILE_BYTES = 1_000_000
+#: Address schemes of Dask's communication layers.
+_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+
+
+def _scheduler_address(text: str) -> str:
+    """The scheduler address of ``--scheduler``: an address, or read from a scheduler file.
+
+    A name that exists (or ends in ``.json``) is a scheduler file — a regular file of JSON
+    with an ``address`` (``dask scheduler --scheduler-file``) — read here, so that a garbage
+    file is one line, not an error deep inside the client.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``--scheduler``, the value and what was expected.
+    """
+    import json
+    import re
+
+    from hoisttwin.files import read_input
+
+    where = f"--scheduler {text!r}"
+    if os.path.lexists(text) or text.endswith(".json"):
+        expected = ("a Dask scheduler file (JSON with an 'address', written by 'dask "
+                    "scheduler --scheduler-file')")
+        raw = read_input(text, where, max_bytes=MAX_SCHEDULER_FILE_BYTES, expected=expected)
+        try:
+            info = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            raise ParameterError(f"{where}: not JSON: expected {expected}") from None
+        address = info.get("address") if isinstance(info, dict) else None
+        if not isinstance(address, str) or not address.strip():
+            raise ParameterError(f"{where}: no 'address' entry: expected {expected}")
+        text, where = address.strip(), f"{where}: address {address.strip()!r}"
+    scheme = rf"(?:{'|'.join(_SCHEMES)})://"
+    host = r"[\w.\-]+|\[[0-9a-fA-F:.]+\]"
+    if not re.fullmatch(rf"{scheme}(?:{host})(?::\d{{1,5}})?|(?:{host}):\d{{1,5}}|inproc://\S+",
+                        text):
+        raise ParameterError(f"{where}: expected the address of a Dask scheduler "
+                             f"(tcp://host:port, e.g. tcp://127.0.0.1:8786) or its scheduler "
+                             "file")
+    return text
 
 
 def _executor(workers: int | None, scheduler: str | None, n_tasks: int, model: str,
@@ -883,24 +937,40 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None,
         reached — before anything is written.
     """
     folder = SweepFolder(out)
-    if folder.root.exists() and not folder.root.is_dir():
-        raise ParameterError(f"--out {str(folder.root)!r}: exists and is not a folder")
+    # Not a run folder, a report or the user's files; no input inside it.
+    folder.check_output(inputs=[sweep.params.source if Path(sweep.params.source).is_file()
+                                else None, scheduler if scheduler and os.path.lexists(scheduler)
+                                else None])
     definition = sweep.definition()
+    with folder.lock():  # one sweep at a time in a folder (before its files are read)
+        return _run_locked(sweep, folder, definition, workers=workers, scheduler=scheduler,
+                           overwrite=overwrite, progress=progress, on_case=on_case,
+                           scheduler_timeout_s=scheduler_timeout_s)
+
+
+def _run_locked(sweep: Sweep, folder: SweepFolder, definition: dict[str, Any], *,
+                workers: int | None, scheduler: str | None, overwrite: bool, progress: bool,
+                on_case: Callable[[dict[str, Any]], None] | None,
+                scheduler_timeout_s: float) -> dict[str, Any]:
     stored = None if overwrite else folder.stored_definition()
     if stored is not None and _differences(stored, definition):
         diff = ", ".join(_differences(stored, definition))
         raise ParameterError(f"--out {str(folder.root)!r}: holds a sweep of another definition "
                              f"(differs in: {diff}); use --overwrite to replace it, or another "
                              "--out")
+    # Stages of partitions a killed sweep was writing: never a case, always garbage.
+    stale = folder.remove_stale_stages()
     statuses = {} if overwrite else folder.statuses()
-    todo, skipped = [], 0
+    todo, skipped, damaged = [], 0, []
     for case in sweep.cases:
-        st = statuses.get(case["case_id"])
-        if st and st.get("status") == "done" and partition_ok(folder.dataset, case["case_id"],
-                                                              st.get("rows")):
-            skipped += 1
-        else:
-            todo.append(sweep.task(case))
+        cid = case["case_id"]
+        st = statuses.get(cid)
+        if st and st.get("status") == "done":
+            if partition_ok(folder.dataset, cid, st.get("rows"), st.get("sha256")):
+                skipped += 1
+                continue
+            damaged.append(cid)  # recorded done, but its partition fails its hash: run again
+        todo.append(sweep.task(case))
     executor = _executor(workers, scheduler, len(todo), sweep.model, scheduler_timeout_s)
     t0 = time.perf_counter()
     started = datetime.now(UTC).isoformat()
@@ -911,18 +981,24 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None,
         if overwrite:
             folder.clear()
         folder.start(definition)
+        if progress and (damaged or stale):
+            print(f"sweep: re-running {len(damaged)} case(s) whose partition fails its "
+                  f"SHA-256{': ' + ', '.join(damaged[:5]) if damaged else ''}"
+                  f"{' …' if len(damaged) > 5 else ''}; removed {len(stale)} stage folder(s) "
+                  "of an interrupted sweep", file=sys.stderr, flush=True)
         bar.show()
         for res in executor.run(todo):
             cid = res["case_id"]
             if res["status"] == "done":
                 try:
-                    write_partition(folder.dataset, cid, res["columns"], res["energy"],
-                                    res["run"])
+                    part = write_partition(folder.dataset, cid, res["columns"], res["energy"],
+                                           res["run"])
+                    res = {**res, "sha256": partition_sha256(part)}
                 except OSError as exc:
                     res = {**res, "status": "failed", "error": f"writing the dataset: "
                                                                f"{_one_line(exc)}"}
             rec = {k: res.get(k) for k in ("case_id", "status", "error", "wall_s", "sim_wall_s",
-                                           "rows", "worker", "figures", "traceback")}
+                                           "rows", "sha256", "worker", "figures", "traceback")}
             rec["finished_utc"] = datetime.now(UTC).isoformat()
             # As the log stores it (non-finite numbers -> None), so a resumed table is the same.
             rec = jsonable(rec)
@@ -938,13 +1014,14 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None,
         bar.show(final=True)
         if folder.definition_file.is_file():
             summary = _finish(sweep, folder, statuses, ran, skipped, executor,
-                              time.perf_counter() - t0, started, complete)
+                              time.perf_counter() - t0, started, complete,
+                              {"damaged_rerun": damaged, "stale_stages_removed": stale})
     return summary
 
 
 def _finish(sweep: Sweep, folder: SweepFolder, statuses: Mapping[str, Mapping[str, Any]],
             ran: Sequence[Mapping[str, Any]], skipped: int, executor: Any, wall: float,
-            started: str, complete: bool) -> dict[str, Any]:
+            started: str, complete: bool, resumed: Mapping[str, Any]) -> dict[str, Any]:
     figure_names: list[str] = []
     for case in sweep.cases:
         figs = statuses.get(case["case_id"], {}).get("figures") or {}
@@ -977,6 +1054,7 @@ def _finish(sweep: Sweep, folder: SweepFolder, statuses: Mapping[str, Mapping[st
         "counts": {"cases": len(rows), **counts, "ran_this_time": n_ran,
                    "failed_this_time": sum(1 for r in ran if r["status"] == "failed"),
                    "skipped_already_done": skipped},
+        "resume": dict(resumed),
         "wall_time_s": wall,
         "wall_per_case_s": wall / n_ran if n_ran else None,
         "per_case_wall_s": {
@@ -992,7 +1070,10 @@ def _finish(sweep: Sweep, folder: SweepFolder, statuses: Mapping[str, Mapping[st
         "failures": [{"case_id": r["case_id"], "error": r["error"]} for r in rows
                      if r["status"] == "failed"],
         "files": {"cases_parquet": files["cases_parquet"].name,
-                  "cases_csv": files["cases_csv"].name, "dataset": folder.dataset.name,
+                  "cases_parquet_sha256": files["sha256"]["cases_parquet"],
+                  "cases_csv": files["cases_csv"].name,
+                  "cases_csv_sha256": files["sha256"]["cases_csv"],
+                  "dataset": folder.dataset.name,
                   "status_log": folder.status_file.name,
                   "definition": folder.definition_file.name},
     }

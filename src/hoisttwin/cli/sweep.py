@@ -131,6 +131,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"sweep: {c['cases']} cases, {c['done']} done, {c['failed']} failed "
           f"({ran}; {c['skipped_already_done']} already done); {len(figures)} figures "
           f"-> {args.out}")
+    damaged = summary.get("resume", {}).get("damaged_rerun") or []
+    if damaged:
+        print(f"  re-ran {len(damaged)} case(s) whose partition failed its SHA-256: "
+              f"{', '.join(damaged[:5])}{' …' if len(damaged) > 5 else ''}")
     for f in summary["failures"][:5]:
         print(f"  failed {f['case_id']}: {f['error']}")
     if len(summary["failures"]) > 5:

@@ -20,24 +20,43 @@ columns ``energy_<key>_J``.
 
 Every partition is written into a hidden temporary folder and renamed into place, every table
 via :func:`hoisttwin.files.write_atomic`, so an interrupted sweep leaves no half-written case.
+Each partition carries the SHA-256 of its Parquet file, written with it (the hidden
+``.part-0.parquet.sha256`` beside it, which dataset readers skip), and ``summary.json`` the
+SHA-256 of both case tables: a resumed sweep re-runs a case whose partition fails its hash,
+and :func:`read_case` and :func:`read_cases` refuse one. One sweep at a time writes into a
+folder (:meth:`SweepFolder.lock`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import io
 import json
 import math
 import os
 import shutil
+import stat
 import tempfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hoisttwin.files import jsonable, write_atomic
+from hoisttwin.files import (
+    OUTPUT_MARKER,
+    OutputPathError,
+    inside,
+    is_empty_dir,
+    is_marked_output,
+    jsonable,
+    open_input,
+    read_input,
+    write_atomic,
+    write_marker,
+)
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.result import ALL_COLUMNS, ENERGY_KEYS, RunResult
 from hoisttwin.plant.sampling import sample_times
@@ -46,7 +65,8 @@ from hoisttwin.version import __version__
 
 __all__ = ["DATASET_DIR", "PARTITION_FILE", "SweepFolder", "is_dataset_case", "case_dir",
            "write_partition", "partition_ok", "read_case", "read_dataset", "write_cases_table",
-           "read_cases", "UNITS_KEY", "RUN_KEY", "ENERGY_COLUMNS"]
+           "read_cases", "UNITS_KEY", "RUN_KEY", "ENERGY_COLUMNS", "partition_sha256",
+           "file_sha256", "MAX_PARTITION_BYTES"]
 
 #: Folder of the Parquet dataset inside a sweep folder.
 DATASET_DIR = "dataset"
@@ -61,6 +81,35 @@ SWEEP_KEY = "hoisttwin_sweep"
 #: Energy integral -> its dataset column.
 ENERGY_COLUMNS = {k: f"energy_{k}_J" for k in (*ENERGY_KEYS, "W_motor_gross", "E_mech")}
 _PREFIX = "case="
+#: The hidden file beside a partition's Parquet file holding its SHA-256 (hex).
+HASH_FILE = f".{PARTITION_FILE}.sha256"
+#: Largest partition or case table opened, bytes (a 50 s case at 5 ms is ≈ 2 MB).
+MAX_PARTITION_BYTES = 2_000_000_000
+#: Largest ``sweep.json``/``summary.json``/``cases.jsonl`` read back, bytes.
+MAX_JSON_BYTES = 50_000_000
+MAX_STATUS_BYTES = 2_000_000_000
+
+
+def file_sha256(path: str | Path, where: str) -> str:
+    """SHA-256 (hex) of a regular file (:func:`hoisttwin.files.open_input`'s checks)."""
+    h = hashlib.sha256()
+    with open_input(path, where, max_bytes=MAX_PARTITION_BYTES,
+                    expected="a file written by 'hoisttwin sweep'") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def partition_sha256(part_dir: str | Path) -> str | None:
+    """The SHA-256 recorded with a partition when it was written (None: none recorded)."""
+    f = Path(part_dir) / HASH_FILE
+    if not os.path.lexists(f):
+        return None
+    try:
+        text = read_input(f, str(f), max_bytes=200, expected="a SHA-256").decode("ascii")
+    except (ParameterError, UnicodeDecodeError):
+        return ""  # unreadable: fails any comparison
+    return text.strip()
 
 
 def _pa() -> Any:
@@ -161,6 +210,9 @@ def write_partition(dataset_dir: str | Path, case_id: str, columns: Mapping[str,
     final = root / f"{_PREFIX}{case_id}"
     try:
         pa.parquet.write_table(table, tmp / PARTITION_FILE)
+        # The hash goes into the stage with the file: a partition is never without it.
+        digest = file_sha256(tmp / PARTITION_FILE, f"dataset case {case_id!r}")
+        write_atomic(tmp / HASH_FILE, digest + "\n")
         _publish(tmp, is_dir=True)
         _publish(tmp / PARTITION_FILE)
         if final.exists():
@@ -182,14 +234,24 @@ def _publish(path: Path, is_dir: bool = False) -> None:
     os.chmod(path, (0o777 if is_dir else 0o666) & ~umask)
 
 
-def partition_ok(dataset_dir: str | Path, case_id: str, rows: int | None = None) -> bool:
-    """True if the case's partition exists and its Parquet footer reads (with ``rows`` rows)."""
+def partition_ok(dataset_dir: str | Path, case_id: str, rows: int | None = None,
+                 sha256: str | None = None) -> bool:
+    """True if the case's partition exists, matches its SHA-256 and its footer reads.
+
+    The hash is ``sha256`` (the one the sweep's status log recorded) or else the one written
+    beside the partition; a partition of an earlier version without either is checked by
+    its footer only. ``rows``: the row count it must have.
+    """
     pa = _pa()
-    f = Path(dataset_dir) / f"{_PREFIX}{case_id}" / PARTITION_FILE
-    if not f.is_file():
-        return False
+    d = Path(dataset_dir) / f"{_PREFIX}{case_id}"
+    f = d / PARTITION_FILE
+    expected = sha256 or partition_sha256(d)
     try:
-        md = pa.parquet.read_metadata(f)
+        if expected is not None and file_sha256(f, str(f)) != expected:
+            return False
+        with open_input(f, str(f), max_bytes=MAX_PARTITION_BYTES,
+                        expected="a Parquet file") as fh:
+            md = pa.parquet.read_metadata(fh)
     except Exception:  # noqa: BLE001 - any unreadable file is a damaged case
         return False
     return md.num_rows > 0 and (rows is None or md.num_rows == rows)
@@ -209,9 +271,17 @@ def read_case(path: str | Path, case: str | None = None) -> RunResult:
     """
     pa = _pa()
     d = case_dir(path, case)
-    f = d / PARTITION_FILE if (d / PARTITION_FILE).is_file() else sorted(d.glob("*.parquet"))[0]
+    f = d / PARTITION_FILE if os.path.lexists(d / PARTITION_FILE) \
+        else sorted(d.glob("*.parquet"))[0]
+    recorded = partition_sha256(d)
+    if recorded is not None and file_sha256(f, f"dataset case {str(d)!r}") != recorded:
+        raise ParameterError(f"dataset case {str(d)!r}: {f.name} fails its recorded SHA-256 "
+                             "(changed, cut or replaced after the sweep wrote it; a rerun of "
+                             "the sweep into its folder runs the case again)")
     try:
-        table = pa.parquet.read_table(f)
+        with open_input(f, f"dataset case {str(d)!r}", max_bytes=MAX_PARTITION_BYTES,
+                        expected="a Parquet file written by 'hoisttwin sweep'") as fh:
+            table = pa.parquet.read_table(fh)
         meta = table.schema.metadata or {}
         run = json.loads(meta[RUN_KEY.encode()].decode("utf-8"))
         scenario = _scenario(run)
@@ -354,15 +424,16 @@ def write_cases_table(out_dir: str | Path, rows: Sequence[Mapping[str, Any]],
     pa.parquet.write_table(table, buf)
     pq_path, csv_path = out / "cases.parquet", out / "cases.csv"
     write_atomic(pq_path, buf.getvalue(), binary=True)
-
-    def write_csv(fh: Any) -> None:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(names)
-        for r in rows:
-            w.writerow([_csv_cell(r.get(n)) for n in names])
-
-    write_atomic(csv_path, write_csv)
-    return {"cases_parquet": pq_path, "cases_csv": csv_path}
+    text = io.StringIO()
+    w = csv.writer(text, lineterminator="\n")
+    w.writerow(names)
+    for r in rows:
+        w.writerow([_csv_cell(r.get(n)) for n in names])
+    raw_csv = text.getvalue().encode("utf-8")
+    write_atomic(csv_path, raw_csv, binary=True)
+    return {"cases_parquet": pq_path, "cases_csv": csv_path,
+            "sha256": {"cases_parquet": hashlib.sha256(buf.getvalue()).hexdigest(),
+                       "cases_csv": hashlib.sha256(raw_csv).hexdigest()}}
 
 
 def _kind(values: Sequence[Any]) -> str:
@@ -387,8 +458,16 @@ def read_cases(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]
     pa = _pa()
     p = Path(path)
     f = p / "cases.parquet" if p.is_dir() else p
+    where = f"cases table {str(f)!r}"
+    recorded = _recorded_table_hash(f.parent, "cases_parquet")
+    if recorded is not None and file_sha256(f, where) != recorded:
+        raise ParameterError(f"{where}: fails the SHA-256 summary.json recorded (changed or "
+                             "replaced after the sweep wrote it; rerun the sweep into its "
+                             "folder to write it again)")
     try:
-        table = pa.parquet.read_table(f)
+        with open_input(f, where, max_bytes=MAX_PARTITION_BYTES,
+                        expected="the case table written by 'hoisttwin sweep'") as fh:
+            table = pa.parquet.read_table(fh)
     except (OSError, pa.ArrowException) as exc:
         raise ParameterError(f"cases table {str(f)!r}: unreadable ({exc})") from None
     units = json.loads((table.schema.metadata or {}).get(UNITS_KEY.encode(), b"{}"))
@@ -400,6 +479,21 @@ def read_cases(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]
         else:
             cols[name] = np.asarray(col.to_pylist(), dtype=object)
     return cols, units
+
+
+def _recorded_table_hash(root: Path, key: str) -> str | None:
+    """The SHA-256 of a case table that the sweep folder's ``summary.json`` recorded."""
+    f = root / "summary.json"
+    if not os.path.lexists(f):
+        return None
+    try:
+        summary = json.loads(read_input(f, str(f), max_bytes=MAX_JSON_BYTES,
+                                        expected="the summary of a sweep").decode("utf-8"))
+    except (ParameterError, ValueError, RecursionError):
+        return None  # summary.json's own readers say what is wrong with it
+    sha = (summary.get("files") or {}).get(f"{key}_sha256") if isinstance(summary, dict) \
+        else None
+    return sha if isinstance(sha, str) else None
 
 
 # --------------------------------------------------------------------------------------------
@@ -420,19 +514,118 @@ class SweepFolder:
     OWNED = ("sweep.json", "cases.jsonl", "cases.parquet", "cases.csv", "summary.json",
              DATASET_DIR, "figures")
 
+    #: The lock file (``flock``; the kernel releases it when its sweep ends, killed or not).
+    LOCK = ".sweep.lock"
+
+    def _bad(self, what: str) -> OutputPathError:
+        return OutputPathError(f"--out {str(self.root)!r}: {what}")
+
+    def is_sweep(self) -> bool:
+        """Whether the folder is a sweep folder (it holds a sweep's ``sweep.json``)."""
+        try:
+            body = json.loads(read_input(self.definition_file, "sweep.json",
+                                         max_bytes=MAX_JSON_BYTES,
+                                         expected="a sweep definition").decode("utf-8"))
+        except (ParameterError, ValueError, RecursionError):
+            return False
+        return isinstance(body, dict) and str(body.get("tool", "")).startswith("hoisttwin") \
+            and isinstance(body.get("definition"), dict)
+
+    def check_output(self, inputs: Iterable[str | Path | None] = ()) -> None:
+        """Refuse an ``--out`` a sweep may not write into (before anything is written).
+
+        It must be new, empty or a sweep folder — not a run folder, a report or the user's own
+        files (a sweep writes ``summary.json``, ``dataset/`` and ``figures/`` in place) — and
+        no input (``--params``, a scheduler file) may be inside it.
+        """
+        from hoisttwin.files import check_name_lengths
+
+        check_name_lengths(self.root, "--out")
+        for i in inputs:
+            if i is not None and str(i) and inside(i, self.root):
+                raise self._bad(f"the input {str(i)!r} is inside it: choose an output "
+                                "outside the inputs")
+        if not os.path.lexists(self.root):
+            return
+        if not self.root.is_dir():
+            raise self._bad("exists and is not a folder: expected a sweep folder")
+        # What a sweep killed at its very start leaves is not the user's: the lock, the mark,
+        # an empty dataset folder.
+        names = sorted(n for n in os.listdir(self.root) if n not in (self.LOCK, OUTPUT_MARKER)
+                       and not (n == DATASET_DIR and is_empty_dir(self.dataset)))
+        if names and not self.is_sweep():
+            shown = ", ".join(repr(n) for n in names[:3]) + (" …" if len(names) > 3 else "")
+            raise self._bad(f"holds files that a sweep did not write ({shown}; no sweep.json): "
+                            "refusing to write into it; choose a new or an empty folder")
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the folder's lock while a sweep writes into it (refused if another holds it).
+
+        Raises
+        ------
+        OutputPathError
+            Another sweep is writing into the folder (its process id is named).
+        """
+        import fcntl
+
+        created = not os.path.lexists(self.root)
+        self.root.mkdir(parents=True, exist_ok=True)
+        path = self.root / self.LOCK
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise self._bad(f"{self.LOCK} is not a regular file: remove it")
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
+                raise self._bad(f"another sweep (process {holder}) is writing into it: wait "
+                                "for it to finish, or choose another --out") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+            yield
+        finally:
+            # A folder this call made and nothing was written into (the sweep was refused,
+            # e.g. its scheduler unreachable): removed again, so a refusal leaves nothing.
+            if created and os.listdir(self.root) == [self.LOCK]:
+                path.unlink(missing_ok=True)
+                with contextlib.suppress(OSError):
+                    self.root.rmdir()
+            os.close(fd)  # releases the lock
+
+    def remove_stale_stages(self) -> list[str]:
+        """Remove the hidden stage folders of partitions a killed sweep left (names)."""
+        gone = []
+        if not self.dataset.is_dir():
+            return gone
+        with os.scandir(self.dataset) as entries:
+            stages = list(entries)
+        for e in stages:
+            if e.name.startswith(f".{_PREFIX}") and (e.name.endswith(".tmp")
+                                                      or ".old-" in e.name):
+                if e.is_dir(follow_symlinks=False):
+                    shutil.rmtree(e.path, ignore_errors=True)
+                else:
+                    os.unlink(e.path)
+                gone.append(e.name)
+        return sorted(gone)
+
     def stored_definition(self) -> dict[str, Any] | None:
         """The definition of the sweep already in this folder, or None."""
-        if not self.definition_file.is_file():
+        if not os.path.lexists(self.definition_file):
             return None
         try:
-            return json.loads(self.definition_file.read_text(encoding="utf-8"))["definition"]
-        except (OSError, KeyError, ValueError):
+            raw = read_input(self.definition_file, "sweep.json", max_bytes=MAX_JSON_BYTES,
+                             expected="a sweep definition")
+            return json.loads(raw.decode("utf-8"))["definition"]
+        except (ParameterError, KeyError, TypeError, ValueError, RecursionError):
             raise ParameterError(f"--out {str(self.root)!r}: unreadable sweep.json (use "
                                  "--overwrite to start the sweep afresh)") from None
 
     def clear(self) -> None:
         """Remove what an earlier sweep wrote here (only the files a sweep owns)."""
-        for name in self.OWNED:
+        for name in (*self.OWNED, OUTPUT_MARKER):
             p = self.root / name
             if p.is_dir():
                 shutil.rmtree(p)
@@ -443,6 +636,8 @@ class SweepFolder:
         """Create the folder and write the definition (kept if it is already there)."""
         self.root.mkdir(parents=True, exist_ok=True)
         self.dataset.mkdir(exist_ok=True)
+        if not is_marked_output(self.root):
+            write_marker(self.root, "hoisttwin sweep")
         if not self.definition_file.is_file():
             body = {"tool": f"hoisttwin {__version__}", "definition": jsonable(dict(definition))}
             write_atomic(self.definition_file, lambda fh: json.dump(body, fh, indent=2))
@@ -450,9 +645,11 @@ class SweepFolder:
     def statuses(self) -> dict[str, dict[str, Any]]:
         """Last status record per case id from ``cases.jsonl`` (unreadable lines skipped)."""
         out: dict[str, dict[str, Any]] = {}
-        if not self.status_file.is_file():
+        if not os.path.lexists(self.status_file):
             return out
-        with open(self.status_file, encoding="utf-8") as fh:
+        raw = open_input(self.status_file, f"--out {str(self.root)!r}: cases.jsonl",
+                         max_bytes=MAX_STATUS_BYTES, expected="the status log of a sweep")
+        with io.TextIOWrapper(raw, encoding="utf-8", errors="replace") as fh:
             for line in fh:
                 try:
                     rec = json.loads(line)
