@@ -47,7 +47,7 @@ within 10 % of a mode without crossing it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -707,21 +707,47 @@ class ModesStudy:
         files = {"modes": out / "modes.csv", "crossings": out / "crossings.csv",
                  "summary": out / "summary.json"}
 
-        def table(rows: list[dict[str, Any]], cols: Sequence[str]) -> Callable[[Any], None]:
+        empty: dict[str, dict[str, Any]] = {}
+
+        def cell(table_name: str, row: dict[str, Any], col: str) -> Any:
+            v = row[col]
+            if isinstance(v, float) and not math.isfinite(v):
+                # A quantity with no value is written empty (never "nan"); why, once per
+                # column, in summary.json.
+                key = f"{table_name}:{col}"
+                entry = empty.setdefault(key, {"count": 0, "reason": _no_value_reason(col, row)})
+                entry["count"] += 1
+                return ""
+            return f"{v:.10g}" if isinstance(v, float) else v
+
+        def table(name: str, rows: list[dict[str, Any]], cols: Sequence[str]
+                  ) -> Callable[[Any], None]:
             def write(fh: Any) -> None:
                 w = csv.writer(fh, lineterminator="\n")
                 w.writerow(cols)
                 for row in rows:
-                    w.writerow([f"{row[c]:.10g}" if isinstance(row[c], float) else row[c]
-                                for c in cols])
+                    w.writerow([cell(name, row, c) for c in cols])
             return write
 
-        write_atomic(files["modes"], table(mode_rows(self.mode_sets), list(MODES_CSV_COLUMNS)))
-        write_atomic(files["crossings"], table(self.crossings, list(CROSSINGS_CSV_COLUMNS)))
+        write_atomic(files["modes"], table("modes.csv", mode_rows(self.mode_sets),
+                                           list(MODES_CSV_COLUMNS)))
+        write_atomic(files["crossings"], table("crossings.csv", self.crossings,
+                                               list(CROSSINGS_CSV_COLUMNS)))
         summary = self.summary()
+        summary["empty_values"] = empty
         summary["files"] = {k: p.name for k, p in files.items()}
         write_atomic(files["summary"], lambda fh: json.dump(jsonable(summary), fh, indent=2))
         return files
+
+
+def _no_value_reason(column: str, row: Mapping[str, Any]) -> str:
+    """Why a table cell has no value (summary.json's ``empty_values``)."""
+    if column == "damping_ratio" and row.get("mode") == "rigid_body":
+        return ("a rigid-body mode (pole λ = 0: the hoist turns freely without the drive) has "
+                "no damping ratio ζ = −Re(λ)/|λ|; written empty")
+    if column == "damping_ratio":
+        return "the pole is at λ = 0, where ζ = −Re(λ)/|λ| is not defined; written empty"
+    return "not defined for this mode or crossing (not finite); written empty"
 
 
 def mujoco_check(scenario: Scenario, positions: Sequence[float] | None = None
