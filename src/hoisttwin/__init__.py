@@ -19,7 +19,6 @@ Layers (arrows point one way; nothing imports from a layer above it):
 from __future__ import annotations
 
 from importlib import import_module
-from typing import Any
 
 from hoisttwin.version import __version__
 
@@ -41,7 +40,7 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:  # object, not typing.Any: typing costs 3 ms here
     if name in _API:
         value = getattr(import_module(_API[name]), name)
         globals()[name] = value

@@ -11,11 +11,14 @@ simulation failed, 4 I/O, 130 interrupted, …): :mod:`hoisttwin.cli.boundary`,
 
 from __future__ import annotations
 
+# The boundary first, before anything else: its import installs the start-up signal handlers.
+from hoisttwin.cli import boundary
+
+# isort: split
 import argparse
 import sys
 
 from hoisttwin.cli import (
-    boundary,
     compare,
     modes,
     render,
@@ -53,14 +56,24 @@ def main(argv: list[str] | None = None) -> int:
     prints one line on stderr and raises ``SystemExit`` with its code
     (:mod:`hoisttwin.cli.boundary`).
     """
+    argv_given = argv
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = boundary.take_debug(argv)
+
+    process = argv_given is None  # the hoisttwin process itself, not a caller in-process
 
     def command() -> int:
         args = build_parser().parse_args(argv)
         return int(args.func(args))
 
-    return boundary.guard(command, debug=debug)
+    if not process:
+        return boundary.guard(command, debug=debug)
+    try:
+        code = boundary.guard(command, debug=debug, process=True)
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else boundary.EXIT_USAGE
+    boundary.end_process(code)  # does not return: no signal may strike during the shutdown
+    return code
 
 
 # Start-up is over: Ctrl-C raises KeyboardInterrupt again until a command runs.

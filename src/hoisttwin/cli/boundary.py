@@ -19,7 +19,11 @@ code  meaning
 While a command runs, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main
 thread, so that every ``finally`` and context manager runs: staged outputs
 (:class:`hoisttwin.files.StagedOutput`) remove their temporary folder. A second signal
-during that clean-up is ignored (the clean-up finishes). Python warnings raised by a
+during that clean-up is ignored (the clean-up finishes). The handler also sets the flag of
+:mod:`hoisttwin.interrupt`, which stepping loops poll (an exception raised inside a C
+callback is swallowed). From the module's import until a command runs, a signal ends the
+process at once with 128 + its number and one line; after the command (while the
+interpreter exits) likewise. Python warnings raised by a
 command are collected and printed as one line each after a success, dropped after a
 failure (the error line says what went wrong).
 
@@ -28,20 +32,63 @@ This module imports nothing heavy: the parser's start-up time is a test.
 
 from __future__ import annotations
 
+# Only light modules (the interpreter has loaded most of them already): the handlers for a
+# signal during start-up are installed right below, before any heavy import.
 import contextlib
 import errno
 import os
 import signal
 import sys
-import threading
-import traceback
 import warnings
 from collections.abc import Callable, Iterator
-from typing import Any
+
+from hoisttwin import interrupt
+from hoisttwin.interrupt import Interrupted
+
+#: The signals that interrupt a command cleanly.
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: (typing.Any is not imported: it costs milliseconds of start-up; ``object`` says as much.)
+_state: dict[str, object] = {"signum": None, "startup": None, "late": False,
+                          "committed_before": 0}
+
+
+def _in_main_thread() -> bool:
+    # threading is imported only if something started a thread (or imported it): without it,
+    # this is the only thread. (Importing it would cost milliseconds of start-up.)
+    threading = sys.modules.get("threading")
+    return threading is None or threading.current_thread() is threading.main_thread()
+
+
+def _startup_interrupt(signum: int, _frame: object) -> None:
+    """A signal while the command line is still importing: nothing to clean up, no traceback."""
+    try:
+        name = signal.Signals(signum).name
+        os.write(2, f"hoisttwin: interrupted ({name}) during start-up; nothing written\n"
+                 .encode())
+    except OSError:
+        pass
+    os._exit(128 + signum)
+
+
+def _begin_startup() -> None:
+    # Only for the default handlers in the main thread: an embedding program's handler stays,
+    # and a hang-up ignored under nohup stays ignored.
+    if not _in_main_thread():
+        return
+    saved = {}
+    for s in SIGNALS:
+        h = signal.getsignal(s)
+        if h is signal.default_int_handler or h is signal.SIG_DFL:
+            saved[s] = h
+            signal.signal(s, _startup_interrupt)
+    _state["startup"] = saved
+
+
+_begin_startup()
 
 __all__ = ["EXIT_OK", "EXIT_USAGE", "EXIT_SIMULATION", "EXIT_IO", "EXIT_INTERNAL",
            "EXIT_INTERRUPTED", "EXIT_PIPE", "Interrupted", "guard", "take_debug",
-           "one_line", "handle_signals", "end_startup"]
+           "one_line", "handle_signals", "end_startup", "end_process"]
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -50,20 +97,10 @@ EXIT_IO = 4
 EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 EXIT_PIPE = 141
-#: The signals that interrupt a command cleanly.
-SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 DEBUG_FLAG = "--debug"
 
 
-class Interrupted(KeyboardInterrupt):
-    """A command was interrupted by a signal (``signum``); clean-up runs as for Ctrl-C."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-def one_line(text: Any) -> str:
+def one_line(text: object) -> str:
     """A message on one line: whitespace (newlines included) collapsed, never empty."""
     line = " ".join(str(text).split())
     return line or "(no message)"
@@ -78,48 +115,64 @@ def take_debug(argv: list[str]) -> bool:
     return found
 
 
-_state: dict[str, Any] = {"signum": None, "startup": None}
-
-
-def _startup_interrupt(signum: int, _frame: Any) -> None:
-    """Ctrl-C while the command line is still importing: nothing to clean up, no traceback."""
-    with contextlib.suppress(OSError):
-        os.write(2, b"hoisttwin: interrupted (SIGINT) during start-up; nothing written\n")
-    os._exit(128 + signum)
-
-
-def _begin_startup() -> None:
-    # Only for the default handler in the main thread: an embedding program's handler stays.
-    if threading.current_thread() is threading.main_thread() \
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        _state["startup"] = signal.default_int_handler
-        signal.signal(signal.SIGINT, _startup_interrupt)
-
-
 def end_startup() -> None:
-    """Give SIGINT its previous handler back (called when ``hoisttwin.cli`` is imported)."""
-    if _state["startup"] is not None and signal.getsignal(signal.SIGINT) is _startup_interrupt:
-        signal.signal(signal.SIGINT, _state["startup"])
+    """Give the signals their previous handlers back (called when ``hoisttwin.cli`` is
+    imported; a command then installs its own, :func:`handle_signals`)."""
+    saved = _state["startup"] or {}
+    for s, h in saved.items():
+        if signal.getsignal(s) is _startup_interrupt:
+            signal.signal(s, h)
     _state["startup"] = None
 
 
-_begin_startup()
+def _committed() -> int:
+    files = sys.modules.get("hoisttwin.files")
+    return files.committed_count() if files is not None else 0
 
 
-def _on_signal(signum: int, _frame: Any) -> None:
+def _after_text(before: int) -> str:
+    """What an interrupt left: nothing, or an output that was already complete."""
+    if _committed() > before:
+        return "after the output was complete (it is kept)"
+    return "nothing written"
+
+
+def _on_signal(signum: int, _frame: object) -> None:
     if _state["signum"] is not None:
         return  # already unwinding: let the clean-up finish
     _state["signum"] = signum
-    raise Interrupted(signum)
+    # The flag first: raised inside a callback of C code the exception may be swallowed;
+    # the loop's next interrupt.check() (and the output's commit) raise it again. Inside
+    # interrupt.deferred() nothing is raised here at all.
+    if interrupt.request(signum):
+        raise Interrupted(signum)
+
+
+def _late_signal(signum: int, _frame: object) -> None:
+    """A signal after the command ended (while the interpreter exits): 128 + the signal, one
+    line, never a traceback or death by the signal."""
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+    with contextlib.suppress(OSError):
+        os.write(2, f"hoisttwin: interrupted ({signal.Signals(signum).name}) as the command "
+                    f"ended; {_after_text(_state['committed_before'])}\n"
+                 .encode())
+    os._exit(128 + signum)
 
 
 @contextlib.contextmanager
-def handle_signals() -> Iterator[None]:
-    """Install the interrupting handlers for SIGINT, SIGTERM, SIGHUP; restore them after."""
-    if threading.current_thread() is not threading.main_thread():
+def handle_signals(*, late: bool = False) -> Iterator[None]:
+    """Install the interrupting handlers for SIGINT, SIGTERM, SIGHUP; restore them after.
+
+    With ``late=True`` (the ``hoisttwin`` process itself, not a caller in-process) they are
+    not restored but replaced by a handler that exits with 128 + the signal at once: a signal
+    while the interpreter shuts down must not end in a traceback or a death by the signal.
+    """
+    if not _in_main_thread():
         yield
         return
     _state["signum"] = None
+    interrupt.clear()
     old = {s: signal.getsignal(s) for s in SIGNALS}
     for s in SIGNALS:
         if old[s] is signal.SIG_IGN and s == signal.SIGHUP:
@@ -129,7 +182,16 @@ def handle_signals() -> Iterator[None]:
         yield
     finally:
         for s, h in old.items():
-            signal.signal(s, h if h is not None else signal.SIG_DFL)
+            if late and not (h is signal.SIG_IGN and s == signal.SIGHUP):
+                signal.signal(s, _late_signal)
+            else:
+                signal.signal(s, h if h is not None else signal.SIG_DFL)
+
+
+def _print_traceback() -> None:
+    import traceback  # only with --debug: not paid for at start-up
+
+    traceback.print_exc()
 
 
 def _print_error(prefix: str, message: str) -> None:
@@ -152,7 +214,7 @@ class _StdoutError(OSError):
 class _GuardedStdout:
     """Standard output, with its write errors tagged as :class:`_StdoutError`."""
 
-    def __init__(self, stream: Any) -> None:
+    def __init__(self, stream: object) -> None:
         self._stream = stream
 
     def write(self, text: str) -> int:
@@ -167,7 +229,7 @@ class _GuardedStdout:
         except OSError as exc:
             raise _StdoutError(exc.errno, exc.strerror) from None
 
-    def __getattr__(self, name: str) -> Any:
+    def __getattr__(self, name: str) -> object:
         return getattr(self._stream, name)
 
 
@@ -224,13 +286,38 @@ def _simulation_error_class() -> type | None:
     return getattr(mod, "SimulationError", None) if mod is not None else None
 
 
-def guard(command: Callable[[], int], *, debug: bool = False) -> int:
+def end_process(code: int) -> None:
+    """End the ``hoisttwin`` process with ``code`` now: flush, run the exit functions, exit.
+
+    The interpreter's own shutdown (tearing down numpy, MuJoCo, numba) takes a while and
+    gives the signals their default action back first, so a signal then killed the process
+    (−2, −15) or printed a traceback; this ends it before that, with :func:`_late_signal`
+    still answering a signal (128 + its number). Files are closed by their ``with`` blocks;
+    standard output and error are flushed here.
+    """
+    import atexit
+
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    with contextlib.suppress(Exception):
+        atexit._run_exitfuncs()  # noqa: SLF001 - the documented hooks, run while we can
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
+def guard(command: Callable[[], int], *, debug: bool = False, process: bool = False) -> int:
     """Run ``command()`` behind the error boundary.
 
     Returns the command's own exit code (0, or 1 for a failed ``crosscheck``); every failure
     raises ``SystemExit`` with its code after printing its one line (as argparse does), so
-    that ``sys.exit(main())`` and in-process callers see the same codes.
+    that ``sys.exit(main())`` and in-process callers see the same codes. ``process``: this is
+    the ``hoisttwin`` process itself, which ends after the command (signals then exit at
+    once, :func:`handle_signals`).
     """
+    _state["late"] = process
     code = _guarded(command, debug)
     if code not in (EXIT_OK, 1):
         raise SystemExit(code)
@@ -249,25 +336,30 @@ def _guarded(command: Callable[[], int], debug: bool) -> int:
 
 
 def _run(command: Callable[[], int], debug: bool) -> int:
-    with handle_signals(), _guarded_stdout(), warnings.catch_warnings(record=True) as caught:
+    before = _committed()
+    _state["committed_before"] = before
+    with handle_signals(late=bool(_state["late"])), _guarded_stdout(), \
+            warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         try:
             code = int(command() or 0)
             sys.stdout.flush()  # a full disk or a closed pipe shows here at the latest
+            interrupt.check()  # a signal swallowed inside a C callback ends here at the latest
         except SystemExit as exc:  # fail() and argparse: already printed their line
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         except KeyboardInterrupt as exc:
             signum = _state["signum"] or getattr(exc, "signum", signal.SIGINT)
             if debug:
-                traceback.print_exc()
-            _print_error("", f"interrupted ({signal.Signals(signum).name}); nothing written")
+                _print_traceback()
+            _print_error("", f"interrupted ({signal.Signals(signum).name}); "
+                             f"{_after_text(before)}")
             return 128 + int(signum)
         except BaseException as exc:  # noqa: BLE001 - the boundary: classify everything
             if debug:
-                traceback.print_exc()
+                _print_traceback()
             if _state["signum"] is not None:  # a failure caused by the interrupt itself
                 _print_error("", f"interrupted ({signal.Signals(_state['signum']).name}); "
-                                 "nothing written")
+                                 f"{_after_text(before)}")
                 return 128 + int(_state["signum"])
             if isinstance(exc, _StdoutError):
                 _silence_stdout()
