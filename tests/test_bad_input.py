@@ -15,12 +15,14 @@ output failures need a real process: they are at the end, in the slow tier.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import hashlib
 import json
 import os
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -67,6 +69,12 @@ class _Assets:
     def _short(self) -> Path:
         return self._save("short", duration_s=2.0)
 
+    def _sweep(self) -> Path:
+        from hoisttwin.analysis.sweep import build_sweep, run_sweep
+
+        run_sweep(build_sweep(0.0, duration_s=1.0), self.base / "sweep", workers=1)
+        return self.base / "sweep"
+
     def _log(self) -> Path:
         from hoisttwin.io.synthetic import synthetic_logs, write_logs
 
@@ -106,6 +114,17 @@ class Ctx:
             text = text.replace(old, new)
         return self.file(name, text)
 
+    def fifo(self, name: str) -> Path:
+        p = self.inp / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        os.mkfifo(p)
+        return p
+
+    def sweep_copy(self, name: str = "sw") -> Path:
+        d = self.inp / name
+        shutil.copytree(self.assets["sweep"], d)
+        return d
+
     def run_copy(self, name: str = "run", src: str = "run") -> Path:
         d = self.inp / name
         shutil.copytree(self.assets[src], d)
@@ -135,6 +154,8 @@ class Case:
     patch: Callable[[Any], Any] | None = None
     slow: bool = False
     marks: list[Any] = field(default_factory=list)
+    #: Always in the quick tier (not only every QUICK_EVERY-th case).
+    quick: bool = False
 
 
 OUT = "{tmp}/out"
@@ -861,6 +882,150 @@ case("compare-bad-load", ["compare", LOG, "--quiet", "--load", "1e9", "--out", O
      ["load_kg = 1000000000.0"], setup=copy_log)
 
 
+# ---- every file input: a regular file of bounded size (never a FIFO, a device, a folder) -----
+# A FIFO opened for reading blocks until a writer comes: each of these used to hang (or, for
+# the time series, to be called "missing"). The case runner fails a case after 120 s.
+FIFO = ["named pipe (FIFO)"]
+
+
+def _fifo_in_run(name: str) -> Callable[[Ctx], None]:
+    def setup(c: Ctx) -> None:
+        d = c.run_copy()
+        (d / name).unlink()
+        os.mkfifo(d / name)
+    return setup
+
+
+def _scenario_with_machine(c: Ctx) -> None:
+    c.fifo("m.toml")
+    c.file("s.toml", '[scenario]\nmachine = "m.toml"\nload_kg = 0.0\nduration_s = 1.0\n')
+
+
+SWS = ["sweep", "--quiet", "--no-figures", "--duration", "1"]
+SW = [*SWS, "--workers", "1"]
+for cid, argv, words, setup in [
+    ("run-scenario-fifo", [*RUN, "--scenario", "{in}/s.toml"], ["s.toml", *FIFO],
+     lambda c: c.fifo("s.toml")),
+    ("run-params-fifo", [*CASE1, "--params", "{in}/m.toml"], ["params file", *FIFO],
+     lambda c: c.fifo("m.toml")),
+    ("run-scenario-machine-fifo", [*RUN, "--scenario", "{in}/s.toml"], ["m.toml", *FIFO],
+     _scenario_with_machine),
+    ("run-params-dev-null", [*CASE1, "--params", "/dev/null"], ["/dev/null",
+                                                                "character device"], None),
+    ("cases-params-fifo", ["cases", "--params", "{in}/m.toml"], ["m.toml", *FIFO],
+     lambda c: c.fifo("m.toml")),
+    ("traction-params-fifo", [*TT, "--params", "{in}/m.toml"], ["m.toml", *FIFO],
+     lambda c: c.fifo("m.toml")),
+    ("modes-params-fifo", ["modes", "--quiet", "--case", "case1", "--params", "{in}/m.toml",
+                           "--out", OUT], ["m.toml", *FIFO], lambda c: c.fifo("m.toml")),
+    ("compare-log-fifo", ["compare", "{in}/log.csv", *CMP], ["log.csv", *FIFO],
+     lambda c: c.fifo("log.csv")),
+    ("report-summary-fifo", [*REP, OUT], ["summary.json", *FIFO], _fifo_in_run("summary.json")),
+    ("report-csv-fifo", [*REP, OUT], ["timeseries.csv", *FIFO],
+     _fifo_in_run("timeseries.csv")),
+    ("render-run-csv-fifo", ["render", "--quiet", "--run", "{in}/run", "--out",
+                             "{tmp}/v.mp4"], ["timeseries.csv", *FIFO],
+     _fifo_in_run("timeseries.csv")),
+    ("sweep-params-fifo", [*SW, "--loads", "0", "--params", "{in}/m.toml", "--out", OUT],
+     ["m.toml", *FIFO], lambda c: c.fifo("m.toml")),
+    ("sweep-scheduler-fifo", [*SWS, "--loads", "0", "--scheduler", "{in}/s.json", "--out", OUT],
+     ["--scheduler", *FIFO], lambda c: c.fifo("s.json")),
+    ("report-partition-fifo", [*REP[:-2], "{in}/sw/dataset/case=c0000", "--out", OUT],
+     ["part-0.parquet", *FIFO],
+     lambda c: (c.sweep_copy(), (c.inp / "sw/dataset/case=c0000/part-0.parquet").unlink(),
+                os.mkfifo(c.inp / "sw/dataset/case=c0000/part-0.parquet"))),
+]:
+    case(cid, argv, 2, words, setup=setup, quick=True)
+
+# ---- counts bounded before anything is allocated ---------------------------------------------
+# (--loads 0:100:1e9 used to build the whole grid first: 11.8 GB and 40 s, then the refusal.)
+for cid, argv, words in [
+    ("sweep-loads-1e9", ["--loads", "0:100:1e9"], ["--loads '0:100:1e9'", "N = 1000000000",
+                                                   "at most 100000"]),
+    ("sweep-vary-1e8", ["--loads", "0", "--vary", "rope.count=1:100:1e8"],
+     ["rope.count=1:100:1e8", "at most 100000"]),
+    ("sweep-grid-product", ["--loads", "0:100:400", "--vary", "rope.count=1:100:400"],
+     ["160000 cases", "400 × 400", "at most 100000"]),
+    ("sweep-sample-huge", ["--loads", "0:100", "--sample", "1000000000"],
+     ["1000000000 cases", "at most 100000"]),
+]:
+    case(cid, [*SW, *argv, "--out", OUT], 2, words, quick=True)
+
+# ---- --scheduler: an address, or a scheduler file (JSON with an address) ---------------------
+for cid, arg, words, setup in [
+    ("sweep-scheduler-garbage", "{in}/s.json", ["--scheduler", "not JSON"],
+     lambda c: c.file("s.json", "garbage {")),
+    ("sweep-scheduler-binary", "{in}/s.json", ["--scheduler", "not JSON"],
+     lambda c: c.file("s.json", bytes(range(256)))),
+    ("sweep-scheduler-no-address", "{in}/s.json", ["--scheduler", "no 'address'"],
+     lambda c: c.file("s.json", '{"id": "x"}')),
+    ("sweep-scheduler-bad-address-in-file", "{in}/s.json", ["address 'nowhere'"],
+     lambda c: c.file("s.json", '{"address": "nowhere"}')),
+    ("sweep-scheduler-folder", "{in}", ["--scheduler", "is a folder"], None),
+    ("sweep-scheduler-not-an-address", "not an address", ["--scheduler 'not an address'",
+                                                          "tcp://host:port"], None),
+]:
+    case(cid, [*SWS, "--loads", "0", "--scheduler", arg, "--out", OUT], 2, words, setup=setup,
+         quick=True)
+
+# ---- outputs never alias inputs or another command's output ---------------------------------
+def _user_folder(c: Ctx) -> None:
+    c.file("mine/summary.json", "{}")
+    c.file("mine/dataset/notes.txt", "mine")
+    c.file("mine/figures/plot.png", "png")
+
+
+def _link_to_run(c: Ctx) -> None:
+    c.run_copy()
+    os.symlink(c.inp / "run", c.inp / "link")
+
+
+for cid, argv, words, setup in [
+    ("sweep-out-run-folder", [*SW, "--loads", "0", "--out", "{in}/run"],
+     ["--out", "a sweep did not write", "summary.json"], lambda c: c.run_copy()),
+    ("sweep-out-user-folder", [*SW, "--loads", "0", "--out", "{in}/mine"],
+     ["a sweep did not write", "'dataset'"], _user_folder),
+    ("sweep-out-user-folder-overwrite", [*SW, "--loads", "0", "--overwrite", "--out",
+                                         "{in}/mine"], ["a sweep did not write"], _user_folder),
+    ("sweep-out-holds-params", [*SW, "--loads", "0", "--params", "{in}/m.toml", "--out",
+                                "{in}"], ["the input", "m.toml", "is inside it"],
+     lambda c: c.params()),
+    ("report-out-inside-run", [*REP, "{in}/run/rep"], ["inside the input folder"],
+     lambda c: c.run_copy()),
+    ("report-out-link-to-run", [*REP, "{in}/link", "--overwrite"], ["is inside it"],
+     _link_to_run),
+    ("report-out-inside-partition", [*REP[:-2], "{in}/sw/dataset/case=c0000", "--out",
+                                     "{in}/sw/dataset/case=c0000/rep"],
+     ["inside the input folder"], lambda c: c.sweep_copy()),
+    ("render-out-in-dataset", ["render", "--quiet", "--run", "{in}/sw/dataset/case=c0000",
+                               "--out", "{in}/sw/dataset/v.mp4"], ["sweep dataset"],
+     lambda c: c.sweep_copy()),
+    ("run-out-holds-scenario-machine", [*RUN[:-1], "{in}/mach", "--overwrite", "--scenario",
+                                        "{in}/s.toml"], ["the input", "is inside it"],
+     lambda c: (c.params(name="mach/m.toml"),
+                c.file("s.toml", '[scenario]\nmachine = "mach/m.toml"\nload_kg = 0.0\n'
+                                 'duration_s = 1.0\n'))),
+    ("report-partition-changed", [*REP[:-2], "{in}/sw/dataset/case=c0000", "--out", OUT],
+     ["fails its recorded SHA-256"],
+     lambda c: (c.sweep_copy(), open(c.inp / "sw/dataset/case=c0000/part-0.parquet",
+                                     "ab").write(b"x"))),
+]:
+    case(cid, argv, 2, words, setup=setup, quick=True)
+
+# ---- limits of a name: found before any work (traction-tests used to find it after 13 s) -----
+LONG = "x" * 300
+for cid, argv in [("run", OUTC), ("traction-tests", TT[:-1]),
+                  ("sweep", [*SW, "--loads", "0", "--out"]),
+                  ("report", REP), ("modes", ["modes", "--quiet", "--case", "case1", "--out"]),
+                  ("compare", ["compare", "{in}/log.csv", *CMP[:-1]])]:
+    case(f"{cid}-out-name-300-bytes", [*argv, f"{{tmp}}/{LONG}"], 2,
+         ["--out", "300 bytes", "at most 255 bytes"],
+         setup=(lambda c: c.run_copy()) if cid == "report" else
+         copy_log if cid == "compare" else None, quick=True)
+case("run-out-path-5000-bytes", [*OUTC, "{tmp}/" + "d/" * 2500 + "o"], 2,
+     ["the path is", "at most 4095 bytes"], quick=True)
+
+
 # -- running one case --------------------------------------------------------------------------
 
 def _snapshot(root: Path) -> dict[str, str]:
@@ -871,9 +1036,31 @@ def _snapshot(root: Path) -> dict[str, str]:
             out[os.path.relpath(os.path.join(dirpath, d), root)] = "dir"
         for f in filenames:
             p = os.path.join(dirpath, f)
+            st = os.lstat(p)
+            if not stat.S_ISREG(st.st_mode):  # a FIFO, a link: never opened (it would block)
+                out[os.path.relpath(p, root)] = f"special {stat.S_IFMT(st.st_mode)}"
+                continue
             with open(p, "rb") as fh:
                 out[os.path.relpath(p, root)] = hashlib.sha256(fh.read()).hexdigest()
     return out
+
+
+class _HangError(Exception):
+    """A case ran longer than its time limit (an input that blocks)."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: int) -> Any:
+    """Fail a case that hangs (a FIFO opened for reading blocks until a writer comes)."""
+    def on_alarm(_signum: int, _frame: Any) -> None:
+        raise _HangError(f"no answer within {seconds} s")
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _fill(arg: str, tmp: Path) -> str:
@@ -897,7 +1084,8 @@ def run_case(c: Case, tmp: Path, assets: Any, monkeypatch: Any,
     before = _snapshot(tmp)
     capsys.readouterr()
     try:
-        code = cli.main(_argv(c, tmp))
+        with _time_limit(120):
+            code = cli.main(_argv(c, tmp))
     except SystemExit as exc:
         code = exc.code
     out, err = capsys.readouterr()
@@ -912,7 +1100,7 @@ QUICK_EVERY = 7
 
 def _params(cases: list[Case]) -> list[Any]:
     return [pytest.param(c, id=c.id, marks=[pytest.mark.slow]
-                         if c.slow or i % QUICK_EVERY else [])
+                         if c.slow or (i % QUICK_EVERY and not c.quick) else [])
             for i, c in enumerate(cases)]
 
 

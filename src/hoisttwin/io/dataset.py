@@ -274,12 +274,12 @@ def read_case(path: str | Path, case: str | None = None) -> RunResult:
     f = d / PARTITION_FILE if os.path.lexists(d / PARTITION_FILE) \
         else sorted(d.glob("*.parquet"))[0]
     recorded = partition_sha256(d)
-    if recorded is not None and file_sha256(f, f"dataset case {str(d)!r}") != recorded:
+    if recorded is not None and file_sha256(f, f"dataset case {str(d)!r}: {f.name}") != recorded:
         raise ParameterError(f"dataset case {str(d)!r}: {f.name} fails its recorded SHA-256 "
                              "(changed, cut or replaced after the sweep wrote it; a rerun of "
                              "the sweep into its folder runs the case again)")
     try:
-        with open_input(f, f"dataset case {str(d)!r}", max_bytes=MAX_PARTITION_BYTES,
+        with open_input(f, f"dataset case {str(d)!r}: {f.name}", max_bytes=MAX_PARTITION_BYTES,
                         expected="a Parquet file written by 'hoisttwin sweep'") as fh:
             table = pa.parquet.read_table(fh)
         meta = table.schema.metadata or {}
