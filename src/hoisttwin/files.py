@@ -436,6 +436,8 @@ class StagedOutput:
             self._check_file(target)
 
     def _check_folder(self, target: Path) -> None:
+        if os.path.lexists(target) and not target.is_dir():
+            raise self._bad("exists and is not a folder: expected a folder name")
         for i in self.inputs:
             if inside(i, target):
                 raise self._bad(f"the input {i!r} is inside it: the output would replace its "
