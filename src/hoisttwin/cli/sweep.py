@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from typing import Any
 
 from hoisttwin.cli.options import (
@@ -105,21 +106,26 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                         sample=args.sample, seed=args.seed, controller=args.controller,
                         callback=args.callback)
     from hoisttwin.analysis.sweep import run_sweep
+    from hoisttwin.io.dataset import SweepFolder
 
-    summary = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
-                        overwrite=args.overwrite, progress=not args.quiet)
-    figures: dict[str, Any] = {}
-    if not args.no_figures:
-        from hoisttwin.io.dataset import SweepFolder
-        from hoisttwin.viz.sweep_figures import sweep_figures
+    folder = SweepFolder(args.out)
+    # The lock covers the figures and the summary written after the cases, too.
+    folder.check_output(inputs=[i for i in (args.params, args.scheduler)
+                                if i and os.path.lexists(i)])
+    with folder.lock():
+        summary = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
+                            overwrite=args.overwrite, progress=not args.quiet)
+        figures: dict[str, Any] = {}
+        if not args.no_figures:
+            from hoisttwin.viz.sweep_figures import sweep_figures
 
-        try:
-            figures = sweep_figures(args.out)
-        except ParameterError as exc:
-            fail(str(exc))
-        summary["files"]["figures"] = sorted(str(p.relative_to(args.out)) for p in
-                                             figures.values())
-        SweepFolder(args.out).write_summary(summary)
+            try:
+                figures = sweep_figures(args.out)
+            except ParameterError as exc:
+                fail(str(exc))
+            summary["files"]["figures"] = sorted(str(p.relative_to(args.out)) for p in
+                                                 figures.values())
+            folder.write_summary(summary)
     c = summary["counts"]
     per = summary["wall_per_case_s"]
     w = summary["workers"]

@@ -499,6 +499,10 @@ def _recorded_table_hash(root: Path, key: str) -> str | None:
 # --------------------------------------------------------------------------------------------
 # The sweep folder: definition, status log, tables
 # --------------------------------------------------------------------------------------------
+#: Sweep folders whose lock this process holds (real path -> depth): the lock is re-entrant.
+_HELD: dict[str, int] = {}
+
+
 class SweepFolder:
     """The files of one sweep folder (see the module docstring for the layout)."""
 
@@ -569,6 +573,14 @@ class SweepFolder:
         """
         import fcntl
 
+        key = os.path.realpath(self.root)
+        if _HELD.get(key):  # this process holds it already (the CLI around run_sweep)
+            _HELD[key] += 1
+            try:
+                yield
+            finally:
+                _HELD[key] -= 1
+            return
         created = not os.path.lexists(self.root)
         self.root.mkdir(parents=True, exist_ok=True)
         path = self.root / self.LOCK
@@ -584,7 +596,11 @@ class SweepFolder:
                                 "for it to finish, or choose another --out") from None
             os.ftruncate(fd, 0)
             os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-            yield
+            _HELD[key] = 1
+            try:
+                yield
+            finally:
+                _HELD.pop(key, None)
         finally:
             # A folder this call made and nothing was written into (the sweep was refused,
             # e.g. its scheduler unreachable): removed again, so a refusal leaves nothing.
@@ -666,6 +682,27 @@ class SweepFolder:
             fh.write(line)
             fh.flush()
             os.fsync(fh.fileno())
+
+    def read_summary(self) -> dict[str, Any]:
+        """``summary.json`` of the sweep (a regular file of bounded size, a JSON object).
+
+        Raises
+        ------
+        ParameterError
+            Missing, not a regular file, too large, not JSON or not an object.
+        """
+        where = f"sweep folder {str(self.root)!r}: summary.json"
+        raw = read_input(self.summary_file, where, max_bytes=MAX_JSON_BYTES,
+                         expected="the summary written by 'hoisttwin sweep'")
+        try:
+            summary = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            raise ParameterError(f"{where}: not JSON: expected the summary written by "
+                                 "'hoisttwin sweep'") from None
+        if not isinstance(summary, dict):
+            raise ParameterError(f"{where}: not a JSON object: expected the summary written "
+                                 "by 'hoisttwin sweep'")
+        return summary
 
     def write_summary(self, summary: Mapping[str, Any]) -> Path:
         """Write ``summary.json`` atomically."""

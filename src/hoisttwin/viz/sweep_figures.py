@@ -17,7 +17,6 @@ sweep folder; nothing here simulates. Built on the Agg canvas like
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,7 +27,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from hoisttwin.io.dataset import read_cases
+from hoisttwin.io.dataset import SweepFolder, read_cases
 from hoisttwin.viz.figures import DPI, FIGURE_SIZE_PX, save_png
 
 __all__ = ["PANELS", "MAPS", "MAX_LINES", "vs_parameter_figure", "map_figure", "sweep_figures"]
@@ -245,7 +244,7 @@ def sweep_figures(out_dir: str | Path) -> dict[str, Path]:
     """
     out = Path(out_dir)
     cases, units = read_cases(out)
-    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    summary = SweepFolder(out).read_summary()
     varied = list(summary.get("varied", []))
     grid = summary.get("definition", {}).get("sample") is None
     numeric = [k for k in varied if k in cases and np.asarray(cases[k]).dtype.kind == "f"]
