@@ -948,8 +948,13 @@ for cid, argv, words in [
      ["160000 cases", "400 × 400", "at most 100000"]),
     ("sweep-sample-huge", ["--loads", "0:100", "--sample", "1000000000"],
      ["1000000000 cases", "at most 100000"]),
+    ("sweep-workers-huge", ["--loads", "0:100:3", "--workers", "100000"],
+     ["--workers 100000", "at most", "per core"]),
 ]:
     case(cid, [*SW, *argv, "--out", OUT], 2, words, quick=True)
+case("compare-log-too-many-lines", ["compare", "{in}/log.csv", *CMP], 2,
+     ["log.csv", "lines: expected at most 100"], setup=copy_log, quick=True,
+     patch=lambda mp: mp.setattr("hoisttwin.io.measured.MAX_LOG_LINES", 100))
 
 # ---- --scheduler: an address, or a scheduler file (JSON with an address) ---------------------
 for cid, arg, words, setup in [

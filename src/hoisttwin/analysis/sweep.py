@@ -768,6 +768,9 @@ class _Dask:
         self.client.close()
 
 
+#: Most local worker processes: this many per available core (at least MIN_MAX_WORKERS).
+WORKERS_PER_CORE = 4
+MIN_MAX_WORKERS = 16
 #: Largest scheduler file read, bytes (Dask writes a few hundred).
 MAX_SCHEDULER_FILE_BYTES = 1_000_000
 #: Address schemes of Dask's communication layers.
@@ -823,6 +826,12 @@ def _executor(workers: int | None, scheduler: str | None, n_tasks: int, model: s
             else (os.cpu_count() or 1)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError(f"--workers {workers!r}: expected a whole number ≥ 1")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+        else (os.cpu_count() or 1)
+    most = max(MIN_MAX_WORKERS, WORKERS_PER_CORE * cores)
+    if workers > most:  # each is a process: a typo must not fork thousands
+        raise ParameterError(f"--workers {workers}: expected at most {most} ({WORKERS_PER_CORE} "
+                             f"per core, {cores} cores here)")
     workers = max(1, min(workers, n_tasks))
     return _Serial() if workers == 1 else _Processes(workers, model)
 

@@ -262,6 +262,10 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
     # One buffer, column-major, sized by the file's line count (an upper bound of the rows):
     # each signal is a contiguous row of it, and nothing is copied after parsing.
     capacity = _count_lines(path)
+    if capacity > MAX_LOG_LINES:  # before the row buffer is allocated
+        raise ParameterError(f"{name}: {capacity - 1:,} lines: expected at most "
+                             f"{MAX_LOG_LINES:,} (a log of one line per sample; resample it, "
+                             "or split it into trips)")
     values = np.empty((0, 0))
     lines = np.empty(capacity, dtype=np.int64)
     n_rows = 0
@@ -336,6 +340,10 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
 
 #: Largest log file read, bytes (a 3.1-million-row log of 5 columns is 200 MB).
 MAX_LOG_BYTES = 4_000_000_000
+#: Most lines of a log: its row buffer is sized by the line count (8 bytes per line and per
+#: column), so the count is bounded before anything is allocated (50 million rows at the
+#: 1 ms of the comparison grid are 14 h).
+MAX_LOG_LINES = 50_000_000
 
 
 def _open_log(path: str | Path) -> Any:
