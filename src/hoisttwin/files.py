@@ -362,7 +362,8 @@ class StagedOutput:
         ``inputs`` — it does not look like
         the output of one command, and replacing it would destroy more than that.
     inputs : iterable of path
-        Files and folders the command reads; none may be (inside) what the output replaces.
+        Files and folders the command reads; none may be (inside) what the output replaces,
+        and a folder output may not lie inside an input folder.
     option : str
         The option's name in messages (``--out``).
     own_subfolders : iterable of str
@@ -371,10 +372,17 @@ class StagedOutput:
         Estimated size of the output; refused (:class:`OutputError`) if the file system has
         less free space than that.
 
+    The target is resolved (a symlinked ``--out`` is judged and replaced as what it names).
+    :meth:`commit` marks a folder output as hoisttwin's (:data:`OUTPUT_MARKER`) and never
+    replaces an output that appeared after :meth:`prepare` checked the name (another writer,
+    the user's files) — with ``overwrite``, one that carries the mark.
+
     Raises
     ------
     OutputPathError
-        The name cannot be used (empty, ``.``/``..``, inside a file, exists, an input inside).
+        The name cannot be used (empty, ``.``/``..``, a name over 255 bytes, inside a file,
+        exists, an input inside, inside an input folder), or (at :meth:`commit`) an output
+        appeared under it meanwhile.
     OutputError
         The folder cannot be created or written, or the disk is too full.
     """

@@ -54,7 +54,10 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns the command's exit code (0, or 1 for a failed ``crosscheck``); every failure
     prints one line on stderr and raises ``SystemExit`` with its code
-    (:mod:`hoisttwin.cli.boundary`).
+    (:mod:`hoisttwin.cli.boundary`). Called without ``argv`` (the console script,
+    ``python -m hoisttwin``) it is the process itself and ends it with that code
+    (:func:`~hoisttwin.cli.boundary.end_process`: a signal during the interpreter's shutdown
+    would otherwise kill it or print a traceback).
     """
     argv_given = argv
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -76,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
-# Start-up is over: Ctrl-C raises KeyboardInterrupt again until a command runs.
+# Start-up is over: the signals have their previous handlers until a command installs its own.
 boundary.end_startup()
 
 
