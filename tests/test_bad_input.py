@@ -952,6 +952,9 @@ for cid, argv, words in [
      ["--workers 100000", "at most", "per core"]),
 ]:
     case(cid, [*SW, *argv, "--out", OUT], 2, words, quick=True)
+case("modes-orders-too-many", ["modes", "--quiet", "--case", "case1", "--orders",
+                               ",".join(["1"] * 65), "--out", OUT], 2,
+     ["--orders", "65 orders", "at most 64"], quick=True)
 case("compare-log-too-many-lines", ["compare", "{in}/log.csv", *CMP], 2,
      ["log.csv", "lines: expected at most 100"], setup=copy_log, quick=True,
      patch=lambda mp: mp.setattr("hoisttwin.io.measured.MAX_LOG_LINES", 100))

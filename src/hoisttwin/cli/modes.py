@@ -19,6 +19,8 @@ from hoisttwin.cli.options import (
 
 __all__ = ["register", "cmd_modes", "orders_list", "add_rope_options"]
 
+#: Most orders in one list of --orders/--ripple-orders (as drive.torque_ripple_orders).
+MAX_ORDERS = 64
 #: Rope models (hoisttwin.analysis.modes.ROPES; repeated here so the parser imports no numpy).
 ROPES = ("lumped", "segments")
 
@@ -40,6 +42,9 @@ def orders_list(name: str) -> Any:
                 raise argparse.ArgumentTypeError(
                     f"{name} = {text!r}: expected orders > 0 (cycles per sheave revolution)")
             out.append(value)
+        if len(out) > MAX_ORDERS:  # each order is a curve crossed with every mode
+            raise argparse.ArgumentTypeError(
+                f"{name}: {len(out)} orders: expected at most {MAX_ORDERS}")
         return tuple(out)
     conv.__name__ = name
     return conv
