@@ -18,9 +18,17 @@ Layers (arrows point one way; nothing imports from a layer above it):
 
 from __future__ import annotations
 
-from importlib import import_module
+# First of all, in the hoisttwin process only: a signal while the command line is importing
+# ends it with one line (hoisttwin.interrupt), never Python's traceback. (The interpreter's
+# own start-up, before this line, stays Python's.)
+from hoisttwin import interrupt as _interrupt
 
-from hoisttwin.version import __version__
+if _interrupt.is_cli_process():
+    _interrupt.begin_startup()
+
+from importlib import import_module  # noqa: E402 - after the start-up handlers
+
+from hoisttwin.version import __version__  # noqa: E402
 
 #: Public name -> module that defines it.
 _API = {

@@ -13,16 +13,27 @@ would go on. So the handler also sets a flag here:
 * inside :func:`deferred` the handler only sets the flag (nothing is raised inside a
   callback); the loop's next :func:`check` raises.
 
+It also holds the handlers for a signal during start-up (:func:`begin_startup`): until a
+command runs, a signal ends the ``hoisttwin`` process at once with 128 + its number and one
+line (nothing can have been written yet). The package facade installs them first thing when
+the process is the command line (:func:`is_cli_process`), before anything else is imported.
+
 Only the standard library; every layer may import it.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
+import sys
 from collections.abc import Iterator
 
-__all__ = ["Interrupted", "interrupted", "check", "deferred", "request", "clear"]
+__all__ = ["Interrupted", "interrupted", "check", "deferred", "request", "clear",
+           "SIGNALS", "begin_startup", "end_startup", "is_cli_process"]
+
+#: The signals that interrupt a command cleanly.
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -69,3 +80,63 @@ def deferred() -> Iterator[None]:
     finally:
         _state["deferring"] = max((_state["deferring"] or 1) - 1, 0)
     check()
+
+
+# -- start-up ---------------------------------------------------------------------------------
+#: Handlers replaced by :func:`begin_startup` (signal -> previous handler), or None.
+_startup: dict[int, object] | None = None
+
+
+def is_cli_process() -> bool:
+    """Whether this process is the command line: ``hoisttwin …``, ``python -m hoisttwin[.cli]``.
+
+    Read from the interpreter's own command line (``sys.orig_argv``), so a program that
+    imports hoisttwin keeps its signal handlers untouched.
+    """
+    argv = list(getattr(sys, "orig_argv", None) or [])
+    for i, a in enumerate(argv[1:], start=1):
+        if a == "-m":
+            return i + 1 < len(argv) and argv[i + 1] in ("hoisttwin", "hoisttwin.cli")
+        if a.startswith("-m"):
+            return a[2:] in ("hoisttwin", "hoisttwin.cli")
+        if not a.startswith("-"):
+            return os.path.basename(a) == "hoisttwin"  # the console script
+    return False
+
+
+def _startup_signal(signum: int, _frame: object) -> None:
+    """A signal while the command line is still importing: nothing to clean up, no traceback."""
+    with contextlib.suppress(OSError, ValueError):
+        os.write(2, f"hoisttwin: interrupted ({signal.Signals(signum).name}) during start-up; "
+                    "nothing written\n".encode())
+    os._exit(128 + signum)
+
+
+def begin_startup() -> None:
+    """Install the start-up handlers (idempotent; main thread only).
+
+    Only over the default handlers: an embedding program's handler stays, and a hang-up
+    ignored under ``nohup`` stays ignored.
+    """
+    global _startup
+    if _startup is not None:
+        return
+    threading = sys.modules.get("threading")  # not imported: this is the only thread
+    if threading is not None and threading.current_thread() is not threading.main_thread():
+        return
+    saved: dict[int, object] = {}
+    for s in SIGNALS:
+        h = signal.getsignal(s)
+        if h is signal.default_int_handler or h is signal.SIG_DFL:
+            saved[s] = h
+            signal.signal(s, _startup_signal)
+    _startup = saved
+
+
+def end_startup() -> None:
+    """Give the signals their previous handlers back (a command then installs its own)."""
+    global _startup
+    for s, h in (_startup or {}).items():
+        if signal.getsignal(s) is _startup_signal:
+            signal.signal(s, h)  # type: ignore[arg-type]
+    _startup = None

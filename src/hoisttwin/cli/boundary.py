@@ -45,11 +45,9 @@ from collections.abc import Callable, Iterator
 from hoisttwin import interrupt
 from hoisttwin.interrupt import Interrupted
 
-#: The signals that interrupt a command cleanly.
-SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+SIGNALS = interrupt.SIGNALS
 #: (typing.Any is not imported: it costs milliseconds of start-up; ``object`` says as much.)
-_state: dict[str, object] = {"signum": None, "startup": None, "late": False,
-                          "committed_before": 0}
+_state: dict[str, object] = {"signum": None, "late": False, "committed_before": 0}
 
 
 def _in_main_thread() -> bool:
@@ -59,32 +57,9 @@ def _in_main_thread() -> bool:
     return threading is None or threading.current_thread() is threading.main_thread()
 
 
-def _startup_interrupt(signum: int, _frame: object) -> None:
-    """A signal while the command line is still importing: nothing to clean up, no traceback."""
-    try:
-        name = signal.Signals(signum).name
-        os.write(2, f"hoisttwin: interrupted ({name}) during start-up; nothing written\n"
-                 .encode())
-    except OSError:
-        pass
-    os._exit(128 + signum)
-
-
-def _begin_startup() -> None:
-    # Only for the default handlers in the main thread: an embedding program's handler stays,
-    # and a hang-up ignored under nohup stays ignored.
-    if not _in_main_thread():
-        return
-    saved = {}
-    for s in SIGNALS:
-        h = signal.getsignal(s)
-        if h is signal.default_int_handler or h is signal.SIG_DFL:
-            saved[s] = h
-            signal.signal(s, _startup_interrupt)
-    _state["startup"] = saved
-
-
-_begin_startup()
+# Already installed by the package facade in the hoisttwin process; here for a caller that
+# imports the command line in-process (hoisttwin.cli's import ends the start-up again).
+interrupt.begin_startup()
 
 __all__ = ["EXIT_OK", "EXIT_USAGE", "EXIT_SIMULATION", "EXIT_IO", "EXIT_INTERNAL",
            "EXIT_INTERRUPTED", "EXIT_PIPE", "Interrupted", "guard", "take_debug",
@@ -118,11 +93,7 @@ def take_debug(argv: list[str]) -> bool:
 def end_startup() -> None:
     """Give the signals their previous handlers back (called when ``hoisttwin.cli`` is
     imported; a command then installs its own, :func:`handle_signals`)."""
-    saved = _state["startup"] or {}
-    for s, h in saved.items():
-        if signal.getsignal(s) is _startup_interrupt:
-            signal.signal(s, h)
-    _state["startup"] = None
+    interrupt.end_startup()
 
 
 def _committed() -> int:
