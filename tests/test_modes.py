@@ -178,7 +178,8 @@ def test_modes_command_end_to_end(tmp_path, capsys):
     out = tmp_path / "m"
     assert main(["modes", "--case", "case1", "--positions", "21", "--ripple-orders", "24",
                  "--quiet", "--no-figures", "--out", str(out)]) == 0
-    assert {p.name for p in out.iterdir()} == {"modes.csv", "crossings.csv", "summary.json"}
+    assert {p.name for p in out.iterdir()} == {"modes.csv", "crossings.csv", "summary.json",
+                                               ".hoisttwin-output"}
     with open(out / "modes.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == list(md.MODES_CSV_COLUMNS)
@@ -197,7 +198,7 @@ def test_modes_command_end_to_end(tmp_path, capsys):
 
 @pytest.mark.parametrize("args,words", [
     (["--orders", "0"], ["--orders", "> 0"]),
-    (["--rope", "segments", "--model", "analytic"], ["MuJoCo twin only"]),
+    (["--rope", "segments", "--rope-segments", "0"], ["--rope-segments"]),
     (["--positions", "1"], ["--positions", "from 2"]),
 ])
 def test_modes_command_bad_input_writes_nothing(tmp_path, capsys, args, words):

@@ -161,11 +161,17 @@ def test_run_command_with_segments(tmp_path, capsys):
                  "--out", str(out2)]) == 0
     s2 = json.loads((out2 / "summary.json").read_text())
     assert "rope" not in s2["solver"] and s2["solver"]["method"] == "Euler"
+    # The analytic model has the same distributed ropes (plant/analytic_chain.py).
+    out3 = tmp_path / "a"
+    assert main(["run", "--case", "case2", "--duration", "2", "--rope", "segments",
+                 "--rope-segments", "5", "--quiet", "--out", str(out3)]) == 0
+    s3 = json.loads((out3 / "summary.json").read_text())
+    assert s3["solver"]["rope"] == "segments" and s3["model"] == "analytic"
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--case", "case2", "--rope", "segments", "--quiet",
-              "--out", str(tmp_path / "x")])
+        main(["run", "--case", "case2", "--rope", "segments", "--model", "mujoco",
+              "--callback", "compiled", "--quiet", "--out", str(tmp_path / "x")])
     assert exc.value.code == 2
-    assert "--model mujoco" in capsys.readouterr().err
+    assert "--callback" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
 

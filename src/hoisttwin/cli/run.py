@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -43,7 +44,10 @@ def cmd_run(args: argparse.Namespace) -> int:
                              "lumped ropes only (leave it at auto)")
     options = {"callback": args.callback} if args.model == "mujoco" and args.rope == "lumped" \
         else {}
-    with staged_out(args, inputs=[args.params, args.scenario], expected_bytes=size) as folder:
+    # The machine file a scenario file names is an input too (the output may not replace it).
+    machine = scenario.params.source if os.path.isfile(scenario.params.source) else None
+    with staged_out(args, inputs=[args.params, args.scenario, machine],
+                    expected_bytes=size) as folder:
         segments = args.rope_segments if args.rope == "segments" else None
         result = simulate(scenario, args.model, rope=args.rope, rope_segments=segments,
                           progress=not args.quiet, **options)

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
+from hoisttwin import interrupt
 from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
 from hoisttwin.plant.core import lumped
 from hoisttwin.plant.core.laws import tension
@@ -804,6 +805,7 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         out[i0:i1] = ys[1:1 + n_in]
         x = ys[-1].copy()
         t0, i0 = t1, i1
+        interrupt.check()  # a signal during the chunk (the handler only set a flag)
         if progress is not None:
             progress(t1)
     info = {"nfev": counts["nfev"], "njev": counts["njev"], "chunks": len(bounds),
@@ -962,6 +964,7 @@ def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.nda
                 raise SimulationError(
                     f"analytic solver: rope stick/slip chattering near t = {t0:.4f} s "
                     f"({switches} switches in one interval; a slack rope on the sheave?)")
+        interrupt.check()  # a signal during the chunk (the handler only set a flag)
         if progress is not None:
             progress(t1)
     info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,
@@ -1160,6 +1163,7 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
                 raise SimulationError(
                     f"analytic solver: stick/slip chattering (rope or brake) near t = "
                     f"{t0:.4f} s ({switches} switches in one interval)")
+        interrupt.check()  # a signal during the chunk (the handler only set a flag)
         if progress is not None:
             progress(t1)
     info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,

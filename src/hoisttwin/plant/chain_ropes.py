@@ -5,7 +5,7 @@ masses ρ·A·ℓ, half-nodes on the end body and at the rim): :class:`Segmented
 link stiffness, damping and node masses at a car position and the static equilibrium;
 :func:`chain_link_columns` the output columns that come from the links (the tension where
 the rope leaves the sheave, the car's acceleration from the bottom link). The analytic
-model (:class:`hoisttwin.plant.analytic.ChainModel`) and the segmented MuJoCo twin
+model (:class:`hoisttwin.plant.analytic_chain.ChainModel`) and the segmented MuJoCo twin
 (:mod:`hoisttwin.plant.segmented`) both use them.
 """
 

@@ -32,6 +32,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from hoisttwin import interrupt
 from hoisttwin.assets import MECHANISM_FILE, SCENE_FILE, model_file
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
@@ -594,34 +595,38 @@ class MujocoTwin:
             q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
             limits = self._analytic.limits
             step_count = 0
-            for i in range(1, n):
-                k = int(n_steps[i - 1])
-                mujoco.mj_step(mdl, d, nstep=k)
-                step_count += k
-                qp = d.qpos[qadr]
-                # On divergence MuJoCo warns, resets the state and restarts time at 0; any of
-                # the three ends the run here instead of looping on.
-                # (d.warning.number is one array read, ~3 µs; building the per-warning
-                # wrappers each sample cost ~135 µs, 1.4 s per 50 s run.)
-                warned = []
-                if d.warning.number.any():
-                    warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
-                              if w.number]
-                if warned or not np.isfinite(qp).all() or abs(d.time - t_samples[i]) > 0.5 * h:
-                    raise MujocoDivergenceError(self._divergence_message(
-                        t_samples[i - 1], warned, (t_samples[:i], Q[:i], V[:i], Ms[:i]), cause))
-                if not q4_min < qp[3] < q4_max:
-                    raise self._analytic.shaft_error(float(d.time), float(qp[3]))
-                Q[i] = qp
-                V[i] = d.qvel[dadr]
-                Ms[i] = d.act[aa]
-                E[i] = self.energy
-                Xi[i] = self.xi
-                if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
-                    check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
-                                   cause=cause, limits=limits)
-                if progress is not None and i % 200 == 0:
-                    progress(float(t_samples[i]))
+            # A signal while stepping only sets a flag (a ctypes callback cannot raise);
+            # it is checked after each sample interval.
+            with interrupt.deferred():
+                for i in range(1, n):
+                    k = int(n_steps[i - 1])
+                    mujoco.mj_step(mdl, d, nstep=k)
+                    interrupt.check()
+                    step_count += k
+                    qp = d.qpos[qadr]
+                    # On divergence MuJoCo warns, resets the state and restarts time at 0; any of
+                    # the three ends the run here instead of looping on.
+                    # (d.warning.number is one array read, ~3 µs; building the per-warning
+                    # wrappers each sample cost ~135 µs, 1.4 s per 50 s run.)
+                    warned = []
+                    if d.warning.number.any():
+                        warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
+                                  if w.number]
+                    if warned or not np.isfinite(qp).all() or abs(d.time - t_samples[i]) > 0.5 * h:
+                        raise MujocoDivergenceError(self._divergence_message(
+                            t_samples[i - 1], warned, (t_samples[:i], Q[:i], V[:i], Ms[:i]), cause))
+                    if not q4_min < qp[3] < q4_max:
+                        raise self._analytic.shaft_error(float(d.time), float(qp[3]))
+                    Q[i] = qp
+                    V[i] = d.qvel[dadr]
+                    Ms[i] = d.act[aa]
+                    E[i] = self.energy
+                    Xi[i] = self.xi
+                    if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
+                        check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
+                                       cause=cause, limits=limits)
+                    if progress is not None and i % 200 == 0:
+                        progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:

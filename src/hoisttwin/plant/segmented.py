@@ -59,6 +59,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from hoisttwin import interrupt
 from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import AnalyticModel
@@ -699,27 +700,31 @@ class SegmentedTwin:
         q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
         steps = 0
         try:
-            for i in range(1, n):
-                k = int(n_steps[i - 1])
-                mujoco.mj_step(mdl, d, nstep=k)
-                steps += k
-                warned = []
-                if d.warning.number.any():
-                    warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
-                              if w.number]
-                q4 = float(d.qpos[self.qadr[3]])
-                if warned or not np.isfinite(d.qpos).all() or \
-                        abs(d.time - t_samples[i]) > 0.5 * h:
-                    what = f"MuJoCo warning {', '.join(warned)}" if warned else \
-                        "non-finite state"
-                    raise MujocoDivergenceError(
-                        f"segmented MuJoCo twin diverged between t = {t_samples[i - 1]:.4f} s "
-                        f"and the next sample ({what}); time step {h:g} s, {self.n} links")
-                if not q4_min < q4 < q4_max:
-                    raise self._analytic.shaft_error(float(d.time), q4)
-                record(i)
-                if progress is not None and i % 200 == 0:
-                    progress(float(t_samples[i]))
+            # A signal while stepping only sets a flag (a ctypes callback cannot raise);
+            # it is checked after each sample interval.
+            with interrupt.deferred():
+                for i in range(1, n):
+                    k = int(n_steps[i - 1])
+                    mujoco.mj_step(mdl, d, nstep=k)
+                    interrupt.check()
+                    steps += k
+                    warned = []
+                    if d.warning.number.any():
+                        warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
+                                  if w.number]
+                    q4 = float(d.qpos[self.qadr[3]])
+                    if warned or not np.isfinite(d.qpos).all() or \
+                            abs(d.time - t_samples[i]) > 0.5 * h:
+                        what = f"MuJoCo warning {', '.join(warned)}" if warned else \
+                            "non-finite state"
+                        raise MujocoDivergenceError(
+                            f"segmented MuJoCo twin diverged between t = {t_samples[i - 1]:.4f} s "
+                            f"and the next sample ({what}); time step {h:g} s, {self.n} links")
+                    if not q4_min < q4 < q4_max:
+                        raise self._analytic.shaft_error(float(d.time), q4)
+                    record(i)
+                    if progress is not None and i % 200 == 0:
+                        progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:

@@ -1,0 +1,142 @@
+"""The interrupt flag: a signal the command line caught, for long loops to poll.
+
+The command line's handler (:mod:`hoisttwin.cli.boundary`) raises :class:`Interrupted` in
+the main thread when SIGINT, SIGTERM or SIGHUP arrives, so that every clean-up runs. Raised
+inside a callback that C code calls (MuJoCo's control callback through ctypes or numba), the
+exception is swallowed ("Exception ignored on calling ctypes callback function") and the run
+would go on. So the handler also sets a flag here:
+
+* :func:`interrupted` says whether (and by which signal) the command was interrupted;
+* :func:`check` raises :class:`Interrupted` if it was — a stepping loop calls it between
+  chunks, :class:`hoisttwin.files.StagedOutput` before it moves an output into place (so a
+  swallowed signal never lets an output appear);
+* inside :func:`deferred` the handler only sets the flag (nothing is raised inside a
+  callback); the loop's next :func:`check` raises.
+
+It also holds the handlers for a signal during start-up (:func:`begin_startup`): until a
+command runs, a signal ends the ``hoisttwin`` process at once with 128 + its number and one
+line (nothing can have been written yet). The package facade installs them first thing when
+the process is the command line (:func:`is_cli_process`), before anything else is imported.
+
+Only the standard library; every layer may import it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+from collections.abc import Iterator
+
+__all__ = ["Interrupted", "interrupted", "check", "deferred", "request", "clear",
+           "SIGNALS", "begin_startup", "end_startup", "is_cli_process"]
+
+#: The signals that interrupt a command cleanly.
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A command was interrupted by a signal (``signum``); clean-up runs as for Ctrl-C."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+_state: dict[str, int | None] = {"signum": None, "deferring": 0}
+
+
+def interrupted() -> int | None:
+    """The signal that interrupted the command, or None."""
+    return _state["signum"]
+
+
+def check() -> None:
+    """Raise :class:`Interrupted` if a signal was caught (a few ns when none was)."""
+    signum = _state["signum"]
+    if signum is not None:
+        raise Interrupted(signum)
+
+
+def request(signum: int) -> bool:
+    """Record a caught signal; whether the handler should raise now (not :func:`deferred`)."""
+    if _state["signum"] is None:
+        _state["signum"] = signum
+    return not _state["deferring"]
+
+
+def clear() -> None:
+    """Forget a caught signal (the command line does before each command)."""
+    _state["signum"] = None
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """While inside, a caught signal only sets the flag; :func:`check` (and the exit) raise."""
+    _state["deferring"] = (_state["deferring"] or 0) + 1
+    try:
+        yield
+    finally:
+        _state["deferring"] = max((_state["deferring"] or 1) - 1, 0)
+    check()
+
+
+# -- start-up ---------------------------------------------------------------------------------
+#: Handlers replaced by :func:`begin_startup` (signal -> previous handler), or None.
+_startup: dict[int, object] | None = None
+
+
+def is_cli_process() -> bool:
+    """Whether this process is the command line: ``hoisttwin …``, ``python -m hoisttwin[.cli]``.
+
+    Read from the interpreter's own command line (``sys.orig_argv``), so a program that
+    imports hoisttwin keeps its signal handlers untouched.
+    """
+    argv = list(getattr(sys, "orig_argv", None) or [])
+    for i, a in enumerate(argv[1:], start=1):
+        if a == "-m":
+            return i + 1 < len(argv) and argv[i + 1] in ("hoisttwin", "hoisttwin.cli")
+        if a.startswith("-m"):
+            return a[2:] in ("hoisttwin", "hoisttwin.cli")
+        if not a.startswith("-"):
+            return os.path.basename(a) == "hoisttwin"  # the console script
+    return False
+
+
+def _startup_signal(signum: int, _frame: object) -> None:
+    """A signal while the command line is still importing: nothing to clean up, no traceback."""
+    with contextlib.suppress(OSError, ValueError):
+        os.write(2, f"hoisttwin: interrupted ({signal.Signals(signum).name}) during start-up; "
+                    "nothing written\n".encode())
+    os._exit(128 + signum)
+
+
+def begin_startup() -> None:
+    """Install the start-up handlers (idempotent; main thread only).
+
+    Only over the default handlers: an embedding program's handler stays, and a hang-up
+    ignored under ``nohup`` stays ignored.
+    """
+    global _startup
+    if _startup is not None:
+        return
+    threading = sys.modules.get("threading")  # not imported: this is the only thread
+    if threading is not None and threading.current_thread() is not threading.main_thread():
+        return
+    saved: dict[int, object] = {}
+    for s in SIGNALS:
+        h = signal.getsignal(s)
+        if h is signal.default_int_handler or h is signal.SIG_DFL:
+            saved[s] = h
+            signal.signal(s, _startup_signal)
+    _startup = saved
+
+
+def end_startup() -> None:
+    """Give the signals their previous handlers back (a command then installs its own)."""
+    global _startup
+    for s, h in (_startup or {}).items():
+        if signal.getsignal(s) is _startup_signal:
+            signal.signal(s, h)  # type: ignore[arg-type]
+    _startup = None
