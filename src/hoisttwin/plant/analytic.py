@@ -184,7 +184,7 @@ class AnalyticModel:
         # The rope–sheave coupling: None without slip; with slip the friction law and the
         # inertia of the slip coordinate (the rope on the sheave arc, SlipCoupling).
         coupling = make_coupling(scenario.coupling, p)
-        self.slip: SlipCoupling | None = coupling if isinstance(coupling, SlipCoupling) else None
+        self.slip: SlipCoupling | None = coupling if coupling.has_slip else None
         self.m_slip = coupling.slip_inertia_kg if self.slip is not None else 0.0
         # Where the car has left the shaft (plant.health: overtravel min(1 m, L0/2) beyond
         # either landing — into the machine or into the pit — or, in runs with buffers,
@@ -766,15 +766,13 @@ def integrate(model: AnalyticModel, t_samples: np.ndarray,
         counts["njev"] += 1
         return model.jac(t, y)
 
-    if model.events_on:
+    if model.events_on or model.slip is not None:
+        # Switching laws (rope stick/slip, the brake) or a changing phase: the hybrid loop.
         bps = np.concatenate((model.reference.breakpoints_s,
                               model.plan.breakpoints_s if model.plan is not None else []))
-        return _integrate_events(model, t_samples, x, _chunks(t_end, bps, max_chunk_s=2.5),
+        return _integrate_hybrid(model, t_samples, x, _chunks(t_end, bps, max_chunk_s=2.5),
                                  settings, atol, out, progress)
     bounds = _chunks(t_end, model.reference.breakpoints_s, max_chunk_s=2.5)
-    if model.slip is not None:
-        return _integrate_stick_slip(model, t_samples, x, bounds, settings, atol, out,
-                                     progress)
     t0 = float(t_samples[0])
     i0 = 1
     wall0 = time.perf_counter()
@@ -870,110 +868,7 @@ def _hybrid_odeint_functions(model: AnalyticModel, t_end_s: float
     return f_odeint, (j_odeint if model.has_jacobian else None)
 
 
-def _integrate_stick_slip(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
-                          bounds: list[float], settings: SolverSettings, atol: np.ndarray,
-                          out: np.ndarray, progress: ProgressFn | None
-                          ) -> tuple[np.ndarray, dict]:
-    """:func:`integrate` for the slip coupling: a hybrid (stick/slide) system.
-
-    Within a mode the equations are smooth; the switches are events: while sticking,
-    ``|T_cw − T_car| − F_s`` crossing zero upwards (the needed friction exceeds the static
-    capstan limit); while sliding in direction σ, ``σ·ṡ`` reaching zero. Each mode is
-    integrated with odeint (LSODA, analytic Jacobian) on a grid of at most
-    :data:`SWITCH_CHECK_INTERVAL_S` (plus the output samples); where the switching function
-    turns positive, the last grid interval is integrated again with ``solve_ivp`` events,
-    which locate the zero crossing on the dense output. At a switch the new mode is
-    :meth:`SlipCoupling.mode_after` (stick, or slide towards the heavier side), ṡ is set to
-    exactly 0 on sticking, and the integration restarts there. (odeint's Fortran loop is ~3x
-    cheaper per step than stepping scipy's LSODA class from Python, so the grid check wins.)
-    """
-    slip = model.slip
-    assert slip is not None
-    i_vs = STATE_INDEX["vs"]
-    counts = {"nfev": 0, "njev": 0, "switches": 0}
-
-    def switching(y: np.ndarray) -> float:
-        """> 0 where the current mode must end (the event sits on the zero crossing)."""
-        return slip.switching(model.mode, *model.rope_tensions(y), float(y[i_vs]))
-
-    def event(t: float, y: np.ndarray) -> float:
-        return switching(y)
-
-    event.terminal = True  # type: ignore[attr-defined]
-    event.direction = 1.0  # type: ignore[attr-defined]
-
-    f_odeint, j_odeint = _hybrid_odeint_functions(model, float(t_samples[-1]))
-
-    model.mode = slip.mode_after(*model.rope_tensions(x))
-    t0, k = float(t_samples[0]), 1   # k: the next output sample to fill
-    n_samples = t_samples.size
-    wall0 = time.perf_counter()
-    for t1 in bounds:
-        switches = 0
-        while t0 < t1:
-            dt_check = SWITCH_CHECK_INTERVAL_S if model.mode == slip.STICK \
-                else SWITCH_CHECK_INTERVAL_SLIDING_S
-            n_grid = max(1, math.ceil((t1 - t0) / dt_check - 1e-9))
-            k1 = int(np.searchsorted(t_samples, t1, side="right"))
-            grid = np.union1d(np.linspace(t0, t1, n_grid + 1), t_samples[k:k1])
-            grid = grid[grid >= t0]
-            ys, info = odeint(f_odeint, x, grid, Dfun=j_odeint, rtol=settings.rtol, atol=atol,
-                              tcrit=[t1], mxstep=10**7, full_output=True)
-            counts["nfev"] += int(info["nfe"][-1])
-            counts["njev"] += int(info["nje"][-1])
-            if info["message"] != "Integration successful.":
-                raise solver_failed(model.scenario.params, t0, info["message"], x, STATE_INDEX)
-            check_states(model.scenario.params, grid, ys, STATE_INDEX)
-            g = [switching(y) for y in ys]
-            hit = next((j for j in range(1, len(grid)) if g[j] > 0.0), None)
-            t_keep = t1 if hit is None else grid[hit - 1]
-            # Output samples up to the last grid point before the switch.
-            while k < n_samples and t_samples[k] <= t_keep:
-                out[k] = ys[int(np.searchsorted(grid, t_samples[k]))]
-                k += 1
-            if hit is None:
-                x, t0 = ys[-1].copy(), t1
-                continue
-            # Locate the switch inside (grid[hit-1], grid[hit]].
-            ta, tb = float(grid[hit - 1]), float(grid[hit])
-            inner = t_samples[k:int(np.searchsorted(t_samples, tb, side="right"))]
-            res = solve_ivp(model.rhs, (ta, tb), ys[hit - 1], method="LSODA",
-                            jac=model.jac if model.has_jacobian else None,
-                            rtol=settings.rtol, atol=atol, t_eval=inner, events=event)
-            if not res.success:
-                raise solver_failed(model.scenario.params, ta, res.message, ys[hit - 1],
-                                    STATE_INDEX)
-            counts["nfev"] += res.nfev
-            counts["njev"] += res.njev
-            n = len(res.t)
-            if n:
-                out[k:k + n] = np.asarray(res.y).T
-            k += n
-            if res.status == 1:
-                t_sw, x = float(res.t_events[0][0]), res.y_events[0][0].copy()
-            else:  # crossed at the grid point itself
-                t_sw, x = tb, ys[hit].copy()
-                while k < n_samples and t_samples[k] <= tb:
-                    out[k] = x
-                    k += 1
-            model.mode = _switch_slip_mode(model, slip, x, i_vs)
-            t0 = t_sw
-            switches += 1
-            counts["switches"] += 1
-            if switches > MAX_SWITCHES_PER_CHUNK:
-                raise SimulationError(
-                    f"analytic solver: rope stick/slip chattering near t = {t0:.4f} s "
-                    f"({switches} switches in one interval; a slack rope on the sheave?)")
-        interrupt.check()  # a signal during the chunk (the handler only set a flag)
-        if progress is not None:
-            progress(t1)
-    info = {**counts, "chunks": len(bounds), "integration_wall_s": time.perf_counter() - wall0,
-            "stick_slip": f"switching checked every {SWITCH_CHECK_INTERVAL_S:g} s, located "
-                          "by solve_ivp events"}
-    return out, info
-
-
-#: Longest interval integrated in one call between switch checks in runs with events, s
+#: Longest interval integrated in one call between switch checks in the hybrid loop, s
 #: (a mode that should have ended is then found before it carries the state far).
 EVENT_WINDOW_S = 0.1
 
@@ -1002,17 +897,19 @@ def _enter_phase(model: AnalyticModel, t: float, x: np.ndarray, old: Phase, new:
             x[i["v3"]] = x[i["v2"]]
 
 
-def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
+def _integrate_hybrid(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray,
                       bounds: list[float], settings: SolverSettings, atol: np.ndarray,
                       out: np.ndarray, progress: ProgressFn | None
                       ) -> tuple[np.ndarray, dict]:
-    """:func:`integrate` for runs with events or buffers: a hybrid system.
+    """:func:`integrate` for runs with rope slip, events or buffers: the one hybrid loop.
 
     The chunk bounds include every breakpoint of the event plan (an event, the start and the
     end of the brake's torque rise), so each chunk has one :class:`~hoisttwin.plant.events.
     Phase`; its state changes are applied at the chunk's start (:func:`_enter_phase`).
-    Within a chunk two Coulomb laws may switch: the rope slip (as
-    :func:`_integrate_stick_slip`) and the brake (held: the rotor locked to the stator,
+    Within a chunk two Coulomb laws may switch: the rope slip (sticking: the needed friction
+    |T_cw − T_car| reaching the static capstan limit; sliding: ṡ reaching zero; the new mode
+    is :meth:`SlipCoupling.mode_after`, ṡ = 0 exactly on sticking) and the brake (held: the
+    rotor locked to the stator,
     while the need stays within the static torque; sliding: the kinetic torque against the
     relative speed, until it reaches zero). Their switching functions are checked on a grid
     and each switch is located with ``solve_ivp`` events, then the run restarts in the new
@@ -1061,7 +958,10 @@ def _integrate_events(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
             # A window, not the whole chunk: integrated on in a mode that should have ended
             # (e.g. the ropes held while the counterweight sits on its buffer), the state can
             # leave the shaft before the grid check sees the switch.
-            tw_end = t1 if t1 - t0 <= EVENT_WINDOW_S * 1.5 else t0 + EVENT_WINDOW_S
+            # (Only with events or buffers: without them no mode can carry the state out of
+            # the shaft, and fewer restarts keep LSODA's error lower.)
+            window = EVENT_WINDOW_S if model.events_on else math.inf
+            tw_end = t1 if t1 - t0 <= window * 1.5 else t0 + window
             n_grid = max(1, math.ceil((tw_end - t0) / dt_check - 1e-9))
             k1 = int(np.searchsorted(t_samples, tw_end, side="right"))
             lin = np.linspace(t0, tw_end, n_grid + 1)

@@ -256,7 +256,7 @@ class MujocoTwin:
         self.params = p
         self.coupling = make_coupling(scenario.coupling, p)
         #: The slip coupling, or None (no slip degree of freedom).
-        self.slip: SlipCoupling | None = (self.coupling if isinstance(self.coupling, SlipCoupling)
+        self.slip: SlipCoupling | None = (self.coupling if self.coupling.has_slip
                                           else None)
         if self.slip is not None and integrator != "Euler":
             # The stick phase holds ṡ at exactly 0 by cancelling the slip joint's force in

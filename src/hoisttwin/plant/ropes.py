@@ -202,6 +202,11 @@ class NoSlipCoupling:
     #: Joint names of q1..q5 (and the slip joint) in models/hoist.xml.
     joint_names = (*JOINTS, SLIP_JOINT)
 
+    @classmethod
+    def from_params(cls, params: HoistParams) -> NoSlipCoupling:
+        """The coupling for a machine (its sheave radius)."""
+        return cls(params.machine.sheave_radius_m)
+
     def __init__(self, sheave_radius_m: float) -> None:
         r = sheave_radius_m
         #: Rows: car-side rope, counterweight-side rope; columns q1..q5, s.
@@ -275,6 +280,14 @@ class SlipCoupling(NoSlipCoupling):
         self.static_gain = capstan.static_ratio - 1.0
         self.kinetic_gain = capstan.kinetic_ratio - 1.0
 
+    @classmethod
+    def from_params(cls, params: HoistParams) -> SlipCoupling:
+        """The capstan law of the machine's ``[traction]``; the slip coordinate's inertia is
+        the rope on the wrap arc, ρA·α·r."""
+        r = params.machine.sheave_radius_m
+        capstan = Capstan.from_params(params.traction)
+        return cls(r, capstan, params.rope.mass_per_length_kg_m * capstan.wrap_angle_rad * r)
+
     def install(self, spec: Any) -> None:
         """Add the slip joint (a slide joint on a body of mass m_arc, free of gravity) and the
         two rope tendons, which now include it."""
@@ -319,7 +332,8 @@ class SlipCoupling(NoSlipCoupling):
         return np.where(sliding, self.capstan.kinetic_ratio, self.capstan.static_ratio)
 
 
-#: Couplings by name (``Scenario.coupling``, ``--coupling``).
+#: Couplings by name (``Scenario.coupling``, ``--coupling``); each class builds itself for a
+#: machine with ``from_params``.
 COUPLINGS: dict[str, type[NoSlipCoupling]] = {"noslip": NoSlipCoupling, "slip": SlipCoupling}
 
 
@@ -334,11 +348,6 @@ def make_coupling(name: str, params: HoistParams) -> NoSlipCoupling:
         Machine parameters (sheave radius; for slip the ``[traction]`` section and the rope
         mass per length).
     """
-    r = params.machine.sheave_radius_m
-    if name == "noslip":
-        return NoSlipCoupling(r)
-    if name == "slip":
-        capstan = Capstan.from_params(params.traction)
-        arc = params.rope.mass_per_length_kg_m * capstan.wrap_angle_rad * r
-        return SlipCoupling(r, capstan, arc)
-    raise ValueError(f"coupling = {name!r}: expected one of {', '.join(COUPLINGS)}")
+    if name not in COUPLINGS:
+        raise ValueError(f"coupling = {name!r}: expected one of {', '.join(COUPLINGS)}")
+    return COUPLINGS[name].from_params(params)
