@@ -49,6 +49,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
@@ -1072,6 +1073,31 @@ def _integrate_hybrid(model: AnalyticModel, t_samples: np.ndarray, x: np.ndarray
     return out, info
 
 
+def run_model(model: AnalyticModel, settings: SolverSettings, label: str,
+              progress: bool, solver: dict[str, Any]) -> tuple[RunResult, np.ndarray]:
+    """Integrate ``model`` at the scenario's sample times and build the common RunResult
+    (the part every analytic runner shares). ``solver``: what the runner adds to the
+    solver JSON. Returns the result and the full states at the samples."""
+    scenario = model.scenario
+    t = sample_times(scenario)
+    cb = stderr_progress(scenario.duration_s, f"{label} {scenario.label}") if progress else None
+    # The compiled right-hand side is loaded from numba's cache (or compiled) at its first
+    # call: a cost per process, kept outside the run's clock as the MuJoCo twin does.
+    t_load = time.perf_counter()
+    model.rhs(0.0, model.initial_state())
+    load_s = time.perf_counter() - t_load
+    wall0 = time.perf_counter()
+    x, info = integrate(model, t, settings, progress=cb)
+    wall = time.perf_counter() - wall0
+    qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
+    vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
+    energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    info = {**settings.describe(), **info, **solver, "rhs_load_s": load_s}
+    drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
+    return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
+                       energy, info, wall, drive_states=drive), x
+
+
 def simulate_analytic(scenario: Scenario, *, progress: bool = False,
                       settings: SolverSettings | None = None) -> RunResult:
     """Run a scenario on the analytic model and return the common RunResult.
@@ -1085,23 +1111,6 @@ def simulate_analytic(scenario: Scenario, *, progress: bool = False,
     settings : SolverSettings, optional
         Integrator and tolerances (default :class:`SolverSettings`).
     """
-    settings = settings or SolverSettings()
-    model = AnalyticModel(scenario)
-    t = sample_times(scenario)
-    cb = stderr_progress(scenario.duration_s, f"analytic {scenario.label}") if progress else None
-    # The compiled right-hand side is loaded from numba's cache (or compiled) at its first
-    # call: a cost per process, kept outside the run's clock as the MuJoCo twin does.
-    t_load = time.perf_counter()
-    model.rhs(0.0, model.initial_state())
-    load_s = time.perf_counter() - t_load
-    wall0 = time.perf_counter()
-    x, info = integrate(model, t, settings, progress=cb)
-    wall = time.perf_counter() - wall0
-    qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
-    vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
-    energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
-    solver = {"backend": "analytic (thesis eq. 11 + 13, scipy)", **settings.describe(), **info,
-              "rhs": "plant.core.lumped, compiled (numba)", "rhs_load_s": load_s}
-    drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
-    return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
-                       energy, solver, wall, drive_states=drive)
+    return run_model(AnalyticModel(scenario), settings or SolverSettings(), "analytic",
+                     progress, {"backend": "analytic (thesis eq. 11 + 13, scipy)",
+                                "rhs": "plant.core.lumped, compiled (numba)"})[0]

@@ -10,9 +10,6 @@ integrator (:func:`hoisttwin.plant.analytic.integrate`); LSODA differences the J
 
 from __future__ import annotations
 
-import time
-from typing import Any
-
 import numpy as np
 
 from hoisttwin.params import ParameterError
@@ -22,7 +19,7 @@ from hoisttwin.plant.analytic import (
     STATE_NAMES,
     AnalyticModel,
     SolverSettings,
-    integrate,
+    run_model,
 )
 from hoisttwin.plant.chain_ropes import (
     DEFAULT_SEGMENTS,
@@ -30,9 +27,7 @@ from hoisttwin.plant.chain_ropes import (
     chain_link_columns,
     chain_mechanical_energy,
 )
-from hoisttwin.plant.controller import CONTROLLER_STATES
-from hoisttwin.plant.result import ENERGY_KEYS, RunResult, make_result
-from hoisttwin.plant.sampling import sample_times, stderr_progress
+from hoisttwin.plant.result import RunResult
 from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["ChainModel", "simulate_analytic_chain", "node_state_names"]
@@ -184,29 +179,14 @@ def simulate_analytic_chain(scenario: Scenario, *, segments: int = DEFAULT_SEGME
     if settings.method not in ("lsoda", "lsoda-nojac"):
         raise ParameterError(f"method = {settings.method!r}: the chain model runs with lsoda")
     model = ChainModel(scenario, segments)
-    t = sample_times(scenario)
-    cb = stderr_progress(scenario.duration_s, f"analytic (segments) {scenario.label}") \
-        if progress else None
-    t_load = time.perf_counter()
-    model.rhs(0.0, model.initial_state())  # compiled code loaded outside the run's clock
-    load_s = time.perf_counter() - t_load
-    wall0 = time.perf_counter()
-    x, info = integrate(model, t, settings, progress=cb)
-    wall = time.perf_counter() - wall0
-    qi = [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]
-    vi = [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]
-    energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
-    solver: dict[str, Any] = {
+    result, x = run_model(model, settings, "analytic (segments)", progress, {
         "backend": f"analytic with {segments}-link ropes (plant.core.chain, scipy)",
-        **settings.describe(), **info, "jacobian": "finite differences (LSODA)",
-        "rhs": "plant.core.chain, compiled (numba)", "rhs_load_s": load_s,
+        "jacobian": "finite differences (LSODA)", "rhs": "plant.core.chain, compiled (numba)",
         "rope": "segments", "rope_segments": segments,
-        "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N", "car_accel_m_s2"]}
-    solver.pop("atol", None)
-    drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
-    q, v = x[:, qi], x[:, vi]
-    result = make_result(scenario, "analytic", t, q, v, x[:, STATE_INDEX["M"]], energy,
-                         solver, wall, drive_states=drive)
+        "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N", "car_accel_m_s2"]})
+    result.solver.pop("atol", None)  # per state: 21 + 4(N − 1) numbers
+    q = x[:, [STATE_INDEX[n] for n in ("q1", "q2", "q3", "q4", "q5", "s")]]
+    v = x[:, [STATE_INDEX[n] for n in ("v1", "v2", "v3", "v4", "v5", "vs")]]
     m = segments - 1
     nodes = model.node_elongations(x[:, 21:21 + 2 * m], x[:, 21 + 2 * m:21 + 4 * m], q, v)
     result.columns.update(chain_link_columns(model.chain, model.r, q, v, nodes))

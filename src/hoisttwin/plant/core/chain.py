@@ -28,17 +28,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from hoisttwin.plant.core.laws import capstan_low, imbalance_force, rope_state, tension
+from hoisttwin.plant.core.laws import imbalance_force, rope_state, tension
 from hoisttwin.plant.core.lumped import (
     D_HELD,
-    D_MODE,
     P_C1,
     P_C2,
     P_DPS,
     P_EA,
     P_EVENTS,
     P_G,
-    P_GAIN_K,
     P_IMB,
     P_J2,
     P_K1,
@@ -47,13 +45,14 @@ from hoisttwin.plant.core.lumped import (
     P_M1,
     P_M2FIX,
     P_M3FIX,
-    P_MSLIP,
     P_R,
     P_RHOA,
     P_SLIP,
     buffer_forces,
     drive_torque,
+    rope_slip,
     rotor_accelerations,
+    write_machine_rates,
 )
 
 __all__ = ["chain_rhs", "chain_links"]
@@ -141,26 +140,10 @@ def chain_rhs(t: float, x: Any, P: Any, D: Any, n: int, starts: Any, speedc: Any
     held = P[P_EVENTS] != 0.0 and D[D_HELD] != 0.0
     a4 = 0.0 if held else (edc[m] + Fc) / m_end[0] - g
     a5 = g - (edw[m] + Fw) / m_end[1]
-    F = 0.0
-    acc_s = 0.0
-    if slip and D[D_MODE] != 0.0:
-        F = -D[D_MODE] * capstan_low(Tc1, Tw1) * P[P_GAIN_K]
-        acc_s = (Tc1 - Tw1 + F) / P[P_MSLIP]
-    else:
-        vs = 0.0
-    out[0] = v1
-    out[1] = v2
-    out[2] = v3
-    out[3] = 0.0 if held else v4
-    out[4] = v5
-    out[5] = (-P[P_K1] * q1 - P[P_C1] * v1 - Tc1 - Tw1 - g * m_top + Fi) / (P[P_M1] + m_top)
-    out[6] = a2
-    out[7] = a3
-    out[8] = a4
-    out[9] = a5
-    out[10] = Mdot
-    out[11] = vs
-    out[12] = acc_s
+    F, acc_s, vs = rope_slip(P, D, Tc1, Tw1, vs)
+    a = ((-P[P_K1] * q1 - P[P_C1] * v1 - Tc1 - Tw1 - g * m_top + Fi) / (P[P_M1] + m_top),
+         a2, a3, a4, a5)
+    write_machine_rates(out, x, a, Mdot, vs, acc_s, held, Mt, F, p_brake, dxw, dxx)
     # Nodes: car side ÿ = (T_j − T_{j+1})/m − g (up +), counterweight side
     # ÿ = g − (T_j − T_{j+1})/m (down +).
     p_grav = (-g * (m_end[0] * v4 + m_top * v1) + g * m_end[1] * v5
@@ -177,7 +160,6 @@ def chain_rhs(t: float, x: Any, P: Any, D: Any, n: int, starts: Any, speedc: Any
         p_grav += -g * mn[0] * vc + g * mn[1] * vw
         kin_c += vc * vc
         kin_w += vw * vw
-    out[13] = Mt * (v3 - v2)
     out[14] = p_grav
     out[15] = p_diss + p_buffer
     # Parametric power ½·ṁ·v² of every node, end body and rim half-node, and ½·k̇·e² of every
@@ -186,7 +168,3 @@ def chain_rhs(t: float, x: Any, P: Any, D: Any, n: int, starts: Any, speedc: Any
     kin = (dm_c * (kin_c + 0.5 * v4 * v4) + dm_w * (kin_w + 0.5 * v5 * v5)
            + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
     out[16] = 0.5 * (kin + n * P[P_EA] * v4 * ela)
-    out[17] = abs(Mt * (v3 - v2))
-    out[18] = -F * vs + p_brake
-    out[19] = dxw
-    out[20] = dxx

@@ -62,7 +62,8 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
                                          "numba"), _source_hash())
 
 for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
-            lumped.rotor_accelerations, lumped.buffer_forces, chain.chain_links):
+            lumped.rotor_accelerations, lumped.buffer_forces, lumped.rope_slip,
+            lumped.write_machine_rates, chain.chain_links):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR

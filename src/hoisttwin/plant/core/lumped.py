@@ -31,8 +31,8 @@ from hoisttwin.plant.core.laws import (
     tension,
 )
 
-__all__ = ["lumped_rhs", "drive_torque", "rotor_accelerations", "buffer_forces", "P_FIELDS",
-           "D_FIELDS"]
+__all__ = ["lumped_rhs", "drive_torque", "rotor_accelerations", "buffer_forces", "rope_slip",
+           "write_machine_rates", "P_FIELDS", "D_FIELDS"]
 
 #: Slots of the parameter record ``P``.
 P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "IMB", "L0",
@@ -126,6 +126,39 @@ def buffer_forces(q4: float, v4: float, q5: float, v5: float, P: Any
     return Fc, Fw, p
 
 
+def rope_slip(P: Any, D: Any, t_car: float, t_cw: float, slip_speed: float
+              ) -> tuple[float, float, float]:
+    """The slip coordinate's law: sliding, the kinetic capstan friction against the slip and
+    m_arc·s̈ = T_car − T_cw + F; sticking (or no slip coupling), s and ṡ stay as they are and
+    the friction is whatever holds the rope (no work). Returns ``(F, s̈, ṡ)`` (N, m/s², m/s)."""
+    if P[P_SLIP] != 0.0 and D[D_MODE] != 0.0:
+        F = -D[D_MODE] * capstan_low(t_car, t_cw) * P[P_GAIN_K]
+        return F, (t_car - t_cw + F) / P[P_MSLIP], slip_speed
+    return 0.0, 0.0, 0.0
+
+
+def write_machine_rates(out: Any, x: Any, a: Any, Mdot: float, vs: float, acc_s: float,
+                        held: bool, Mt: float, F: float, p_brake: float, dxw: float,
+                        dxx: float) -> None:
+    """The rates every rope model shares: q̇1…q̇5 (q̇4 = 0 while the car is held), the
+    accelerations ``a`` (q̈1…q̈5), Ṁ, ṡ, s̈, the motor work (net and gross), the friction
+    work (rope and brake) and the controller integrals."""
+    for k in range(5):
+        out[k] = x[5 + k]
+        out[5 + k] = a[k]
+    if held:
+        out[3] = 0.0
+    out[10] = Mdot
+    out[11] = vs
+    out[12] = acc_s
+    w = x[7] - x[6]
+    out[13] = Mt * w
+    out[17] = abs(Mt * w)
+    out[18] = -F * vs + p_brake
+    out[19] = dxw
+    out[20] = dxx
+
+
 def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc: Any,
                ripple: Any, out: Any) -> None:
     """Write dx/dt at time ``t`` (s) for state ``x`` into ``out`` (both of length 21)."""
@@ -159,36 +192,12 @@ def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc:
     rhoA = P[P_RHOA]
     ecp = ec if ec > 0.0 else 0.0
     ewp = ew if ew > 0.0 else 0.0
-    F = 0.0
-    acc_s = 0.0
-    if slip and D[D_MODE] != 0.0:
-        # Sliding: kinetic friction against the slip; sticking: s and ṡ stay as they are
-        # (ṡ = 0) and the friction is whatever holds the rope (no work).
-        F = -D[D_MODE] * capstan_low(Tc, Tw) * P[P_GAIN_K]
-        acc_s = (Tc - Tw + F) / P[P_MSLIP]
-    else:
-        vs = 0.0
-    out[0] = v1
-    out[1] = v2
-    out[2] = v3
-    out[3] = 0.0 if held else v4
-    out[4] = v5
-    out[5] = (-P[P_K1] * q1 - P[P_C1] * v1 - Tc - Tw + Fi) / P[P_M1]
-    out[6] = a2
-    out[7] = a3
-    out[8] = a4
-    out[9] = a5
-    out[10] = Mdot
-    out[11] = vs
-    out[12] = acc_s
-    out[13] = Mt * (v3 - v2)
+    F, acc_s, vs = rope_slip(P, D, Tc, Tw, vs)
+    a = ((-P[P_K1] * q1 - P[P_C1] * v1 - Tc - Tw + Fi) / P[P_M1], a2, a3, a4, a5)
+    write_machine_rates(out, x, a, Mdot, vs, acc_s, held, Mt, F, p_brake, dxw, dxx)
     out[14] = g * (m3 * v5 - m2 * v4)
     # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
     out[15] = (P[P_C1] * v1 * v1 + P[P_C2] * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
                + (cw * ewd * ewd if ew > 0.0 else 0.0) + p_buffer)
     out[16] = 0.5 * v4 * (rhoA * (v5 * v5 - v4 * v4) + kc / L_car * ecp * ecp
                           - kw / L_cw * ewp * ewp)
-    out[17] = abs(Mt * (v3 - v2))
-    out[18] = -F * vs + p_brake
-    out[19] = dxw
-    out[20] = dxx
