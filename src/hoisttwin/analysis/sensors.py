@@ -897,20 +897,22 @@ def trip_windows(result: RunResult, before_s: float = 0.5, after_s: float = 1.5
     list of dict
         Per trip: ``index`` (1-based), ``start_s``, ``end_s`` (the reference trip),
         ``window_start_s``, ``window_end_s`` (clipped), ``direction`` ("up"/"down"),
-        ``distance_m``, ``complete`` (the run covers the whole trip) and ``in_run``
-        (the trip starts before the run ends).
+        ``distance_m``, ``complete`` (:func:`hoisttwin.plant.result.trip_windows`: the run
+        reaches 1 s after the trip's end and no event acted in it) and ``in_run`` (the trip
+        starts before the run ends).
     """
     t = _stamp(result)
     t0, t1 = float(t[0]), float(t[-1])
     out = []
-    for i, tr in enumerate(result.scenario.reference.trips):
+    for tr, w in zip(result.scenario.reference.trips, result.readouts.trips, strict=True):
         out.append({
-            "index": i + 1, "start_s": float(tr.start_s), "end_s": float(tr.end_s),
+            "index": w["index"], "start_s": float(tr.start_s), "end_s": float(tr.end_s),
             "window_start_s": max(t0, float(tr.start_s) - before_s),
             "window_end_s": min(t1, float(tr.end_s) + after_s),
             "direction": "up" if tr.distance_m > 0 else "down",
             "distance_m": float(tr.distance_m),
-            "complete": bool(tr.end_s <= t1), "in_run": bool(tr.start_s < t1),
+            # One definition of a complete trip (plant.result.trip_windows).
+            "complete": bool(w["complete"]), "in_run": bool(w["in_run"]),
         })
     return out
 

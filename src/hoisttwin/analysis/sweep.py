@@ -42,6 +42,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from hoisttwin.analysis import sensors
+from hoisttwin.analysis.readouts import run_readouts
 from hoisttwin.constants import (
     COUPLINGS,
     DEFAULT_SAMPLE_INTERVAL_S,
@@ -60,10 +61,6 @@ from hoisttwin.params import HoistParams, ParameterError, load_params, thesis_pa
 from hoisttwin.plant.result import (
     ALL_COLUMNS,
     RunResult,
-    energy_balance,
-    key_figures,
-    slack_summary,
-    slip_summary,
 )
 from hoisttwin.plant.scenario import Scenario, build_case
 from hoisttwin.plant.simulate import BACKENDS, simulate
@@ -559,7 +556,8 @@ def case_figures(result: RunResult, assumptions: sensors.TractionAssumptions | N
     """
     t = result.time_s
     t_end = float(t[-1])
-    kf = key_figures(result)
+    rr = run_readouts(result, assumptions)
+    kf = rr.plant.key_figures
     nan = math.nan
     out: dict[str, Any] = {}
     e = kf["car_position_error_m"]
@@ -575,24 +573,24 @@ def case_figures(result: RunResult, assumptions: sensors.TractionAssumptions | N
         unit = col[len(stem):]
         out[f"{stem}_min{unit}"] = kf[col]["min"]
         out[f"{stem}_max{unit}"] = kf[col]["max"]
-    tr = sensors.traction_summary(result, assumptions)
+    tr = rr.traction
     out["traction_min_margin"] = tr["min_margin"]
     out["traction_t_min_margin_s"] = nan if tr["t_min_margin_s"] is None \
         else tr["t_min_margin_s"]
     out["traction_max_ratio"] = tr["max_ratio"]
     out["traction_criterion_met"] = bool(tr["min_margin"] >= 1.0) \
         if math.isfinite(tr["min_margin"]) else None
-    slack = slack_summary(result)
+    slack = rr.plant.slack
     out["slack_car"] = bool(slack["car"]["slack"])
     out["slack_cw"] = bool(slack["counterweight"]["slack"])
-    slip = slip_summary(result)
+    slip = rr.plant.slip
     if slip is not None:
         out["slip_total_m"] = slip["total_slip_m"]
         out["slip_max_speed_m_s"] = slip["max_slip_speed_m_s"]
-    eb = energy_balance(result)
+    eb = rr.plant.energy_balance
     out["energy_residual_rel"] = eb.get("residual_rel_gross_motor_work", nan) \
         if eb.get("computed") else nan
-    rq = {w["index"]: w for w in sensors.ride_quality(result)}
+    rq = {w["index"]: w for w in rr.ride_quality}
     stops, worst = [], {"max_jerk_m_s3": [], "max_pk_pk_vibration_m_s2": [],
                         "a95_pk_pk_vibration_m_s2": [], "max_accel_m_s2": []}
     ride_keys = ("max_accel_m_s2", "max_decel_m_s2", "a95_accel_m_s2", "a95_decel_m_s2",

@@ -45,7 +45,7 @@ from hoisttwin.io.scenario_file import ScenarioFile, build_scenario, load_scenar
 from hoisttwin.io.scenario_file import shipped_scenarios as _shipped
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant.analytic import ShaftLimitError
-from hoisttwin.plant.result import RunResult, events_summary
+from hoisttwin.plant.result import RunResult
 
 __all__ = ["verdict_text", "TractionTestResult", "TractionTestReport", "traction_test_scenarios",
            "run_traction_tests", "judge", "TABLE_COLUMNS", "MIN_EMERGENCY_DECEL_M_S2",
@@ -191,7 +191,7 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
         if hand["name"].startswith("emergency braking"):
             # The stop as the run's summary measures it (plant.result.events_summary): the
             # decisive event's entry.
-            stop = next(e for e in (events_summary(result) or {"events": []})["events"]
+            stop = next(e for e in (result.readouts.events or {"events": []})["events"]
                         if e["kind"] in _STOP_EVENTS and e["time_s"] == t0)
             for key in ("stopping_distance_m", "stopping_time_s", "mean_decel_m_s2",
                         "peak_decel_m_s2"):

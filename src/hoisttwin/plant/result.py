@@ -7,6 +7,7 @@ every output column from those in one place, so both backends produce identical 
 
 from __future__ import annotations
 
+import functools
 import json
 import platform
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ from hoisttwin.version import __version__
 __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
            "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
-           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S"]
+           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "Readouts"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -154,6 +155,12 @@ class RunResult:
         """Unit of every column."""
         return {k: ALL_COLUMNS[k][0] for k in self.columns}
 
+    @functools.cached_property
+    def readouts(self) -> Readouts:
+        """The run's readouts, computed once on first use (:class:`Readouts`): what the
+        printout, summary.json, the report, the sweep tables and the traction tests read."""
+        return Readouts.of(self)
+
     def summary(self) -> dict[str, Any]:
         """Key figures, inputs, parameters and solver settings as a JSON-ready dict."""
         return {
@@ -166,12 +173,12 @@ class RunResult:
             "wall_time_s": self.wall_time_s,
             "realtime_factor": self.scenario.duration_s / self.wall_time_s
             if self.wall_time_s > 0 else None,
-            "key_figures": key_figures(self),
-            "energy_balance": energy_balance(self),
-            "slack": slack_summary(self),
-            "slip": slip_summary(self),
-            "drive": drive_summary(self),
-            "events": events_summary(self),
+            "key_figures": self.readouts.key_figures,
+            "energy_balance": self.readouts.energy_balance,
+            "slack": self.readouts.slack,
+            "slip": self.readouts.slip,
+            "drive": self.readouts.drive,
+            "events": self.readouts.events,
             "columns": {k: {"unit": ALL_COLUMNS[k][0], "description": ALL_COLUMNS[k][1]}
                         for k in self.columns},
             "platform": {"python": platform.python_version(), "machine": platform.machine()},
@@ -734,3 +741,38 @@ def events_summary(result: RunResult) -> dict[str, Any] | None:
                              "beyond_stroke": bool(np.max(comp) > stroke)}
     return {"events": out_events, "buffers": buffers}
 
+
+
+@dataclass(frozen=True)
+class Readouts:
+    """Everything read off a run once: the plant-level readouts of :class:`RunResult`.
+
+    Attributes
+    ----------
+    trips : list of dict
+        :func:`trip_windows`: each reference trip with its ``complete`` flag.
+    key_figures : dict
+        :func:`key_figures` (error extremes per trip, the error at the stop of complete
+        trips, ranges).
+    drive : dict
+        :func:`drive_summary` (the controller, peak torque, the stops of complete trips).
+    slack, slip, events, energy_balance : dict or None
+        :func:`slack_summary`, :func:`slip_summary`, :func:`events_summary`,
+        :func:`energy_balance`.
+    """
+
+    trips: list[dict[str, Any]]
+    key_figures: dict[str, Any]
+    drive: dict[str, Any]
+    slack: dict[str, Any]
+    slip: dict[str, Any] | None
+    events: dict[str, Any] | None
+    energy_balance: dict[str, Any]
+
+    @classmethod
+    def of(cls, result: RunResult) -> Readouts:
+        """Compute the readouts of ``result`` (use ``result.readouts``: computed once)."""
+        return cls(trips=trip_windows(result), key_figures=key_figures(result),
+                   drive=drive_summary(result), slack=slack_summary(result),
+                   slip=slip_summary(result), events=events_summary(result),
+                   energy_balance=energy_balance(result))

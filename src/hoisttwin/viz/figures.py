@@ -741,7 +741,7 @@ def controller_figure(result: RunResult) -> Figure:
                          "plain thesis loop); expected controller pi or cascade or a limit")
     t = result.time_s
     sc = result.scenario
-    drive = result.summary()["drive"]
+    drive = result.readouts.drive
     r_m = sc.params.machine.sheave_radius_m
     w_cmd = np.asarray(cols["speed_command_rad_s"])
     w_ref = np.asarray(result["car_speed_ref_m_s"]) / r_m

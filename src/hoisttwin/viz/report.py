@@ -38,11 +38,12 @@ from typing import Any
 import numpy as np
 
 from hoisttwin.analysis import sensors
+from hoisttwin.analysis.readouts import run_readouts
 from hoisttwin.analysis.sensors import TractionAssumptions
 from hoisttwin.files import write_atomic
 from hoisttwin.params import ParameterError
 from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
-from hoisttwin.plant.result import RunResult, drive_summary, key_figures
+from hoisttwin.plant.result import RunResult
 from hoisttwin.plant.scenario import Scenario, build_case
 from hoisttwin.version import __version__
 from hoisttwin.viz import figures
@@ -132,7 +133,7 @@ def _range(y: np.ndarray) -> dict[str, float]:
 def _drive_numbers(result: RunResult) -> dict[str, Any]:
     """The controller block, peak torque, levelling errors (:func:`drive_summary`) and the
     range of each controller state column present (docs/control.md)."""
-    out = drive_summary(result)
+    out = dict(result.readouts.drive)
     out["states"] = {name: _range(np.asarray(result.columns[name]))
                      for name in ("speed_command_rad_s", "torque_command_Nm",
                                   "speed_integral_rad", "position_integral_m_s")
@@ -166,9 +167,10 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
     sc = result.scenario
     a = assumptions or TractionAssumptions.from_params(sc.params)
     t = result.time_s
-    vs = sensors.virtual_sensors(result, a)
-    kf = key_figures(result)
-    rq = {w["index"]: w for w in sensors.ride_quality(result)}
+    rr = run_readouts(result, a)
+    vs = rr.sensors
+    kf = rr.plant.key_figures
+    rq = {w["index"]: w for w in rr.ride_quality}
     trips = []
     for tr in kf["trips"]:
         if tr["start_s"] >= t[-1]:
@@ -178,7 +180,7 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
             **tr,
             "direction": rq_i.get("direction"),
             "complete": rq_i.get("complete", False),
-            "traction": sensors.traction_summary(result, a, tr["start_s"], tr["end_s"]),
+            "traction": rr.traction_trips[tr["index"]],
             "ride_quality": rq_i.get("metrics"),
             "ride_quality_note": rq_i.get("reason"),
             "ride_quality_not_applicable": rq_i.get("not_applicable", {}),
@@ -203,7 +205,7 @@ def key_numbers(result: RunResult, assumptions: TractionAssumptions | None = Non
                 "title": figures.run_title(result)},
         "trips": trips,
         "ranges": ranges,
-        "traction": sensors.traction_summary(result, a),
+        "traction": rr.traction,
         "drive": _drive_numbers(result),
     }
     if sc.profile_name == "static":
