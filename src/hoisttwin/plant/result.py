@@ -19,6 +19,8 @@ import numpy as np
 
 from hoisttwin.files import jsonable, write_atomic
 from hoisttwin.plant.controller import CONTROLLER_STATES, DriveController, SpeedLoop
+from hoisttwin.plant.core.laws import buffer_force, imbalance_force, ripple_torque
+from hoisttwin.plant.core.tables import ripple_table
 from hoisttwin.plant.events import STOP_KINDS, EventPlan
 from hoisttwin.plant.ropes import RopeModel, make_coupling, rope_tension
 from hoisttwin.plant.scenario import Scenario
@@ -288,12 +290,13 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     imb = mach.imbalance_mass_kg * mach.imbalance_eccentricity_m
     rip_terms = p.drive.ripple_terms()
     exc_cols: dict[str, np.ndarray] = {}
-    if imb != 0.0 or rip_terms:
-        ripple = np.zeros_like(q[:, 2])
-        for rip_a, rip_n in rip_terms:  # the same sum, term by term, as both backends
-            ripple = ripple + rip_a * np.sin(rip_n * q[:, 2])
+    if imb != 0.0 or rip_terms:  # the laws of both backends, per sample
+        table = ripple_table(rip_terms)
+        ripple = np.array([ripple_torque(float(x), table) for x in q[:, 2]])
         torque = torque + ripple
-        exc_cols = {"imbalance_force_N": imb * v[:, 2] ** 2 * np.sin(q[:, 2]),
+        exc_cols = {"imbalance_force_N": np.array([imbalance_force(imb, float(w), float(x))
+                                                   for w, x in zip(v[:, 2], q[:, 2],
+                                                                   strict=True)]),
                     "torque_ripple_Nm": ripple}
     ev_cols: dict[str, np.ndarray] = {}
     buf = p.buffers if scenario.buffers_active else None
@@ -324,8 +327,9 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
             kb, cb = buf.stiffness_N_m, buf.damping_N_s_m
             xc = -p.rope.travel_m - buf.car_runby_m - q4
             xw = q[:, 4] - buf.counterweight_runby_m
-            Fc = np.where(xc > 0.0, np.maximum(kb * xc - cb * v[:, 3], 0.0), 0.0)
-            Fw = np.where(xw > 0.0, np.maximum(kb * xw + cb * v[:, 4], 0.0), 0.0)
+            force = np.vectorize(buffer_force, otypes=[float])
+            Fc = force(kb, cb, xc, -v[:, 3])
+            Fw = force(kb, cb, xw, v[:, 4])
             e_buf = 0.5 * kb * (np.maximum(xc, 0.0) ** 2 + np.maximum(xw, 0.0) ** 2)
         car_accel = np.where(held, 0.0, (Tc + Fc) / m2 - g)
         ev_cols = {"brake_torque_N_m": brake, "car_buffer_force_N": Fc,

@@ -35,6 +35,7 @@ from hoisttwin.plant.core.laws import (
     capstan_mode_after,
     capstan_switching,
     rope_state,
+    tension,
 )
 from hoisttwin.plant.traction import Capstan
 
@@ -84,16 +85,19 @@ class RopeState(NamedTuple):
     mass_cw_side_kg: float
 
 
+#: :func:`~hoisttwin.plant.core.laws.tension` over arrays (the same law per element).
+_tension_array = np.vectorize(tension, otypes=[float])
+
+
 def rope_tension(stiffness: Any, damping: Any, elongation: Any, rate: Any) -> Any:
     """Tension-only rope: ``k·e + c·ė`` while taut (e > 0), else 0 (N; vectorised).
 
-    A slack rope (e ≤ 0) carries nothing and its damping acts only while taut. (In the instant
-    a rope goes slack its damping term may be slightly negative: with c = 1e-4·k that needs
-    ė < −1e4·e; both backends use this same law, the MuJoCo twin through a spring dead band.)
+    The law :func:`hoisttwin.plant.core.laws.tension` applied element by element. A slack
+    rope (e ≤ 0) carries nothing and its damping acts only while taut. (In the instant a
+    rope goes slack its damping term may be slightly negative: with c = 1e-4·k that needs
+    ė < −1e4·e.)
     """
-    e = np.asarray(elongation, dtype=float)
-    lin = stiffness * e + damping * np.asarray(rate, dtype=float)
-    return np.where(e > 0.0, lin, 0.0)  # laws.tension over arrays
+    return _tension_array(stiffness, damping, elongation, rate)
 
 
 class RopeModel:
