@@ -7,8 +7,8 @@ import pytest
 from conftest import THESIS_BALANCE_ERROR_N_M, run
 
 import hoisttwin as ht
-from hoisttwin.plant.analytic import N_MECH, AnalyticModel
 from hoisttwin.plant.analytic import STATE_INDEX as S
+from hoisttwin.plant.analytic import AnalyticModel
 from hoisttwin.plant.ropes import RopeModel
 
 
@@ -62,26 +62,38 @@ def test_energy_balance_full_run():
         assert eb["motor_work_gross_J"] > 1e5
 
 
-def test_jacobian_matches_finite_differences():
+def test_jacobian_against_hand_formulas():
+    """Entries of the Jacobian (central differences of the compiled equations) against
+    eq. (11) + (13) differentiated by hand, at random states near the reference with both
+    ropes taut: 1e-6 relative."""
     model = AnalyticModel(ht.build_case(case="case2"))
+    m = model.scenario.params.machine
     rng = np.random.default_rng(7)
     for _ in range(20):
         x = model.initial_state()
-        x[:11] += rng.normal(size=11) * np.array(
-            [1e-6, 1e-5, 50, 20, 20, 1e-3, 1e-3, 10, 3, 3, 1e3])
-        x[S["q4"]] = -rng.uniform(0.0, 49.7)
-        t = rng.uniform(0, 50)
+        x[S["q4"]] = -rng.uniform(1.0, 48.0)
+        # Both ropes stretched (e_car = q1 + r·q3 − q4, e_cw = q1 − r·q3 + q5 of 5–20 mm).
+        x[S["q3"]] = (x[S["q4"]] + rng.uniform(0.005, 0.02)) / m.sheave_radius_m
+        x[S["q5"]] = m.sheave_radius_m * x[S["q3"]] + rng.uniform(0.005, 0.02)
+        t = rng.uniform(0, 50)  # moving with the reference, the rotor within ~1e-3 rad/s
+        v_ref = model.reference.speed_at(t)
+        x[S["v4"]] = v_ref + rng.normal(0, 1e-3)
+        x[S["v3"]] = v_ref / m.sheave_radius_m + rng.normal(0, 1e-3)
         J = model.jac(t, x)
-        Jn = np.empty_like(J)
-        for i in range(x.size):
-            h = 1e-5 * max(abs(x[i]), 1e-3) if i < N_MECH else 1.0
-            xp, xm = x.copy(), x.copy()
-            xp[i] += h
-            xm[i] -= h
-            Jn[:, i] = (model.rhs(t, xp) - model.rhs(t, xm)) / (2 * h)
-        scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-30
-        # Central differences (h = 1e-5 relative): truncation + round-off stay below 1e-6.
-        assert np.max(np.abs(J - Jn) / scale) < 1e-5
+        kc, kw, cc, cw, m2, m3 = model.ropes.at(float(x[S["q4"]]))
+        r, k1 = m.sheave_radius_m, m.support_stiffness_N_per_m
+        hand = {("v1", "q1"): -(k1 + kc + kw) / m.frame_mass_kg,
+                ("v4", "q1"): kc / m2, ("v4", "v1"): cc / m2,
+                ("v5", "q5"): -kw / m3,
+                ("v3", "q3"): -r * r * (kc + kw) / m.rotor_inertia_kg_m2,
+                ("v3", "M"): 1.0 / m.rotor_inertia_kg_m2,
+                ("v2", "M"): -1.0 / m.stator_inertia_kg_m2,
+                ("M", "v3"): -model.drive.kp / model.drive.time_constant_s,
+                ("M", "M"): -1.0 / model.drive.time_constant_s,
+                ("q4", "v4"): 1.0}
+        for (row, col), value in hand.items():
+            assert J[S[row], S[col]] == pytest.approx(value, rel=1e-6), (row, col)
+        assert J[S["v1"], S["xi_speed"]] == 0.0  # no dependence: exactly zero
 
 
 def test_profile_reference_columns():
@@ -130,35 +142,3 @@ def test_default_solver_accuracy(case):
     """Default solver's car position within 10 µm of a tight-tolerance solution."""
     fast, tight = run(case), run(case, tight=True)
     assert np.max(np.abs(fast["car_position_m"] - tight["car_position_m"])) < 10e-6
-
-
-def test_scalar_jacobian_is_bit_identical_to_the_vector_form():
-    """The thesis setting's scalar Jacobian (``_jac_plain``) equals the vector form bit for
-    bit on random states (both ropes taut and either slack; ripple and imbalance on), and a
-    run with either gives the same states and solver work — equal to round-off is not
-    enough: LSODA's method switching reacts to it (docs in ``AnalyticModel.jac``)."""
-    import hoisttwin as ht
-    from hoisttwin.plant.analytic import AnalyticModel, integrate
-    from hoisttwin.plant.sampling import sample_times
-
-    rng = np.random.default_rng(7)
-    spread = np.array([1e-4, 1e-4, 3.0, 5.0, 5.0, 1e-3, 1e-2, 30.0, 6.0, 6.0, 2000.0])
-    for case, overrides in (("case1", {}), ("case3", {
-            "machine.imbalance_mass_kg": 5.0, "machine.imbalance_eccentricity_m": 0.01,
-            "drive.torque_ripple_orders": [6.0, 12.0],
-            "drive.torque_ripple_amplitudes_N_m": [40.0, 10.0]})):
-        model = AnalyticModel(ht.build_case(case=case, overrides=overrides))
-        x0 = model.initial_state()
-        for k in range(300):
-            x = x0.copy()
-            x[:11] += rng.normal(size=11) * spread
-            x[3] = np.clip(x[3], -49.0, 0.0)
-            x[0] += (0.05, -0.08, 0.0)[k % 3]  # slacken one rope or the other
-            assert np.array_equal(model._jac_plain(x), model._jac_general(0.0, x)), (case, k)
-    sc = ht.build_case(case="case2", duration_s=20.0)
-    t = sample_times(sc)
-    fast = AnalyticModel(sc)
-    slow = AnalyticModel(sc)
-    slow.jac = lambda tt, x: slow._jac_general(tt, x)
-    (xa, ia), (xb, ib) = integrate(fast, t), integrate(slow, t)
-    assert np.array_equal(xa, xb) and ia["nfev"] == ib["nfev"] and ia["njev"] == ib["njev"]

@@ -50,45 +50,30 @@ def test_controller_states_are_appended_last():
     assert S["M"] == 10 and S["W_friction"] == 18
 
 
-@pytest.mark.parametrize("controller,overrides", [
-    ("pi", {}),
-    ("cascade", {"drive.position_integral_gain_1_s2": 0.3}),
-    ("cascade", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
-    ("thesis", {"drive.torque_limit_N_m": 3000.0, "drive.torque_rate_limit_N_m_s": 1e5}),
-    ("thesis", {"machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1,
-                "drive.torque_ripple_amplitude_N_m": 80.0}),
-    ("cascade", {"drive.torque_ripple_orders": [6.0, 12.0],
-                 "drive.torque_ripple_amplitudes_N_m": [400.0, 200.0],
-                 "profile.approach": "creep"}),
-])
-def test_jacobian_matches_finite_differences(controller, overrides):
-    model = AnalyticModel(ht.build_case(case="case2", controller=controller,
-                                        overrides=overrides))
-    rng = np.random.default_rng(11)
-    n_mech = S["vs"] + 1
-    for _ in range(12):
+def test_jacobian_of_the_controller_block():
+    """The drive rows of the Jacobian against the block's equations differentiated by hand
+    (docs/control.md): PI, u = Kp·(v_ref/r − ω) + Ki·ξ_ω, τ·Ṁ = u − M, ξ̇_ω = v_ref/r − ω;
+    cascade adds ω_cmd = … + (Kx·e_x + Kxi·ξ_x)/r with e_x = x_ref − q4."""
+    for kind in ("pi", "cascade"):
+        model = AnalyticModel(ht.build_case(case="case2", controller=kind))
+        dr = model.drive
         x = model.initial_state()
-        x[:11] += rng.normal(size=11) * np.array(
-            [1e-6, 1e-5, 50, 20, 20, 1e-3, 1e-3, 1e-3, 3, 3, 1e3])
-        x[S["q4"]] = -rng.uniform(1.0, 48.0)
-        x[S["xi_speed"]] = rng.normal() * 1e-5
-        x[S["xi_position"]] = rng.normal() * 1e-3
-        t = rng.uniform(0, 50)
-        J = model.jac(t, x)
-        Jn = np.empty_like(J)
-        for i in range(x.size):
-            if i < n_mech:
-                h = 1e-5 * max(abs(x[i]), 1e-3)
-            elif STATE_NAMES[i] in CONTROLLER_STATES:
-                h = 1e-9
-            else:
-                h = 1.0
-            xp, xm = x.copy(), x.copy()
-            xp[i] += h
-            xm[i] -= h
-            Jn[:, i] = (model.rhs(t, xp) - model.rhs(t, xm)) / (2 * h)
-        scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-30
-        assert np.max(np.abs(J - Jn) / scale) < 1e-5
+        x[S["q4"]] -= 20.0  # the rigid-body motion of the start state: ropes as stretched
+        x[S["q3"]] -= 20.0 / dr.sheave_radius_m
+        x[S["q5"]] += 20.0
+        J = model.jac(10.0, x)
+        tau, r = dr.time_constant_s, dr.sheave_radius_m
+        hand = {("M", "v3"): -dr.kp / tau, ("M", "xi_speed"): dr.ki / tau,
+                ("xi_speed", "v3"): -1.0}
+        if kind == "cascade":
+            hand.update({("M", "q4"): -dr.kp * dr.kx / (r * tau),
+                         ("xi_speed", "q4"): -dr.kx / r,
+                         ("M", "xi_position"): dr.kp * dr.kxi / (r * tau),
+                         ("xi_position", "q4"): -1.0 if dr.kxi != 0.0 else 0.0,
+                         ("xi_speed", "xi_position"): dr.kxi / r})
+        for (row, col), value in hand.items():
+            assert J[S[row], S[col]] == pytest.approx(value, rel=1e-6, abs=1e-9), (kind, row,
+                                                                                 col)
 
 
 def test_torque_limit_and_anti_windup():

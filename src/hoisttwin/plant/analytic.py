@@ -37,7 +37,7 @@ P_motor + P_gravity − P_dissipated + P_parametric holds exactly.
 
 Solver choice (see ``docs/solvers.md``): the system is stiff and lightly damped (speed-loop
 mode ≈ 1970 Hz, real pole ≈ −5.6e3 1/s, rope modes 7.5–34 Hz with ζ ≈ 0.003–0.011). The default
-is LSODA (``scipy.integrate.odeint``, Fortran ODEPACK) with the analytic Jacobian below: it runs
+is LSODA (``scipy.integrate.odeint``, Fortran ODEPACK) with the Jacobian of :meth:`jac`: it runs
 non-stiff Adams steps where it can and BDF steps where the stiff modes bind, its per-step
 overhead is low, and it is restarted exactly at every jerk breakpoint of the reference so the
 discontinuities of jerk never sit inside a step.
@@ -96,7 +96,7 @@ STATE_INDEX: dict[str, int] = {n: i for i, n in enumerate(STATE_NAMES)}
 N_MECH = 13  # mechanical + drive states; then energy quadratures, then controller integrals
 _N = len(STATE_NAMES)
 
-#: Integration methods offered. "lsoda" (default) uses the analytic Jacobian; the others exist
+#: Integration methods offered. "lsoda" (default) uses :meth:`AnalyticModel.jac`; the others exist
 #: for the benchmark and for cross-checks ("rk45" is the thesis' ode45).
 SOLVER_METHODS = ("lsoda", "radau", "bdf", "rk45", "lsoda-nojac")
 
@@ -124,7 +124,8 @@ class SolverSettings:
         return {"method": self.method, "rtol": self.rtol, "atol_scale": self.atol_scale,
                 "atol": dict(zip(STATE_NAMES, (BASE_ATOL * self.atol_scale).tolist(),
                                  strict=True)),
-                "jacobian": "analytic" if self.method in ("lsoda", "radau", "bdf") else "none",
+                "jacobian": ("central differences of the compiled right-hand side"
+                             if self.method in ("lsoda", "radau", "bdf") else "none"),
                 "restart_at_jerk_breakpoints": True}
 
 
@@ -181,7 +182,6 @@ class AnalyticModel:
         # Excitations (docs/control.md §6): imbalance m_u·e (kg·m), ripple Σ A·sin(n·q3).
         self.imb = m.imbalance_mass_kg * m.imbalance_eccentricity_m
         self.ripple = p.drive.ripple_terms()  # ((A in N·m, n), ...), A ≠ 0
-        self._ixw, self._ixx = STATE_INDEX["xi_speed"], STATE_INDEX["xi_position"]
         # The rope–sheave coupling: None without slip; with slip the friction law and the
         # inertia of the slip coordinate (the rope on the sheave arc, SlipCoupling).
         coupling = make_coupling(scenario.coupling, p)
@@ -215,6 +215,15 @@ class AnalyticModel:
         ref_tables = profile_tables(self.reference)
         self._tables = (*ref_tables, ripple_table(self.ripple))
         self._rhs = compiled_rhs()
+        from hoisttwin.plant.core import compiled, jacobian
+
+        self._jac = compiled.fd_jacobian
+        self._jac_kind, self._links = jacobian.LUMPED, 1
+        self._chain_work = np.zeros((4, 1))
+        self._jac_work = np.zeros((3, _N))
+        #: Typical scale of each state for the Jacobian's steps (1; the torque M 1e3 N·m).
+        self._jac_scale = np.ones(_N)
+        self._jac_scale[STATE_INDEX["M"]] = 1e3
         #: Raise ShaftLimitError from :meth:`rhs` when the car leaves the shaft. Set by
         #: :func:`integrate` (our implicit solvers evaluate near the solution, so the first
         #: such state is the car really leaving; past it the rope stiffness EA/L diverges and
@@ -224,16 +233,6 @@ class AnalyticModel:
         self.mode = 0
         self.brake_mode = None
         self.phase = Phase()
-        # Constant pieces of the Jacobian: unit vectors and the elongation gradients
-        # ∂e/∂x, ∂ė/∂x (built once; jac() then only scales them).
-        u = {n: np.eye(_N)[STATE_INDEX[n]] for n in STATE_NAMES}
-        self._u = u
-        k = 1.0 if self.slip is not None else 0.0
-        self._ec_x = u["q1"] + self.r * u["q3"] - u["q4"] - k * u["s"]
-        self._ew_x = u["q1"] - self.r * u["q3"] + u["q5"] + k * u["s"]
-        self._ecd_x = u["v1"] + self.r * u["v3"] - u["v4"] - k * u["vs"]
-        self._ewd_x = u["v1"] - self.r * u["v3"] + u["v5"] + k * u["vs"]
-        self._zero = np.zeros(_N)
 
     def _parameter_record(self) -> np.ndarray:
         """The float64 record ``P`` of :mod:`hoisttwin.plant.core.lumped` for this scenario."""
@@ -260,7 +259,7 @@ class AnalyticModel:
         }
         return np.array([float(values[k]) for k in lumped.P_FIELDS])
 
-    #: The analytic Jacobian :meth:`jac` exists (the integrators difference otherwise).
+    #: :meth:`jac` is given to the integrators (else LSODA differences on its own).
     has_jacobian = True
 
     def atol(self, scale: float = 1.0) -> np.ndarray:
@@ -338,291 +337,13 @@ class AnalyticModel:
         return out
 
     def jac(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Analytic Jacobian d(rhs)/dx, shape (21, 21).
-
-        Built from the gradients of the elongations, tensions and friction force (chain rule
-        on named index vectors, :meth:`_jac_general`); the test suite checks it against
-        central differences of :meth:`rhs`. The thesis' setting (P speed loop, no slip, no
-        events) takes :meth:`_jac_plain`: the same arithmetic element by element, ≈ 4x
-        faster (the Jacobian was ≈ half of an analytic run). It must stay *bit-identical*
-        to the vector form, not just close: a version equal to 1e-14 made LSODA take twice
-        the steps on the thesis run (its method switching reacts to round-off); the tests
-        compare the two with ``array_equal``.
-        """
-        if self.plain and self.slip is None and not self.events_on:
-            return self._jac_plain(x)
-        return self._jac_general(t, x)
-
-    def _jac_plain(self, x: np.ndarray) -> np.ndarray:
-        """:meth:`_jac_general` for the P speed loop without slip and events, as scalars.
-
-        Every entry is the vector form's expression for that component, in the same order of
-        operations; terms that are exact zeros (a unit vector's other components) or exact
-        ones are left out, which changes no bit.
-        """
-        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M = x[:11].tolist()
-        r, g = self.r, self.g
-        ro = self.ropes
-        kc, kw, cc, cw, m2, m3 = ro.at(q4)
-        d, rhoA, EA = ro.damping_per_stiffness_s, ro.rho_A_kg_m, ro.EA_N
-        L_car = ro.L0_m - q4
-        L_cw = ro.L0_m + ro.travel_m + q4
-        ec = q1 + r * q3 - q4
-        ew = q1 - r * q3 + q5
-        ecd = v1 + r * v3 - v4
-        ewd = v1 - r * v3 + v5
-        dkc, dkw = kc / L_car, -kw / L_cw
-        taut_c, taut_w = ec > 0.0, ew > 0.0
-        Tc = kc * ec + cc * ecd if taut_c else 0.0
-        Tw = kw * ew + cw * ewd if taut_w else 0.0
-        # Tc_x = kc·ec_x + cc·ecd_x + (dkc·ec + d·dkc·ecd)·e4 (ec_x: q1 1, q3 r, q4 −1)
-        if taut_c:
-            sc = dkc * ec + d * dkc * ecd
-            cq1, cq3, cq4, cv1, cv3, cv4 = kc, kc * r, -kc + sc, cc, cc * r, -cc
-        else:
-            cq1 = cq3 = cq4 = cv1 = cv3 = cv4 = 0.0
-        # Tw_x = kw·ew_x + cw·ewd_x + (dkw·ew + d·dkw·ewd)·e4 (ew_x: q1 1, q3 −r, q5 1)
-        if taut_w:
-            wq1, wq3, wq4, wq5 = kw, kw * -r, dkw * ew + d * dkw * ewd, kw
-            wv1, wv3, wv5 = cw, cw * -r, cw
-        else:
-            wq1 = wq3 = wq4 = wq5 = wv1 = wv3 = wv5 = 0.0
-        dm2, dm3 = -rhoA, rhoA
-        Mt = M + r * g * (m2 - m3) + self.err
-        mb = r * g * (dm2 - dm3)  # Mt_x: M 1, q4 mb, q3 the ripple's slope
-        mq3 = 0.0
-        for rip_A, rip_n in self.ripple:
-            Mt += rip_A * math.sin(rip_n * q3)
-            mq3 = mq3 + rip_A * rip_n * math.cos(rip_n * q3)
-        J = np.zeros((_N, _N))
-        for k in range(5):
-            J[k, 5 + k] = 1.0
-        iq1, iq2, iq3, iq4, iq5, iv1, iv2, iv3, iv4, iv5, iM = range(11)
-        m1, J1, J2 = self.m1, self.J1, self.J2
-        row = J[iv1]  # (−k1·u_q1 − c1·u_v1 − Tc_x − Tw_x)/m1
-        row[iq1] = (-self.k1 - cq1 - wq1) / m1
-        row[iq3] = (-cq3 - wq3) / m1
-        row[iq4] = (-cq4 - wq4) / m1
-        row[iq5] = -wq5 / m1
-        row[iv1] = (-self.c1 - cv1 - wv1) / m1
-        row[iv3] = (-cv3 - wv3) / m1
-        row[iv4] = -cv4 / m1
-        row[iv5] = -wv5 / m1
-        if self.imb != 0.0:
-            row[iv3] += self.imb * (2.0 * v3 * math.sin(q3)) / m1
-            row[iq3] += self.imb * (v3 * v3 * math.cos(q3)) / m1
-        row = J[iv2]  # (−k2·u_q2 − c2·u_v2 − Mt_x)/J1
-        row[iq2] = -self.k2 / J1
-        row[iv2] = -self.c2 / J1
-        row[iq3] = -mq3 / J1
-        row[iq4] = -mb / J1
-        row[iM] = -1.0 / J1
-        row = J[iv3]  # (r·(Tw_x − Tc_x) + Mt_x)/J2
-        row[iq1] = r * (wq1 - cq1) / J2
-        row[iq3] = (r * (wq3 - cq3) + mq3) / J2
-        row[iq4] = (r * (wq4 - cq4) + mb) / J2
-        row[iq5] = r * wq5 / J2
-        row[iv1] = r * (wv1 - cv1) / J2
-        row[iv3] = r * (wv3 - cv3) / J2
-        row[iv4] = r * -cv4 / J2
-        row[iv5] = r * wv5 / J2
-        row[iM] = 1.0 / J2
-        row = J[iv4]  # Tc_x/m2 − Tc·dm2/m2²·e4
-        row[iq1], row[iq3], row[iv1], row[iv3], row[iv4] = (cq1 / m2, cq3 / m2, cv1 / m2,
-                                                            cv3 / m2, cv4 / m2)
-        row[iq4] = cq4 / m2 - Tc * dm2 / m2**2
-        row = J[iv5]  # −Tw_x/m3 + Tw·dm3/m3²·e4
-        row[iq1], row[iq3], row[iq5] = -wq1 / m3, -wq3 / m3, -wq5 / m3
-        row[iv1], row[iv3], row[iv5] = -wv1 / m3, -wv3 / m3, -wv5 / m3
-        row[iq4] = -wq4 / m3 + Tw * dm3 / m3**2
-        J[iM, iv3] = -self.Km / self.tau  # (−Km·u_v3 − u_M)/τ
-        J[iM, iM] = -1.0 / self.tau
-        # Energy quadratures (as the vector form).
-        i = STATE_INDEX
-        w = v3 - v2
-        row = J[i["W_motor"]]  # w·Mt_x + Mt·(u_v3 − u_v2)
-        row[iM], row[iq3], row[iq4], row[iv3], row[iv2] = w, w * mq3, w * mb, Mt, -Mt
-        J[i["W_motor_gross"]] = (1.0 if Mt * w >= 0.0 else -1.0) * row
-        row = J[i["W_gravity"]]
-        row[iq4] = g * (dm3 * v5 - dm2 * v4)
-        row[iv5] = g * m3
-        row[iv4] = -(g * m2)
-        row = J[i["W_dissipated"]]
-        row[iv1] = 2.0 * self.c1 * v1
-        row[iv2] = 2.0 * self.c2 * v2
-        if taut_c:
-            f = 2.0 * cc * ecd
-            row[iq4] += d * dkc * ecd**2
-            row[iv1] += f
-            row[iv3] += f * r
-            row[iv4] += f * -1.0
-        if taut_w:
-            f = 2.0 * cw * ewd
-            row[iq4] += d * dkw * ewd**2
-            row[iv1] += f
-            row[iv3] += f * -r
-            row[iv5] += f
-        ecp, ewp = max(ec, 0.0), max(ew, 0.0)
-        par = rhoA * (v5**2 - v4**2) + dkc * ecp**2 + dkw * ewp**2
-        tc = 2 * dkc * ecp if taut_c else 0.0
-        tw = 2 * dkw * ewp if taut_w else 0.0
-        te = 2 * EA * (ecp**2 / L_car**3 + ewp**2 / L_cw**3)
-        # par_x, component by component, summed in the vector form's order.
-        px_q1 = tc + tw
-        px_q3 = tc * r + tw * -r
-        px_q4 = tc * -1.0 + te
-        px_q5 = tw
-        px_v4 = rhoA * (0.0 - 2 * v4)
-        px_v5 = rhoA * (2 * v5)
-        h = 0.5 * v4
-        row = J[i["W_parametric"]]  # 0.5·par·u_v4 + 0.5·v4·par_x
-        row[iq1], row[iq3], row[iq4], row[iq5] = h * px_q1, h * px_q3, h * px_q4, h * px_q5
-        row[iv4] = 0.5 * par + h * px_v4
-        row[iv5] = h * px_v5
+        """d(rhs)/dx at (``t``, ``x``): central differences of the compiled right-hand side
+        (:func:`hoisttwin.plant.core.jacobian.fd_jacobian`; within a few 1e-6 relative of
+        the equations differentiated by hand)."""
+        J = np.empty((x.size, x.size))
+        self._jac(self._jac_kind, float(t), x, self.P, self.D, self._links, *self._tables,
+                  self._chain_work, self._jac_scale, self._jac_work, J)
         return J
-
-    def _jac_general(self, t: float, x: np.ndarray) -> np.ndarray:
-        """:meth:`jac` in vector form, for every setting."""
-        i = STATE_INDEX
-        q1, q2, q3, q4, q5, v1, v2, v3, v4, v5, M, s, vs = x[:N_MECH].tolist()
-        if self.slip is None:
-            s = vs = 0.0
-        r, g = self.r, self.g
-        kc, kw, cc, cw, m2, m3 = self.ropes.at(q4)
-        d = self.ropes.damping_per_stiffness_s
-        rhoA = self.ropes.rho_A_kg_m
-        EA = self.ropes.EA_N
-        L_car = self.ropes.L0_m - q4
-        L_cw = self.ropes.L0_m + self.ropes.travel_m + q4
-        slip = self.slip is not None
-        ec = q1 + r * q3 - q4 - s
-        ew = q1 - r * q3 + q5 + s
-        ecd = v1 + r * v3 - v4 - vs
-        ewd = v1 - r * v3 + v5 + vs
-        u = self._u
-
-        def unit(name: str) -> np.ndarray:
-            return u[name]
-
-        # Gradients of elongations and their rates (∂e/∂x), of k(q4) and of the masses.
-        ec_x, ew_x, ecd_x, ewd_x = self._ec_x, self._ew_x, self._ecd_x, self._ewd_x
-        dkc, dkw = kc / L_car, -kw / L_cw
-        e4 = unit("q4")
-        Tc_lin, Tw_lin = kc * ec + cc * ecd, kw * ew + cw * ewd
-        taut_c, taut_w = ec > 0.0, ew > 0.0
-        Tc = Tc_lin if taut_c else 0.0
-        Tw = Tw_lin if taut_w else 0.0
-        zero = self._zero
-        Tc_x = kc * ec_x + cc * ecd_x + (dkc * ec + d * dkc * ecd) * e4 if taut_c else zero
-        Tw_x = kw * ew_x + cw * ewd_x + (dkw * ew + d * dkw * ewd) * e4 if taut_w else zero
-        dm2, dm3 = -rhoA, rhoA
-        Mt = M + r * g * (m2 - m3) + self.err
-        Mbal_x = r * g * (dm2 - dm3) * e4
-        Mt_x = unit("M") + Mbal_x
-        if self.plain:
-            Mdot_x = (-self.Km * unit("v3") - unit("M")) / self.tau
-            xw_x = xx_x = None
-        else:
-            Mt, Mt_x, Mdot_x, xw_x, xx_x = self._drive_jac(t, x, q4, v3, M, Mt, Mbal_x)
-        for rip_A, rip_n in self.ripple:
-            Mt += rip_A * math.sin(rip_n * q3)
-            Mt_x = Mt_x + rip_A * rip_n * math.cos(rip_n * q3) * unit("q3")
-        if self.events_on:  # the drive off / controller stopped (docs/events_model.md)
-            if not self.phase.drive_torque_on:
-                Mt, Mt_x, Mdot_x = 0.0, zero, zero
-            else:
-                Mt += self.phase.torque_offset_N_m
-            if not self.phase.controller_on:
-                Mdot_x = zero
-                if xw_x is not None:
-                    xw_x = xx_x = zero
-
-        J = np.zeros((_N, _N))
-        for k in range(1, 6):
-            J[i[f"q{k}"], i[f"v{k}"]] = 1.0
-        J[i["v1"]] = (-self.k1 * unit("q1") - self.c1 * unit("v1") - Tc_x - Tw_x) / self.m1
-        if self.imb != 0.0:
-            J[i["v1"]] += self.imb * (2.0 * v3 * math.sin(q3) * unit("v3")
-                                      + v3 * v3 * math.cos(q3) * unit("q3")) / self.m1
-        J[i["v2"]] = (-self.k2 * unit("q2") - self.c2 * unit("v2") - Mt_x) / self.J1
-        J[i["v3"]] = (r * (Tw_x - Tc_x) + Mt_x) / self.J2
-        J[i["v4"]] = Tc_x / m2 - Tc * dm2 / m2**2 * e4
-        J[i["v5"]] = -Tw_x / m3 + Tw * dm3 / m3**2 * e4
-        J[i["M"]] = Mdot_x
-        if self.events_on:  # brake held, buffers, stalled car
-            if self.brake_mode == 0:
-                J[i["v2"]] = J[i["v3"]] = (self.J1 * J[i["v2"]] + self.J2 * J[i["v3"]]) / self.J12
-            if self.buffers is not None:
-                kb, cb = self.k_buf, self.c_buf
-                if self.z_car_buffer - q4 > 0.0 and \
-                        kb * (self.z_car_buffer - q4) - cb * v4 > 0.0:
-                    J[i["v4"]] -= (kb * unit("q4") + cb * unit("v4")) / m2
-                if q5 - self.z_cw_buffer > 0.0 and kb * (q5 - self.z_cw_buffer) + cb * v5 > 0.0:
-                    J[i["v5"]] -= (kb * unit("q5") + cb * unit("v5")) / m3
-            if self.phase.car_held:
-                J[i["v4"]] = zero
-                J[i["q4"], i["v4"]] = 0.0
-        if xw_x is not None:
-            J[self._ixw] = xw_x
-            J[self._ixx] = xx_x
-        sliding = slip and self.mode != 0
-        F, F_x = 0.0, zero
-        if sliding:
-            # F = −σ·T_low·(e^(f_k·α) − 1)
-            low_x = Tc_x if Tc < Tw else Tw_x
-            low = min(Tc, Tw)
-            if low > 0.0:
-                F = -self.mode * low * self.slip.kinetic_gain
-                F_x = -self.mode * self.slip.kinetic_gain * low_x
-            J[i["s"], i["vs"]] = 1.0
-            J[i["vs"]] = (Tc_x - Tw_x + F_x) / self.m_slip
-        # Energy quadratures: P_motor, P_gravity, P_dissipated, P_parametric, |P_motor|, P_fr.
-        w = v3 - v2
-        p_motor = w * Mt_x + Mt * (unit("v3") - unit("v2"))
-        J[i["W_motor"]] = p_motor
-        J[i["W_gravity"]] = (g * (dm3 * v5 - dm2 * v4) * e4 + g * m3 * unit("v5")
-                             - g * m2 * unit("v4"))
-        ecp, ewp = max(ec, 0.0), max(ew, 0.0)
-        ecp_x = ec_x if taut_c else zero
-        ewp_x = ew_x if taut_w else zero
-        J[i["W_dissipated"]] = 2.0 * self.c1 * v1 * unit("v1") + 2.0 * self.c2 * v2 * unit("v2")
-        if taut_c:
-            J[i["W_dissipated"]] += d * dkc * ecd**2 * e4 + 2.0 * cc * ecd * ecd_x
-        if taut_w:
-            J[i["W_dissipated"]] += d * dkw * ewd**2 * e4 + 2.0 * cw * ewd * ewd_x
-        # P_par = ½ v4 (ρA (v5² − v4²) + EA/L_car² e_c⁺² − EA/L_cw² e_w⁺²)
-        par = rhoA * (v5**2 - v4**2) + dkc * ecp**2 + dkw * ewp**2
-        par_x = (rhoA * (2 * v5 * unit("v5") - 2 * v4 * unit("v4"))
-                 + 2 * dkc * ecp * ecp_x + 2 * dkw * ewp * ewp_x
-                 + 2 * EA * (ecp**2 / L_car**3 + ewp**2 / L_cw**3) * e4)
-        J[i["W_parametric"]] = 0.5 * par * unit("v4") + 0.5 * v4 * par_x
-        J[i["W_motor_gross"]] = (1.0 if Mt * w >= 0.0 else -1.0) * p_motor
-        if sliding:
-            J[i["W_friction"]] = -F_x * vs - F * unit("vs")
-        return J
-
-    def _drive_jac(self, t: float, x: np.ndarray, q4: float, v3: float, M: float,
-                   Mt_lin: float, Mbal_x: np.ndarray) -> tuple:
-        """Gradients of the controller block's outputs (:meth:`DriveController.evaluate`):
-        (M + M_bal limited, its gradient, ∂Ṁ/∂x, ∂ξ̇_ω/∂x, ∂ξ̇_x/∂x)."""
-        u = self._u
-        dr = self.drive
-        r = self.r
-        Mbal = Mt_lin - M
-        ref = self.reference
-        out = dr.evaluate(ref.position_at(t), ref.speed_at(t), q4, v3, M, Mbal,
-                          float(x[self._ixw]), float(x[self._ixx]))
-        _w, _u, _us, _md, Mt, _dxw, _dxx, cmd_sat, rate_lim, out_lim, _integ = out
-        ex_x = -u["q4"]
-        wcmd_x = (dr.kx * ex_x + dr.kxi * u["xi_position"]) / r
-        ew_x = wcmd_x - u["v3"]
-        usat_x = -Mbal_x if cmd_sat else dr.kp * ew_x + dr.ki * u["xi_speed"]
-        Mdot_x = self._zero if rate_lim else (usat_x - u["M"]) / dr.time_constant_s
-        Mt_x = self._zero if out_lim else u["M"] + Mbal_x
-        active = _integ and dr.kind != "thesis"
-        xw_x = ew_x if active and dr.ki != 0.0 else self._zero
-        xx_x = ex_x if active and dr.kxi != 0.0 else self._zero
-        return Mt, Mt_x, Mdot_x, xw_x, xx_x
 
     def rope_tensions(self, x: np.ndarray) -> tuple[float, float]:
         """(T_car, T_cw) in N at state ``x`` (tension-only, the slip included)."""

@@ -4,8 +4,8 @@ Each rope as N links and N − 1 point masses (docs/ropes.md §2), the same disc
 the segmented MuJoCo twin, so that distributed ropes have an analytic reference exactly as
 lumped ones do. Everything else — the drive, slip on the sheave, brake, buffers, events —
 is the lumped model's, through the same laws, and the run goes through the same hybrid
-integrator (:func:`hoisttwin.plant.analytic.integrate`); LSODA differences the Jacobian
-(21 + 4·(N − 1) states).
+integrator (:func:`hoisttwin.plant.analytic.integrate`), with the Jacobian by central
+differences of the compiled equations as for the lumped model (21 + 4·(N − 1) states).
 """
 
 from __future__ import annotations
@@ -52,8 +52,6 @@ class ChainModel(AnalyticModel):
         Links per rope, N (1 … :data:`~hoisttwin.plant.chain_ropes.MAX_SEGMENTS`).
     """
 
-    has_jacobian = False
-
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS) -> None:
         super().__init__(scenario)
         self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments)
@@ -63,6 +61,12 @@ class ChainModel(AnalyticModel):
         from hoisttwin.plant.core import compiled
 
         self._chain_rhs = compiled.chain_rhs
+        from hoisttwin.plant.core import jacobian
+
+        self._jac_kind, self._links = jacobian.CHAIN, segments
+        self._chain_work = self._work
+        self._jac_work = np.zeros((3, len(self.state_names)))
+        self._jac_scale = np.concatenate([self._jac_scale, np.ones(4 * (segments - 1))])
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         """dx/dt (:func:`hoisttwin.plant.core.chain.chain_rhs`, compiled)."""
@@ -71,9 +75,6 @@ class ChainModel(AnalyticModel):
         out = np.empty(x.size)
         self._chain_rhs(float(t), x, self.P, self.D, self.n, *self._tables, self._work, out)
         return out
-
-    def jac(self, t: float, x: np.ndarray) -> np.ndarray:  # noqa: D102
-        raise NotImplementedError("the chain model has no analytic Jacobian")
 
     def atol(self, scale: float = 1.0) -> np.ndarray:
         """Node positions to 10 nm, their rates to 1e-7 m/s, as the lumped positions."""
@@ -181,7 +182,7 @@ def simulate_analytic_chain(scenario: Scenario, *, segments: int = DEFAULT_SEGME
     model = ChainModel(scenario, segments)
     result, x = run_model(model, settings, "analytic (segments)", progress, {
         "backend": f"analytic with {segments}-link ropes (plant.core.chain, scipy)",
-        "jacobian": "finite differences (LSODA)", "rhs": "plant.core.chain, compiled (numba)",
+        "rhs": "plant.core.chain, compiled (numba)",
         "rope": "segments", "rope_segments": segments,
         "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N", "car_accel_m_s2"]})
     result.solver.pop("atol", None)  # per state: 21 + 4(N − 1) numbers

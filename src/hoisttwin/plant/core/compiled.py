@@ -23,10 +23,10 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, register_jitable
 
-from hoisttwin.plant.core import chain, laws, lumped, mujoco_step
+from hoisttwin.plant.core import chain, jacobian, laws, lumped, mujoco_step
 
-__all__ = ["before_step", "control_step", "lumped_rhs", "chain_rhs", "CACHE_DIR", "as_ptr",
-           "as_int"]
+__all__ = ["before_step", "control_step", "lumped_rhs", "chain_rhs", "fd_jacobian", "CACHE_DIR",
+           "as_ptr", "as_int"]
 
 
 @intrinsic
@@ -63,7 +63,7 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
 
 for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
             lumped.rotor_accelerations, lumped.buffer_forces, lumped.rope_slip,
-            lumped.write_machine_rates, chain.chain_links):
+            lumped.write_machine_rates, chain.chain_links, lumped.lumped_rhs, chain.chain_rhs):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR
@@ -74,5 +74,6 @@ try:
     control_step = _jit(mujoco_step.control_step)
     lumped_rhs = _jit(lumped.lumped_rhs)
     chain_rhs = _jit(chain.chain_rhs)
+    fd_jacobian = _jit(jacobian.fd_jacobian)
 finally:
     numba.config.CACHE_DIR = _saved
