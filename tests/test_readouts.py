@@ -68,3 +68,19 @@ def test_run_command_claims_no_levelling_error(tmp_path, capsys):
     assert all(tr["car_position_error_at_stop_m"] is None
                for tr in summary["key_figures"]["trips"])
     assert np.isfinite(summary["key_figures"]["car_position_error_m"]["min"])
+
+
+def test_a_car_that_cannot_follow_is_a_warning(tmp_path, capsys):
+    """A torque-rate limit of 1 N·m/s: the car stays behind by metres — the run succeeds
+    but says so in one warning line and in summary.json; a normal run has no warning."""
+    from hoisttwin.cli import main
+
+    assert main(["run", "--case", "case1", "--controller", "cascade", "--duration", "10",
+                 "--set", "drive.torque_rate_limit_N_m_s=1", "--quiet",
+                 "--out", str(tmp_path / "w")]) == 0
+    err = capsys.readouterr().err
+    assert len([ln for ln in err.splitlines() if "warning" in ln]) == 1
+    assert "car_position_error_m" in err and "did not follow" in err
+    summary = json.loads((tmp_path / "w" / "summary.json").read_text("utf-8"))
+    assert len(summary["warnings"]) == 1
+    assert ht.simulate(ht.build_case(case="case1", duration_s=5.0)).readouts.warnings == []

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from typing import Any
 
 from hoisttwin.cli.modes import add_rope_options
@@ -72,6 +73,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if summary.get("events"):
             text.append(event_lines(summary["events"]))
     print("\n".join(text))
+    for line in summary["warnings"]:  # one "hoisttwin: warning: …" line each (cli.boundary)
+        warnings.warn(line, stacklevel=1)
     return 0
 
 

@@ -29,7 +29,8 @@ from hoisttwin.version import __version__
 __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
            "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
-           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "Readouts"]
+           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "Readouts", "run_warnings",
+           "CAR_ERROR_WARNING_M"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -181,6 +182,7 @@ class RunResult:
             "slip": self.readouts.slip,
             "drive": self.readouts.drive,
             "events": self.readouts.events,
+            "warnings": self.readouts.warnings,
             "columns": {k: {"unit": ALL_COLUMNS[k][0], "description": ALL_COLUMNS[k][1]}
                         for k in self.columns},
             "platform": {"python": platform.python_version(), "machine": platform.machine()},
@@ -747,6 +749,34 @@ def events_summary(result: RunResult) -> dict[str, Any] | None:
 
 
 
+#: A run whose car leaves its reference by more than this (m; before the first event) is
+#: not a normal run: it is said in one warning line and in summary.json. The thesis
+#: machine's largest error on its trips is ~5 mm.
+CAR_ERROR_WARNING_M = 0.05
+
+
+def run_warnings(result: RunResult) -> list[str]:
+    """What a user must not overlook in a run that did not fail: the car far from its
+    reference (beyond :data:`CAR_ERROR_WARNING_M`, before any event: after one the
+    reference goes on without the car) and a rope that went slack."""
+    out = []
+    t = result.time_s
+    err = np.asarray(result["car_position_error_m"])
+    if result.scenario.events:
+        err = err[t <= result.scenario.events[0].time_s]
+    if err.size and np.max(np.abs(err)) > CAR_ERROR_WARNING_M:
+        k = int(np.argmax(np.abs(err)))
+        out.append(f"car_position_error_m = {err[k]:+.3f} m at t = {t[k]:.2f} s: the car did "
+                   f"not follow its reference (expected within ±{CAR_ERROR_WARNING_M:g} m; "
+                   "a torque or rate limit, a weak drive or slip?)")
+    for side, info in slack_summary(result).items():
+        if info["slack"]:
+            out.append(f"rope_tension_{'car' if side == 'car' else 'cw'}_N = 0 from "
+                       f"t = {info['first_s']:.3f} s: the {side}-side rope went slack "
+                       f"({info['total_s']:.3f} s in all)")
+    return out
+
+
 @dataclass(frozen=True)
 class Readouts:
     """Everything read off a run once: the plant-level readouts of :class:`RunResult`.
@@ -763,6 +793,8 @@ class Readouts:
     slack, slip, events, energy_balance : dict or None
         :func:`slack_summary`, :func:`slip_summary`, :func:`events_summary`,
         :func:`energy_balance`.
+    warnings : list of str
+        :func:`run_warnings`: what makes the run not a normal one, one line each.
     """
 
     trips: list[dict[str, Any]]
@@ -772,6 +804,7 @@ class Readouts:
     slip: dict[str, Any] | None
     events: dict[str, Any] | None
     energy_balance: dict[str, Any]
+    warnings: list[str]
 
     @classmethod
     def of(cls, result: RunResult) -> Readouts:
@@ -779,4 +812,4 @@ class Readouts:
         return cls(trips=trip_windows(result), key_figures=key_figures(result),
                    drive=drive_summary(result), slack=slack_summary(result),
                    slip=slip_summary(result), events=events_summary(result),
-                   energy_balance=energy_balance(result))
+                   energy_balance=energy_balance(result), warnings=run_warnings(result))
