@@ -30,3 +30,24 @@ def run(case: str, model: str = "analytic", start: str = "equilibrium",
 @pytest.fixture(scope="session")
 def thesis():
     return P
+
+
+def interpreter_start_s() -> float:
+    """Seconds this machine takes, now, to start a bare Python interpreter (median of 3).
+
+    Signal tests aimed at hoisttwin's own start-up add it to their delay: a signal that
+    arrives while the interpreter itself initialises (before any hoisttwin code runs) meets
+    Python's default handling, which no program can change, and on a loaded machine that
+    phase alone can take over 0.1 s.
+    """
+    import statistics
+    import subprocess
+    import sys
+    import time
+
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-S", "-c", "pass"], check=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)

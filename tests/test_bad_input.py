@@ -1287,9 +1287,12 @@ def test_signal_while_writing_the_csv(tmp_path, sig):
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.1, 0.2, 0.4])
 def test_sigint_during_start_up(tmp_path, delay):
+    from conftest import interpreter_start_s
+
+    start = interpreter_start_s()
     proc = _cli("run", "--case", "case1", "--quiet", "--out", str(tmp_path / "o"),
                 cwd=tmp_path)
-    time.sleep(delay)
+    time.sleep(start + delay)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert "Traceback" not in err, err

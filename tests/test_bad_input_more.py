@@ -270,8 +270,11 @@ def test_a_signal_just_after_the_output_ends_cleanly(tmp_path, sig, delay):
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 @pytest.mark.parametrize("delay", [0.1, 0.2])
 def test_sigterm_and_sighup_during_start_up(tmp_path, sig, delay):
+    from conftest import interpreter_start_s
+
+    start = interpreter_start_s()
     proc = _cli("run", "--case", "case1", "--quiet", "--out", "o", cwd=tmp_path)
-    time.sleep(delay)
+    time.sleep(start + delay)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert "Traceback" not in err, err
