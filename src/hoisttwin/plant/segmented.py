@@ -73,15 +73,24 @@ from hoisttwin.plant.chain_ropes import (
     link_elongations,
 )
 from hoisttwin.plant.controller import DriveController, SpeedLoop
-from hoisttwin.plant.core.laws import drive_block, rope_state
+from hoisttwin.plant.core.laws import brake_capacity, drive_block, phase_index, rope_state
+from hoisttwin.plant.core.tables import phase_table
+from hoisttwin.plant.events import EventPlan
 from hoisttwin.plant.mujoco_twin import (
     DEFAULT_TIMESTEP_S,
     INTEGRATORS,
     MujocoDivergenceError,
     build_spec,
+    set_buffer_contacts,
     speed_loop_step_limit,
 )
-from hoisttwin.plant.result import ENERGY_KEYS, RunResult, energy_balance, make_result
+from hoisttwin.plant.result import (
+    BRAKE_SLIDING_SPEED_RAD_S,
+    ENERGY_KEYS,
+    RunResult,
+    energy_balance,
+    make_result,
+)
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
@@ -345,10 +354,12 @@ class SegmentedTwin:
             raise ParameterError(f"controller = {scenario.controller!r}: the segmented ropes "
                                  "run with the thesis' speed loop only, without torque limits "
                                  "(docs/control.md)")
-        if scenario.events or scenario.buffers_active:
-            raise ParameterError(f"events = {len(scenario.events)} event(s): the segmented "
-                                 "ropes run without events, brake and buffers "
-                                 "(docs/events.md): run the lumped ropes")
+        held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
+        if held:
+            raise ParameterError(f"events: {held[0]}: the held car is not modelled on the "
+                                 "segmented MuJoCo twin (its rope nodes hang from the car "
+                                 "body); run the analytic model (--rope segments --model "
+                                 "analytic)")
         if scenario.start_position_m != 0.0:
             raise ParameterError(f"start_position_m = {scenario.start_position_m!r}: the "
                                  "segmented ropes start at the top landing (0 m)")
@@ -372,12 +383,21 @@ class SegmentedTwin:
         self.slip = None
         self.coupling = SegmentedCoupling(p, segments)
         spec = build_spec(p, scenario.load_kg, coupling=self.coupling, timestep_s=timestep_s,
-                          integrator=SEGMENTED_INTEGRATOR)
+                          integrator=SEGMENTED_INTEGRATOR, buffers=scenario.buffers_active)
         spec.body("sheave").simple = 0  # its mass and inertia change with the rope at the rim
         self.spec = spec
         self.model = spec.compile()
+        if scenario.buffers_active:
+            set_buffer_contacts(self.model, p, scenario.load_kg)
         self.data = mujoco.MjData(self.model)
         mdl = self.model
+        # Events (plant.events): the brake as the friction loss of the motor_gap tendon, set
+        # per step to the torque available (as the lumped twin); the drive off or faulted.
+        self.plan = EventPlan(scenario.events, p.brake) if scenario.events else None
+        self.tendon_gap = mdl.tendon("motor_gap").id
+        if self.plan is not None:
+            mdl.tendon_solref_fri[self.tendon_gap] = [2.0 * timestep_s, 1.0]
+            mdl.tendon_solimp_fri[self.tendon_gap] = [0.9999, 0.9999, 0.001, 0.5, 2.0]
         self.loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
         self.qadr = [int(mdl.joint(j).qposadr[0]) for j in JOINTS]
         self.dadr = [int(mdl.joint(j).dofadr[0]) for j in JOINTS]
@@ -578,6 +598,13 @@ class SegmentedTwin:
         self.integrator_work = 0.0
         twin = self
 
+        plan = self.plan
+        pht, phf = phase_table(plan)
+        tfric, tg = mdl.tendon_frictionloss, self.tendon_gap
+        if plan is not None:
+            tfric[tg] = brake_capacity(d.time, phf[phase_index(pht, d.time), 3], plan.rise_s,
+                                       plan.brake_torque_N_m)
+
         def callback(_m: Any, _d: Any) -> None:
             v3 = qvel[j3]
             q4 = qpos[i4]
@@ -587,6 +614,20 @@ class SegmentedTwin:
             ctrl[am] = u
             Mbal = rg * (masses["m2"] - masses["m3"]) + err
             ctrl[ab] = Mbal
+            if plan is not None:  # the laws of core.mujoco_step's event block
+                k = phase_index(pht, d.time)
+                if phf[k, 0] == 0.0:  # the drive off: no torque (M = 0)
+                    act[aa] = 0.0
+                    ctrl[am] = 0.0
+                    ctrl[ab] = 0.0
+                else:
+                    ctrl[ab] += phf[k, 2]
+                tn = d.time + h  # the friction loss written now acts at the next step
+                cap = brake_capacity(tn, phf[phase_index(pht, tn), 3], plan.rise_s,
+                                     plan.brake_torque_N_m)
+                w = v3 - qvel[j2]
+                ws = BRAKE_SLIDING_SPEED_RAD_S
+                tfric[tg] = cap if -ws < w < ws else plan.kinetic_ratio * cap
             if track:
                 v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
                 M = act[aa]
@@ -760,6 +801,10 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
         raise ParameterError(f"start = {scenario.start!r}: the segmented ropes start from "
                              "static equilibrium only")
     twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s)
+    if track_energy and (scenario.events or scenario.buffers_active):
+        raise ParameterError("track_energy = True: the segmented MuJoCo twin does not book "
+                             "the brake's and the buffers' work; the analytic model with "
+                             "--rope segments integrates every energy flow")
     twin.track_energy = track_energy
     qpos0, q4_0 = twin.equilibrium()
     t = sample_times(scenario)
