@@ -287,3 +287,36 @@ def test_concurrent_runs_on_threads():
     for got, ref in zip(both, singles, strict=True):
         for name in COORDS:
             assert float(np.max(np.abs(got[name] - ref[name]))) <= TOL_M, name
+
+
+def _session_states(callback: str) -> list[tuple]:
+    """A stepping session (the FMU's path) with an external speed reference switched on, off
+    and changed, and a brake command given while stepping; the state after each leg."""
+    scenario = ht.build_case(case="case2", duration_s=10.0, buffers=False)
+    tw = MujocoTwin(scenario, callback=callback, live_events=True)
+    assert tw.callback == callback
+    tw.start(tw.initial_state(), 0.0)
+    states = []
+    try:
+        for t_to, v_ref, brake_at in ((0.2, None, None), (1.0, 0.5, None), (1.5, -0.3, None),
+                                      (2.5, 0.0, 1.5), (3.0, None, None)):
+            tw.set_speed_reference(v_ref)
+            if brake_at is not None:
+                tw.set_events([(brake_at, "brake")])
+            tw.advance(t_to)
+            q, v, M = tw.get_state()
+            states.append((q, v, M, tw.outputs()["car_position_ref_m"]))
+    finally:
+        tw.stop()
+    return states
+
+
+def test_external_speed_reference_same_bits():
+    """The record's speed-reference override (VREF_ON, VREF) and the phase table replaced
+    while stepping (set_events) give the same bits in the compiled and the Python callback."""
+    c, p = _session_states("compiled"), _session_states("python")
+    for (qc, vc, Mc, xc), (qp, vp, Mp, xp) in zip(c, p, strict=True):
+        assert np.array_equal(qc, qp) and np.array_equal(vc, vp) and Mc == Mp and xc == xp
+    # The override acted: 0.8 s at 0.5 m/s from rest, then −0.3 m/s (reference positions).
+    assert c[1][3] == pytest.approx(0.5 * 0.8, abs=1e-12)
+    assert c[2][3] == pytest.approx(0.4 - 0.3 * 0.5, abs=1e-12)

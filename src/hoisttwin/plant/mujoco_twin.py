@@ -25,6 +25,7 @@ integrators up to O(h²·a) (≈ 1e-8 m of rope length at h = 1e-4 s). Doing it 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any
@@ -43,7 +44,7 @@ from hoisttwin.plant.core import mujoco_step
 from hoisttwin.plant.core import record as rec
 from hoisttwin.plant.core.laws import brake_capacity, phase_index
 from hoisttwin.plant.core.tables import phase_table, profile_tables, ripple_table
-from hoisttwin.plant.events import EventPlan
+from hoisttwin.plant.events import EventPlan, validate_events
 from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
 from hoisttwin.plant.result import BRAKE_SLIDING_SPEED_RAD_S, ENERGY_KEYS, RunResult, make_result
 from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel, SlipCoupling, make_coupling
@@ -235,11 +236,15 @@ class MujocoTwin:
         Which per-step callback runs: the Python one (:meth:`make_callback`), the same source
         compiled (:mod:`hoisttwin.plant.native`), or ``auto``: compiled unless
         :func:`~hoisttwin.plant.native.native_unsupported` names a reason, then Python.
+    live_events : bool
+        Keep the callback's event branch on although the scenario has no events, so that
+        events (the FMU's brake commands) can be given while stepping (:meth:`set_events`).
     """
 
     def __init__(self, scenario: Scenario, *, timestep_s: float = DEFAULT_TIMESTEP_S,
                  integrator: str = DEFAULT_INTEGRATOR, scene: bool = False,
-                 check_timestep: bool = True, callback: str = "auto") -> None:
+                 check_timestep: bool = True, callback: str = "auto",
+                 live_events: bool = False) -> None:
         if callback not in CALLBACKS:
             raise ParameterError(
                 f"callback = {callback!r}: expected one of {', '.join(CALLBACKS)}")
@@ -264,7 +269,7 @@ class MujocoTwin:
             # step with RK4; implicitfast couples the dofs through the implicit damping).
             raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
                                  "Euler only")
-        if scenario.events and integrator != "Euler":
+        if (scenario.events or live_events) and integrator != "Euler":
             # The callback holds the car and switches the drive per step; it runs once per
             # step only with Euler (four times with RK4).
             raise ParameterError(f"integrator = {integrator!r}: runs with events run with "
@@ -312,7 +317,7 @@ class MujocoTwin:
         #: the torque available; its friction constraint is made stiff (timeconst 2h,
         #: impedance 0.9999) so that it holds with a creep of ~1e-7 rad/s.
         self.plan: EventPlan | None = EventPlan(scenario.events, p.brake) \
-            if scenario.events else None
+            if scenario.events or live_events else None
         self.tendon_gap = mdl.tendon("motor_gap").id
         if self.plan is not None:
             mdl.tendon_solref_fri[self.tendon_gap] = [2.0 * timestep_s, 1.0]
@@ -327,6 +332,15 @@ class MujocoTwin:
             native.compile_kernel(self.data)
 
     # -- state by name (thesis coordinates) -------------------------------------------------
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(q, v, M) of the scenario's initial state, the analytic model's (both backends
+        start from it); with slip s = 0 and ṡ = 0 as sixth entries."""
+        x = self._analytic.initial_state()
+        q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if self.slip is not None else [])
+        v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if self.slip is not None else [])
+        return (x[[STATE_INDEX[n] for n in q_names]], x[[STATE_INDEX[n] for n in v_names]],
+                float(x[STATE_INDEX["M"]]))
+
     def get_state(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(q1..q5, their rates, M) from the MuJoCo state; with slip q and v have the slip s
         (joint ``rope_slip``) and ṡ as a sixth entry."""
@@ -529,14 +543,202 @@ class MujocoTwin:
 
         return callback
 
+    # -- a stepping session: start → advance … → stop (run, the FMU) ----------------------
+    def start(self, x0: tuple[np.ndarray, np.ndarray, float], t0_s: float = 0.0, *,
+              hold: bool = True) -> None:
+        """Begin stepping from ``x0`` = (q, v, M) at ``t0_s`` (s): state, record, callback.
+
+        With slip, q and v carry s and ṡ as a sixth entry; the session starts in the mode
+        :meth:`SlipCoupling.mode_after <hoisttwin.plant.ropes.SlipCoupling.mode_after>` gives
+        at ``x0``. ``hold=True`` installs the per-step callback and MuJoCo's warning handler
+        (both process-global) until :meth:`stop`, as one run needs; ``hold=False`` installs
+        them only inside each :meth:`advance`, so that sessions of several twins (several
+        FMU instances in one process) can interleave. Call :meth:`stop` when done.
+        """
+        q0, v0, M0 = x0
+        mujoco.mj_resetData(self.model, self.data)
+        self.set_state(q0, v0, M0, float(t0_s))
+        self.energy[:] = 0.0
+        self.xi[:] = [0.0, 0.0]
+        self.switches = 0
+        if self.slip is not None:
+            mujoco.mj_forward(self.model, self.data)  # tendon state of x0 (no callback yet)
+            self.mode = self.slip.mode_after(*self.rope_tensions())
+        self._tables = self.write_record()  # alive while stepping
+        record = self.data.userdata
+        self.energy, self.xi = native.energy_view(record), native.xi_view(record)
+        self._cb = (native.install(self, self._tables) if self.callback == "compiled"
+                    else self.make_callback(self._tables))
+        self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
+        self._cause = step_cause(self.params, self.scenario.load_kg, self.timestep_s,
+                                 self.integrator,
+                                 speed_loop_step_limit(self.params, self.integrator))
+        self._qadr_all = self.qadr if self.slip is None else [*self.qadr, self.slip_qadr]
+        self._dadr_all = self.dadr if self.slip is None else [*self.dadr, self.slip_dadr]
+        self._ref_position_m: float | None = None  # the external reference's x_ref, m
+        self._hold = hold
+        self._installed = False
+        self._session = True
+        if hold:
+            self._install()
+
+    def _install(self) -> None:
+        self._warn_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self._mj_log.append)
+        if self.callback == "python":
+            mujoco.set_mjcb_control(self._cb)
+        else:  # shared by concurrent compiled runs (threads): installed while any runs
+            native.acquire(self._cb)
+        self._installed = True
+
+    def _uninstall(self) -> None:
+        if not self._installed:
+            return
+        self._installed = False
+        if self.callback == "python":
+            mujoco.set_mjcb_control(None)
+        else:
+            native.release()
+        mujoco.set_mju_user_warning(self._warn_handler)
+
+    def advance(self, t_to_s: float, recorded: tuple | None = None) -> int:
+        """Step the session to ``t_to_s`` (s, a whole number of time steps ahead); the steps.
+
+        ``recorded`` (times, q, v, M so far) only sharpens the divergence message.
+
+        Raises
+        ------
+        ParameterError
+            If ``t_to_s`` is not a whole number (≥ 1) of time steps after the twin's time.
+        MujocoDivergenceError
+            On a non-finite state or a MuJoCo warning, naming the time and the likely cause.
+        ShaftLimitError
+            When the car has left the shaft, as the analytic model.
+        """
+        d, mdl, h = self.data, self.model, self.timestep_s
+        t_last = float(d.time)
+        dt = float(t_to_s) - t_last
+        k = int(round(dt / h))
+        if k < 1 or abs(k * h - dt) > 1e-9 * max(dt, 1.0):
+            raise ParameterError(f"step to t = {t_to_s!r} s from {t_last:.9g} s: expected a "
+                                 f"whole multiple of the MuJoCo time step ({h:g} s)")
+        if not self._hold:
+            self._install()
+        try:
+            mujoco.mj_step(mdl, d, nstep=k)
+        finally:
+            if not self._hold:
+                self._uninstall()
+        interrupt.check()
+        if self._ref_position_m is not None:  # the external reference, held over the steps
+            self._ref_position_m += float(d.userdata[rec.VREF]) * (k * h)
+        qp = d.qpos[self._qadr_all]
+        # On divergence MuJoCo warns, resets the state and restarts time at 0; any of the
+        # three ends the session here instead of stepping on.
+        # (d.warning.number is one array read, ~3 µs; building the per-warning wrappers each
+        # sample cost ~135 µs, 1.4 s per 50 s run.)
+        warned = []
+        if d.warning.number.any():
+            warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning) if w.number]
+        if warned or not np.isfinite(qp).all() or abs(d.time - t_to_s) > 0.5 * h:
+            raise MujocoDivergenceError(self._divergence_message(t_last, warned, recorded,
+                                                                 self._cause))
+        if not self._analytic.q4_min < qp[3] < self._analytic.q4_max:
+            raise self._analytic.shaft_error(float(d.time), float(qp[3]))
+        return k
+
+    def set_speed_reference(self, speed_m_s: float | None) -> None:
+        """Follow an external car-speed reference (m/s, up +) from now on, held until the
+        next call; None: the scenario's reference again (at its own time).
+
+        The callback reads it from the record (``VREF_ON``, ``VREF``) instead of the profile;
+        the reference position the outputs compare with is then its integral, continued
+        from the profile's position where the external reference took over.
+        """
+        R = self.data.userdata
+        I = R.view(np.int64)
+        if speed_m_s is None:
+            I[rec.VREF_ON] = 0
+            R[rec.VREF] = 0.0
+            self._ref_position_m = None
+            return
+        if not math.isfinite(speed_m_s):
+            raise ParameterError(f"speed reference = {speed_m_s!r}: expected a finite speed "
+                                 "in m/s")
+        if self._ref_position_m is None:
+            self._ref_position_m = float(self.scenario.reference.position_at(self.data.time))
+        I[rec.VREF_ON] = 1
+        R[rec.VREF] = float(speed_m_s)
+
+    def set_events(self, events: Any) -> None:
+        """Replace the session's events (the brake commands of the FMU) while stepping.
+
+        ``events`` as :func:`~hoisttwin.plant.events.validate_events` takes them; those
+        before the twin's time must be the ones already in force (the schedule is rebuilt
+        from the whole list, so the past stays as it was). The twin must have been built
+        with ``live_events=True`` (or with events), so that the callback's event branch is on.
+        """
+        if self.plan is None:
+            raise RuntimeError("set_events: the twin was built without live_events")
+        ev = validate_events(events, self.scenario.duration_s)
+        self.scenario = dataclasses.replace(self.scenario, events=ev)
+        self.plan = EventPlan(ev, self.params.brake)
+        pht, phf = phase_table(self.plan)
+        self._tables = (*self._tables[:4], pht, phf)
+        I = self.data.userdata.view(np.int64)
+        I[rec.NPH] = pht.size
+        if self.callback == "compiled":
+            native.install(self, self._tables)  # the new tables' addresses
+        else:
+            self._cb = self.make_callback(self._tables)
+            if self._installed:
+                mujoco.set_mjcb_control(self._cb)
+        # The callback set the brake's friction loss for this instant from the old schedule.
+        t = float(self.data.time)
+        cap = brake_capacity(t, phf[phase_index(pht, t), 3], self.plan.rise_s,
+                             self.plan.brake_torque_N_m)
+        w = float(self.data.qvel[self.dadr[2]] - self.data.qvel[self.dadr[1]])
+        ws = BRAKE_SLIDING_SPEED_RAD_S
+        self.model.tendon_frictionloss[self.tendon_gap] = (
+            cap if -ws < w < ws else self.plan.kinetic_ratio * cap)
+
+    def outputs(self) -> dict[str, float]:
+        """The run's columns (:data:`~hoisttwin.plant.result.ALL_COLUMNS` names) at the
+        twin's current time, derived by :func:`~hoisttwin.plant.result.make_result` from
+        the state, as a run derives them at its samples."""
+        t = np.array([float(self.data.time)])
+        q, v, M = self.get_state()
+        reference = None
+        if self._ref_position_m is not None:
+            # The external reference is held constant over each step: no acceleration.
+            reference = {"position_m": np.array([self._ref_position_m]),
+                         "speed_m_s": np.array([float(self.data.userdata[rec.VREF])]),
+                         "accel_m_s2": np.zeros(1)}
+        energy = {k: np.array([x if self.track_energy else np.nan])
+                  for k, x in zip((*ENERGY_KEYS, "W_motor_gross"), self.energy, strict=True)}
+        drive = {"xi_speed": np.array([self.xi[0]]), "xi_position": np.array([self.xi[1]])}
+        res = make_result(self.scenario, "mujoco", t, q[None, :], v[None, :], np.array([M]),
+                          energy, {}, 0.0, drive_states=drive, reference=reference)
+        return {name: float(col[0]) for name, col in res.columns.items()}
+
+    def stop(self) -> None:
+        """End the session: uninstall the callback and read back its integrated state
+        (stick/slip mode, switches, energies, ξ). Safe to call twice."""
+        if not getattr(self, "_session", False):
+            return
+        self._session = False
+        self._uninstall()
+        back = native.read_back(self.data.userdata)  # the state the callback integrated
+        self.mode, self.switches = back["mode"], back["switches"]
+        self.energy, self.xi = back["energy"], [float(x) for x in back["xi"]]
+
     def run(self, t_samples: np.ndarray, x0: tuple[np.ndarray, np.ndarray, float],
             progress: Any = None) -> dict[str, np.ndarray]:
         """Step from ``x0`` and record the thesis coordinates at ``t_samples`` (s).
 
-        With slip, ``x0``'s q and v carry s and ṡ as a sixth entry and so do the recorded
-        ``q``, ``v``; the run starts in the mode :meth:`SlipCoupling.mode_after
-        <hoisttwin.plant.ropes.SlipCoupling.mode_after>` gives at ``x0`` and counts its mode
-        switches (``switches``).
+        A session (:meth:`start`, :meth:`advance` per sample, :meth:`stop`). With slip,
+        ``x0``'s q and v carry s and ṡ as a sixth entry and so do the recorded ``q``, ``v``;
+        the run counts its mode switches (``switches``).
 
         Raises
         ------
@@ -556,88 +758,39 @@ class MujocoTwin:
             raise ParameterError(f"{field} = {value:g}: expected a whole multiple of the MuJoCo "
                                  f"time step ({h:g} s), e.g. 0.005 s")
         q0, v0, M0 = x0
-        mujoco.mj_resetData(self.model, self.data)
-        self.set_state(q0, v0, M0, float(t_samples[0]))
-        self.energy[:] = 0.0
-        self.xi[:] = [0.0, 0.0]
-        self.switches = 0
-        if self.slip is not None:
-            mujoco.mj_forward(self.model, self.data)  # tendon state of x0 (no callback yet)
-            self.mode = self.slip.mode_after(*self.rope_tensions())
         n = t_samples.size
         ncol = 5 if self.slip is None else 6
         Q, V = np.empty((n, ncol)), np.empty((n, ncol))
         Ms, E = np.empty(n), np.empty((n, self.energy.size))
         Xi = np.zeros((n, 2))  # controller integrals ξ_ω, ξ_x
-        d, mdl = self.data, self.model
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
-        tables = self.write_record()  # alive while stepping
-        record = d.userdata
-        self.energy, self.xi = native.energy_view(record), native.xi_view(record)
-        if self.callback == "compiled":
-            cb = native.install(self, tables)
-        else:
-            cb = self.make_callback(tables)
-        self._mj_log: list[str] = []  # MuJoCo's warnings go into our message, not a log file
-        warn_handler = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(self._mj_log.append)
-        if self.callback == "python":
-            mujoco.set_mjcb_control(cb)
-        else:  # shared by concurrent compiled runs (threads): installed while any runs
-            native.acquire(cb)
-        cause = step_cause(self.params, self.scenario.load_kg, h, self.integrator,
-                           speed_loop_step_limit(self.params, self.integrator))
+        d = self.data
+        self.start(x0, float(t_samples[0]))
         try:
-            qadr, dadr, aa = self.qadr, self.dadr, self.act_adr
-            if self.slip is not None:
-                qadr, dadr = [*qadr, self.slip_qadr], [*dadr, self.slip_dadr]
-            q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
+            qadr, dadr, aa = self._qadr_all, self._dadr_all, self.act_adr
             limits = self._analytic.limits
             step_count = 0
             # A signal while stepping only sets a flag (a ctypes callback cannot raise);
             # it is checked after each sample interval.
             with interrupt.deferred():
                 for i in range(1, n):
-                    k = int(n_steps[i - 1])
-                    mujoco.mj_step(mdl, d, nstep=k)
-                    interrupt.check()
-                    step_count += k
-                    qp = d.qpos[qadr]
-                    # On divergence MuJoCo warns, resets the state and restarts time at 0; any of
-                    # the three ends the run here instead of looping on.
-                    # (d.warning.number is one array read, ~3 µs; building the per-warning
-                    # wrappers each sample cost ~135 µs, 1.4 s per 50 s run.)
-                    warned = []
-                    if d.warning.number.any():
-                        warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
-                                  if w.number]
-                    if warned or not np.isfinite(qp).all() or abs(d.time - t_samples[i]) > 0.5 * h:
-                        raise MujocoDivergenceError(self._divergence_message(
-                            t_samples[i - 1], warned, (t_samples[:i], Q[:i], V[:i], Ms[:i]), cause))
-                    if not q4_min < qp[3] < q4_max:
-                        raise self._analytic.shaft_error(float(d.time), float(qp[3]))
-                    Q[i] = qp
+                    step_count += self.advance(t_samples[i],
+                                               (t_samples[:i], Q[:i], V[:i], Ms[:i]))
+                    Q[i] = d.qpos[qadr]
                     V[i] = d.qvel[dadr]
                     Ms[i] = d.act[aa]
                     E[i] = self.energy
                     Xi[i] = self.xi
                     if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
                         check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
-                                       cause=cause, limits=limits)
+                                       cause=self._cause, limits=limits)
                     if progress is not None and i % 200 == 0:
                         progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
-            if self.callback == "python":
-                mujoco.set_mjcb_control(None)
-            else:
-                native.release()
-            mujoco.set_mju_user_warning(warn_handler)
-            back = native.read_back(record)  # the state the callback integrated
-            self.mode, self.switches = back["mode"], back["switches"]
-            self.energy, self.xi = back["energy"], [float(x) for x in back["xi"]]
+            self.stop()
         out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
                "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1]}
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
@@ -687,15 +840,11 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
     twin.track_energy = track_energy
     if twin.callback == "compiled":
         native.compile_kernel(twin.data)  # once per process, outside the run's wall time
-    x = twin._analytic.initial_state()  # same initial state as the analytic model
-    q_names = ["q1", "q2", "q3", "q4", "q5"] + (["s"] if twin.slip is not None else [])
-    v_names = ["v1", "v2", "v3", "v4", "v5"] + (["vs"] if twin.slip is not None else [])
-    q0 = x[[STATE_INDEX[n] for n in q_names]]  # s = 0, ṡ = 0 with slip
-    v0 = x[[STATE_INDEX[n] for n in v_names]]
+    x0 = twin.initial_state()
     t = sample_times(scenario)
     cb = stderr_progress(scenario.duration_s, f"mujoco {scenario.label}") if progress else None
     wall0 = time.perf_counter()
-    out = twin.run(t, (q0, v0, float(x[STATE_INDEX["M"]])), progress=cb)
+    out = twin.run(t, x0, progress=cb)
     wall = time.perf_counter() - wall0
     energy = {k: out[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
     used = native.BACKEND_NAME if twin.callback == "compiled" else "Python"

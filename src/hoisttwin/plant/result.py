@@ -227,7 +227,8 @@ class RunResult:
 def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v: np.ndarray,
                 M: np.ndarray, energy: dict[str, np.ndarray], solver: dict[str, Any],
                 wall_time_s: float,
-                drive_states: dict[str, np.ndarray] | None = None) -> RunResult:
+                drive_states: dict[str, np.ndarray] | None = None,
+                reference: dict[str, np.ndarray] | None = None) -> RunResult:
     """Derive every output column from the coordinates (shared by all backends).
 
     Parameters
@@ -244,6 +245,10 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     drive_states : dict, optional
         The controller's integrals at the samples (keys
         :data:`~hoisttwin.plant.controller.CONTROLLER_STATES`; zeros if not given).
+    reference : dict, optional
+        The reference the plant followed at the samples (``position_m``, ``speed_m_s``,
+        ``accel_m_s2``), when it was not the scenario's (an external speed reference, the
+        FMU's input); the scenario's reference by default.
     """
     p = scenario.params
     r = p.machine.sheave_radius_m
@@ -264,7 +269,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     Tc = rope_tension(props.stiffness_car_N_per_m, props.damping_car_N_s_per_m, ec, ecd)
     Tw = rope_tension(props.stiffness_cw_N_per_m, props.damping_cw_N_s_per_m, ew, ewd)
     Mbal = loop.balance_torque(m2, m3)
-    ref = scenario.reference.sample(t)
+    ref = scenario.reference.sample(t) if reference is None else reference
     drive = DriveController.from_params(p, scenario.controller, scenario.load_kg)
     torque = M + Mbal
     drive_cols: dict[str, np.ndarray] = {}

@@ -143,7 +143,10 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
     Mt = 0.0
     if ctrl_on:
         Mbal = R[rec.RG] * (m2 - m3) + R[rec.ERR]
-        v_ref = profile_speed(starts, speedc, time - R[rec.TSHIFT])
+        if I[rec.VREF_ON] != 0:  # an external reference (FMU input), held over the step
+            v_ref = R[rec.VREF]
+        else:
+            v_ref = profile_speed(starts, speedc, time - R[rec.TSHIFT])
         x_ref = profile_position(starts, posc, time) if I[rec.POSLOOP] != 0 else 0.0
         out = drive_block(I[rec.THESIS] != 0, R[rec.KP], R[rec.KI], R[rec.KX], R[rec.KXI],
                           R[rec.TLIM], 0.0, R[rec.TAU], r, x_ref, v_ref, q4, v3, M, Mbal,

@@ -28,6 +28,8 @@ FIELDS = (
     "TLIM", "RH", "TAU",
     # brake and buffers
     "BRAKE_T", "BRAKE_RISE", "BRAKE_KIN", "W_STICK", "KB", "CB", "ZC", "ZW",
+    # an external speed reference (the FMU's input): 1 = use VREF (m/s) instead of the profile
+    "VREF_ON", "VREF",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
