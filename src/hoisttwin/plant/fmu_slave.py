@@ -136,8 +136,10 @@ class HoistTwin(Fmi2Slave):
                                  f"({CONFIG_FILE} missing): expected a machine file")
         return HoistParams.from_dict(self._machine, source=self._machine_source)
 
-    def setup_experiment(self, start_time: float, stop_time: float | None,
-                         tolerance: float | None) -> None:  # noqa: D102
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        """Keep the start time (the twin starts there); the stop time and tolerance are not
+        needed (the step is the twin's, and it runs up to :data:`MAX_TIME_S`)."""
         self._start_s = float(start_time)
 
     def exit_initialization_mode(self) -> None:
