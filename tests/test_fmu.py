@@ -3,7 +3,7 @@
 The FMU steps the MuJoCo twin itself (a stepping session of ``MujocoTwin``), so with no input
 connected it must give the run's numbers: case 1 against ``hoisttwin run --case case1 --model
 mujoco`` within 10 µm in car position (measured: 0, the same bits; the CSV's 12 digits
-leave ≤ 1e-10 m). Against the analytic model the difference is the twin's (≈ 2 µm).
+leave ≤ 1e-10 m). Against the analytic model the difference is the twin's (1.65 µm over 50 s).
 Tolerances of the input tests are stated at each test.
 """
 
@@ -98,7 +98,7 @@ def test_case1_alone_reproduces_run(fmu, tmp_path):
 
 @pytest.mark.slow
 def test_case1_whole_run(fmu, tmp_path):
-    """Both thesis trips, 50 s (≈ 15 s of wall time here)."""
+    """Both thesis trips, 50 s (≈ 6 s of wall time on an idle 2-core machine, 27 s loaded)."""
     _compare_with_run(fmu, tmp_path, 50.0)
 
 
