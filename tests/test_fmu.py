@@ -172,6 +172,31 @@ def test_brake_input_at_a_landing(fmu):
     assert np.max(np.abs(fmpy_out["brake_torque_N_m"][late])) == pytest.approx(4000.0)
 
 
+def _logged(fmu: Path, **kw) -> tuple[object, list[str]]:
+    lines: list[str] = []
+
+    def logger(_env, _name, _status, _category, message):
+        lines.append(message.decode() if isinstance(message, bytes) else str(message))
+
+    try:
+        result = fmpy.simulate_fmu(str(fmu), debug_logging=True, logger=logger, **kw)
+    except fmpy.fmi1.FMICallException as exc:
+        result = exc
+    return result, lines
+
+
+def test_bad_step_and_bad_parameter_are_reported(fmu):
+    """A step that is no multiple of the twin's 1.25e-4 s is refused (fmi2Discard: fmpy ends
+    the run there) and a load out of range fails the initialisation, each with one
+    ``hoisttwin:`` line in the FMU's log naming the value."""
+    r, lines = _logged(fmu, stop_time=0.05, step_size=0.0051, output_interval=0.0051)
+    assert r["time"][-1] == 0.0
+    assert any(x.startswith("hoisttwin: step to t = 0.0051 s") for x in lines), lines
+    r, lines = _logged(fmu, stop_time=0.05, step_size=STEP_S, start_values={"load_kg": -5.0})
+    assert isinstance(r, Exception) and "ExitInitializationMode" in str(r)
+    assert any(x.startswith("hoisttwin: load_kg = -5.0") for x in lines), lines
+
+
 # -- bad input to `hoisttwin fmu`: one stderr line, exit 2, nothing written ---------------------
 
 def _tree(folder: Path) -> list[str]:

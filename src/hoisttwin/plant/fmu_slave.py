@@ -98,6 +98,7 @@ class HoistTwin(Fmi2Slave):
         self.brake_applied = False
         self._out: dict[str, float] | None = None  # derived when first read after a step
         self._twin: MujocoTwin | None = None
+        self._failed = False
         self._events: list[Event] = []
         self._brake = False
         self._start_s = 0.0
@@ -201,8 +202,10 @@ class HoistTwin(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         """Apply the inputs at ``current_time`` and step the twin by ``step_size`` (s)."""
         twin = self._twin
-        if twin is None:
-            self.log("doStep before the twin was initialised", Fmi2Status.error)
+        if twin is None or self._failed:
+            # A failed step may have left the twin diverged or half-stepped: no more steps.
+            self.log("hoisttwin: doStep after a failed step or before initialisation",
+                     Fmi2Status.error)
             return False
         try:
             h = twin.timestep_s
@@ -216,8 +219,9 @@ class HoistTwin(Fmi2Slave):
             twin.advance(current_time + step_size)
             self._out = None
             return True
-        except Exception as exc:
+        except Exception as exc:  # pythonfmu reports a False step as fmi2Discard
             self._fail(exc)
+            self._failed = True
             return False
 
     def terminate(self) -> None:  # noqa: D102
