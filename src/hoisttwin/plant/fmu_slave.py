@@ -224,8 +224,11 @@ class HoistTwin(Fmi2Slave):
             self._failed = True
             return False
 
-    def terminate(self) -> None:  # noqa: D102
+    def terminate(self) -> None:
+        """End the twin's session; the outputs of the last step stay readable."""
         if self._twin is not None:
+            if self._out is None:
+                self._out = self._outputs()
             self._twin.stop()
 
     def _fail(self, exc: BaseException) -> None:

@@ -582,6 +582,10 @@ class MujocoTwin:
         if hold:
             self._install()
 
+    def _require_session(self, what: str) -> None:
+        if not getattr(self, "_session", False):
+            raise RuntimeError(f"MujocoTwin.{what}: no stepping session (call start first)")
+
     def _install(self) -> None:
         self._warn_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(self._mj_log.append)
@@ -615,6 +619,7 @@ class MujocoTwin:
         ShaftLimitError
             When the car has left the shaft, as the analytic model.
         """
+        self._require_session("advance")
         d, mdl, h = self.data, self.model, self.timestep_s
         t_last = float(d.time)
         dt = float(t_to_s) - t_last
@@ -655,6 +660,7 @@ class MujocoTwin:
         the reference position the outputs compare with is then its integral, continued
         from the profile's position where the external reference took over.
         """
+        self._require_session("set_speed_reference")
         R = self.data.userdata
         I = R.view(np.int64)
         if speed_m_s is None:
@@ -678,6 +684,7 @@ class MujocoTwin:
         from the whole list, so the past stays as it was). The twin must have been built
         with ``live_events=True`` (or with events), so that the callback's event branch is on.
         """
+        self._require_session("set_events")
         if self.plan is None:
             raise RuntimeError("set_events: the twin was built without live_events")
         ev = validate_events(events, self.scenario.duration_s)
@@ -706,6 +713,7 @@ class MujocoTwin:
         """The run's columns (:data:`~hoisttwin.plant.result.ALL_COLUMNS` names) at the
         twin's current time, derived by :func:`~hoisttwin.plant.result.make_result` from
         the state, as a run derives them at its samples."""
+        self._require_session("outputs")
         t = np.array([float(self.data.time)])
         q, v, M = self.get_state()
         reference = None
