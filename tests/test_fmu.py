@@ -102,6 +102,22 @@ def test_case1_whole_run(fmu, tmp_path):
     _compare_with_run(fmu, tmp_path, 50.0)
 
 
+def test_runs_in_a_fresh_process(fmu, tmp_path):
+    """A master process that never imported hoisttwin (fmpy alone, another folder): the FMU's
+    entry script imports the installed hoisttwin itself, as on a target."""
+    import subprocess
+    import sys
+
+    code = ("import sys, fmpy; r = fmpy.simulate_fmu(sys.argv[1], stop_time=0.1, "
+            "step_size=0.005, output=['car_position_m']); "
+            "print(len(r), r['car_position_m'][-1])")
+    out = subprocess.run([sys.executable, "-c", code, str(fmu)], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    n, q4 = out.stdout.split()
+    assert int(n) == 21 and abs(float(q4)) < 1e-3  # at rest at the top landing (static sag)
+
+
 def _inputs(rows: list[tuple[float, float, bool, bool]]) -> np.ndarray:
     dtype = [("time", np.float64), ("speed_reference_m_s", np.float64),
              ("use_speed_reference", np.bool_), ("brake_applied", np.bool_)]
