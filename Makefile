@@ -23,8 +23,10 @@ run: $(STAMP) gl
 		--overwrite --out $(OUT)/case1-mujoco/animation.mp4
 	$(VENV)/bin/hoisttwin traction-tests --quiet --overwrite --out $(OUT)/traction-tests
 
+# The whole suite on every core (pytest-xdist; -n auto is 2 workers on a 2-core machine), each
+# test limited to the timeout of pyproject.toml ([tool.pytest.ini_options]).
 test: $(STAMP) gl
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 # Off-screen OpenGL for rendering (Debian package libosmesa6), installed when missing and
 # when we may (root with apt-get); otherwise the render step says what to install.
