@@ -18,6 +18,7 @@ import os
 import subprocess
 import sys
 import tomllib
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -160,6 +161,10 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
                     "-q", "-w", str(wheel_dir), str(ROOT)], check=True, capture_output=True)
     wheel = next(wheel_dir.glob("hoisttwin-*.whl"))
+    with zipfile.ZipFile(wheel) as zf:  # package data of its own package; the licence
+        names = zf.namelist()
+    assert "hoisttwin/data/scenarios/thesis_trips.toml" in names
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names), names
     venv = tmp_path / "venv"
     # The venv sees this interpreter's packages (numpy, mujoco, ...) but not its hoisttwin.
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],

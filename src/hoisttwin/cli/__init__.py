@@ -26,6 +26,7 @@ from hoisttwin.cli import (
     traction,
 )
 from hoisttwin.cli.options import EXIT_USAGE, Parser
+from hoisttwin.version import __version__
 
 __all__ = ["build_parser", "main", "EXIT_USAGE"]
 
@@ -40,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``hoisttwin`` argument parser."""
     parser = Parser(prog="hoisttwin", description="hoisttwin — digital twin of an elevator "
                     "hoisting machine (Sokka 2018): analytic 5-DOF model and MuJoCo twin.")
+    # argparse's version action prints and exits 0 before the sub-command is required.
+    parser.add_argument("--version", action="version", version=f"hoisttwin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for register in REGISTRY:
         register(sub)
