@@ -374,10 +374,12 @@ case("out-too-big-for-disk", [*CASE1], 4, ["needs about", "free"],
 
 
 def _disk_full(mp: Any) -> None:
-    def savetxt(fh: Any, *a: Any, **k: Any) -> None:
+    import hoisttwin.plant.result as res
+
+    def write_rows(fh: Any, *a: Any, **k: Any) -> None:
         fh.write("0.1,0.2\n")
         raise OSError(errno.ENOSPC, "No space left on device")
-    mp.setattr(np, "savetxt", savetxt)
+    mp.setattr(res, "write_rows", write_rows)
 
 
 def _solver_gives_up(mp: Any) -> None:

@@ -112,7 +112,8 @@ def test_out_is_a_file(tmp_path):
 
 @pytest.mark.slow
 def test_saved_run_reads_back(tmp_path):
-    """load_run rebuilds the scenario and columns from the files (10 significant digits)."""
+    """load_run rebuilds the scenario and columns from the files (the values to the last bit:
+    tests/test_result_api.py)."""
     import numpy as np
 
     import hoisttwin as ht
@@ -124,5 +125,4 @@ def test_saved_run_reads_back(tmp_path):
     assert back.scenario.load_kg == 500 and back.scenario.start == "zero"
     assert list(back.columns) == list(r.columns)
     for name in r.columns:
-        scale = np.max(np.abs(r[name])) + 1e-300
-        assert np.max(np.abs(back[name] - r[name])) / scale < 1e-9, name
+        assert np.array_equal(back[name], r[name]), name

@@ -217,10 +217,12 @@ def staged_out(args: argparse.Namespace, *, kind: str = "folder", inputs: Any = 
 
 
 #: Largest time series a run writes without ``--force``: estimated ``timeseries.csv`` size.
-#: 600 MB is ≈ 0.85 million samples (1 h at the default 5 ms is 0.72 million, ≈ 510 MB).
+#: 600 MB is ≈ 0.81 million samples (1 h at the default 5 ms is 0.72 million, ≈ 530 MB).
 MAX_OUTPUT_BYTES = 600e6
-#: Estimated bytes of one value in ``timeseries.csv`` (``%.12g`` plus the separator).
-CSV_BYTES_PER_VALUE = 19
+#: Estimated bytes of one value in ``timeseries.csv``: the shortest text that reads back as
+#: the same double (up to 17 significant digits) plus the separator. Measured 17.2–18.5 on the
+#: thesis runs (tests/test_result_api.py keeps the estimate above it).
+CSV_BYTES_PER_VALUE = 20
 #: Columns of ``timeseries.csv`` (more with the slip coupling).
 CSV_COLUMNS = 37
 #: Estimated peak memory per sample of a run, bytes (states, columns, temporaries).

@@ -43,7 +43,7 @@ MAX_ROWS = 10_000_000
 #: Columns that may hold ±inf (a ratio with a slack rope).
 _MAY_BE_INFINITE = ("traction_ratio",)
 #: Reference columns compared with the reference rebuilt from the summary: name -> tolerance
-#: (absolute, in the column's unit; the CSV holds 10 significant digits).
+#: (absolute, in the column's unit; generous: the CSV holds every value to the last bit).
 _REFERENCE_CHECK = {"car_position_ref_m": 1e-6, "car_speed_ref_m_s": 1e-6}
 
 

@@ -26,7 +26,7 @@ from hoisttwin.version import __version__
 __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
            "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
-           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S"]
+           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "write_rows"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -108,6 +108,9 @@ ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS,
 BRAKE_SLIDING_SPEED_RAD_S = 1e-5
 
 ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_friction")
+
+#: Rows of ``timeseries.csv`` formatted per write (one write per chunk of rows, not per row).
+_CSV_ROWS_PER_WRITE = 4096
 
 
 @dataclass
@@ -204,9 +207,7 @@ class RunResult:
         def write_csv(fh: Any) -> None:
             w = _Hashing(fh)
             w.write(",".join(names) + "\n")
-            # 12 significant digits: car positions (≤ 55 m) to 1e-10 m, so a run read back
-            # equals the simulation within 1e-9 m (sweeps are checked against saved runs).
-            np.savetxt(w, data, delimiter=",", fmt="%.12g")
+            write_rows(w, data)
 
         write_atomic(csv_path, write_csv)
         summary = self.summary()
@@ -215,6 +216,19 @@ class RunResult:
                             "timeseries_shape": [int(data.shape[0]), len(names)]}
         write_atomic(json_path, lambda fh: json.dump(jsonable(summary), fh, indent=2))
         return {"timeseries": csv_path, "summary": json_path}
+
+
+def write_rows(fh: Any, data: np.ndarray) -> None:
+    """Write the rows of ``data`` as CSV lines, every value to the last bit.
+
+    ``repr`` of a Python float is the shortest text that reads back as the same double (at
+    most 17 significant digits, e.g. ``0.005``, ``-4.386501234567891e-07``, ``inf``), so
+    :func:`hoisttwin.io.runs.load_run` of a saved run is bit-identical to the run.
+    """
+    rows = data.tolist()
+    for k in range(0, len(rows), _CSV_ROWS_PER_WRITE):
+        fh.write("".join(",".join(map(repr, row)) + "\n"
+                         for row in rows[k:k + _CSV_ROWS_PER_WRITE]))
 
 
 def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v: np.ndarray,
