@@ -8,6 +8,8 @@ Python API::
     result["car_position_error_m"]                      # named arrays, units in the names
     result.save("outputs/case1")                        # timeseries.csv + summary.json
     again = ht.load_run("outputs/case1")                # the same RunResult, read back
+    result.to_pandas()                                  # DataFrame, index time_s (pandas extra)
+    result.plot()                                       # matplotlib Figure (ht.plot_run)
 
 The names below are imported on first use, so ``import hoisttwin`` (and the command line's
 ``--help``) does not pay for numpy, scipy or MuJoCo.
@@ -36,13 +38,20 @@ _API = {
     "BACKENDS": "hoisttwin.plant.simulate",
     "RunResult": "hoisttwin.plant.result",
     "load_run": "hoisttwin.io.runs",
+    "plot_run": "hoisttwin.viz.run_plot",
 }
+#: Names that give RunResults: resolving one also imports the viz module that registers
+#: ``RunResult.plot``'s function (the plant layer may not import viz; this facade, the top,
+#: wires it). That module imports matplotlib only when it draws.
+_NEEDS_PLOTTER = {"simulate", "load_run", "RunResult"}
 
 __all__ = ["__version__", *_API]
 
 
 def __getattr__(name: str) -> Any:
     if name in _API:
+        if name in _NEEDS_PLOTTER:
+            import_module(_API["plot_run"])
         value = getattr(import_module(_API[name]), name)
         globals()[name] = value
         return value

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import platform
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -26,7 +27,8 @@ from hoisttwin.version import __version__
 __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS",
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
            "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
-           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "write_rows"]
+           "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "register_plotter",
+           "write_rows"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -112,6 +114,23 @@ ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_fricti
 #: Rows of ``timeseries.csv`` formatted per write (one write per chunk of rows, not per row).
 _CSV_ROWS_PER_WRITE = 4096
 
+#: The function :meth:`RunResult.plot` calls, ``plot(result, **options) -> Figure``. Plotting
+#: lives in the viz layer, above this one, which may not be imported from here: the viz
+#: module registers its function (:func:`register_plotter`) when it is imported, and the
+#: package facade (``hoisttwin.simulate``, ``hoisttwin.load_run``, ``hoisttwin.plot_run``)
+#: imports it, so results reached through ``import hoisttwin as ht`` can always plot.
+_PLOTTER: dict[str, Callable[..., Any]] = {}
+
+
+def register_plotter(function: Callable[..., Any]) -> Callable[..., Any]:
+    """Make ``function(result, **options)`` the one :meth:`RunResult.plot` calls.
+
+    Called by :mod:`hoisttwin.viz.run_plot` at import; returns ``function`` (usable as a
+    decorator).
+    """
+    _PLOTTER["run"] = function
+    return function
+
 
 @dataclass
 class RunResult:
@@ -156,6 +175,44 @@ class RunResult:
     def units(self) -> dict[str, str]:
         """Unit of every column."""
         return {k: ALL_COLUMNS[k][0] for k in self.columns}
+
+    def to_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame`, as ``timeseries.csv`` holds it.
+
+        Columns are the CSV's columns in its order, except ``time_s``, which is the index
+        (name ``time_s``); values are the arrays of this result (not copies rounded to text).
+        The units are in ``frame.attrs["units"]`` (column -> unit, the index's included).
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (it is an optional extra: ``pip install
+            'hoisttwin[pandas]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("RunResult.to_pandas() needs pandas, an optional extra of "
+                              "hoisttwin: pip install 'hoisttwin[pandas]' (or pip install "
+                              "pandas)") from None
+        index = pd.Index(self.columns["time_s"], name="time_s")
+        frame = pd.DataFrame({k: v for k, v in self.columns.items() if k != "time_s"},
+                             index=index)
+        frame.attrs["units"] = self.units
+        return frame
+
+    def plot(self, **options: Any) -> Any:
+        """Plot the run: :func:`hoisttwin.plot_run` (``hoisttwin.viz.run_plot.plot_run``).
+
+        ``options`` go to that function (e.g. ``columns=[...]``, ``axes=[...]``); returns
+        its :class:`matplotlib.figure.Figure`.
+        """
+        plotter = _PLOTTER.get("run")
+        if plotter is None:
+            raise RuntimeError("no plot function is registered: import hoisttwin.viz.run_plot "
+                               "(hoisttwin.plot_run does), or call "
+                               "hoisttwin.plot_run(result)")
+        return plotter(self, **options)
 
     def summary(self) -> dict[str, Any]:
         """Key figures, inputs, parameters and solver settings as a JSON-ready dict."""
