@@ -17,6 +17,7 @@ import sys
 from hoisttwin.cli import (
     boundary,
     compare,
+    mjcf,
     modes,
     render,
     report,
@@ -34,7 +35,7 @@ __all__ = ["build_parser", "main", "EXIT_USAGE"]
 REGISTRY = (run.register_run, run.register_cases, run.register_params,
             report.register_replicate, compare.register, report.register, render.register,
             run.register_crosscheck, sweep.register, modes.register, scenarios.register,
-            traction.register)
+            traction.register, mjcf.register)
 
 
 def build_parser() -> argparse.ArgumentParser:
