@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.hoisttwin-installed
 OUT    := outputs
 
-.PHONY: run test lint bench convergence clean gl
+.PHONY: run test test-all lint bench convergence clean gl
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,10 +23,15 @@ run: $(STAMP) gl
 		--overwrite --out $(OUT)/case1-mujoco/animation.mp4
 	$(VENV)/bin/hoisttwin traction-tests --quiet --overwrite --out $(OUT)/traction-tests
 
-# The whole suite on every core (pytest-xdist; -n auto is 2 workers on a 2-core machine), each
-# test limited to the timeout of pyproject.toml ([tool.pytest.ini_options]).
+# Tests on every core (pytest-xdist; -n auto is 2 workers on a 2-core machine), each limited to
+# the timeout of pyproject.toml. Two tiers: `make test` is the quick one (everything not marked
+# slow, ~1.5 min on this 2-core machine); `make test-all` runs it, then the slow tier (long
+# simulations, the wheel build, full renders, the signal tests; ~6 min more) — everything.
 test: $(STAMP) gl
-	$(PY) -m pytest -q -n auto
+	$(PY) -m pytest -q -n auto -m "not slow"
+
+test-all: test
+	$(PY) -m pytest -q -n auto -m slow
 
 # Off-screen OpenGL for rendering (Debian package libosmesa6), installed when missing and
 # when we may (root with apt-get); otherwise the render step says what to install.
