@@ -3,7 +3,7 @@
 Layers, lowest first (a module may import from its own layer and the layers below only,
 including imports inside functions):
 
-    0  hoisttwin.version, .constants, .files, .assets, .params, .data
+    0  hoisttwin.version, .constants, .files, .assets, .params, .data, .logs
     1  hoisttwin.plant      (trajectory, ropes, controller, analytic, MuJoCo twin, results)
     2  hoisttwin.io         (run folders, measured logs, synthetic logs)
     3  hoisttwin.analysis   (sensors, ride quality, crosscheck, replication, compare)
@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "hoisttwin"
 
 LAYERS = {"version": 0, "constants": 0, "files": 0, "assets": 0, "params": 0, "data": 0,
+          "logs": 0,
           "plant": 1, "io": 2, "analysis": 3, "viz": 4, "cli": 5, "__main__": 5}
 
 

@@ -17,13 +17,13 @@ unstated details of the thesis' zero start (:func:`start_transient_variants`).
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
+from hoisttwin.logs import progress_logger
 from hoisttwin.params import HoistParams, thesis_params
 from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
 from hoisttwin.plant.result import RunResult
@@ -310,8 +310,8 @@ def start_transient_variants(params: HoistParams | None = None, *, duration_s: f
 
     for k, (name, detail, change, pp) in enumerate(specs, 1):
         if progress:
-            print(f"[replicate] start-transient variant {k}/{len(specs)}: {name}",
-                  file=sys.stderr, flush=True)
+            progress_logger(__name__).info(
+                f"[replicate] start-transient variant {k}/{len(specs)}: {name}")
         sc = build_case(case="case1", params=pp, start="zero", profile="static",
                         balance_torque_error_N_m=thesis_balance_torque_error_N_m(pp),
                         duration_s=duration_s)
@@ -355,7 +355,7 @@ def replication_runs(params: HoistParams | None = None, *, progress: bool = True
     runs = {}
     for i, (key, kw) in enumerate(specs.items(), 1):
         if progress:
-            print(f"[replicate] run {i}/{len(specs)}: {key}", file=sys.stderr, flush=True)
+            progress_logger(__name__).info(f"[replicate] run {i}/{len(specs)}: {key}")
         runs[key] = simulate(build_case(params=params, **kw), "analytic")
     return {"params": params, "balance_torque_error_N_m": err, "runs": runs,
             "claims": _claims(runs, params, err),

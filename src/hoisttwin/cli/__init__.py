@@ -27,6 +27,7 @@ from hoisttwin.cli import (
     traction,
 )
 from hoisttwin.cli.options import EXIT_USAGE, Parser
+from hoisttwin.logs import cli_logging
 from hoisttwin.version import __version__
 
 __all__ = ["build_parser", "main", "EXIT_USAGE"]
@@ -62,7 +63,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def command() -> int:
         args = build_parser().parse_args(argv)
-        return int(args.func(args))
+        # Progress lines are hoisttwin log records; the command line shows them on stderr
+        # unless --quiet (hoisttwin.logs).
+        with cli_logging(quiet=bool(getattr(args, "quiet", False))):
+            return int(args.func(args))
 
     return boundary.guard(command, debug=debug)
 

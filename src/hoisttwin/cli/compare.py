@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from hoisttwin.cli.options import (
     number,
     staged_out,
 )
+from hoisttwin.logs import progress_logger
 
 __all__ = ["register", "cmd_compare"]
 
@@ -165,5 +165,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
         msg += f"; measured car position error {e.min():+.4f} … {e.max():+.4f} m"
     print(f"{msg} -> {files['summary'].parent}")
     if not args.quiet:
-        print(f"[compare] wrote {', '.join(p.name for p in files.values())}", file=sys.stderr)
+        progress_logger(__name__).info(
+            f"[compare] wrote {', '.join(p.name for p in files.values())}")
     return 0

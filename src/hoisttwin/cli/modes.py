@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 from hoisttwin.cli.options import (
@@ -16,6 +15,7 @@ from hoisttwin.cli.options import (
     scenario_from_args,
     staged_out,
 )
+from hoisttwin.logs import progress_logger
 
 __all__ = ["register", "cmd_modes", "orders_list", "add_rope_options"]
 
@@ -119,9 +119,11 @@ def cmd_modes(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     from hoisttwin.analysis.modes import modes_study
 
+    log = progress_logger(__name__)
+
     def progress(done: int, total: int) -> None:
         if not args.quiet and (done == total or done % 20 == 0):
-            print(f"modes: {done}/{total} positions", file=sys.stderr, flush=True)
+            log.info(f"modes: {done}/{total} positions")
 
     with staged_out(args, inputs=[args.params]) as folder:
         study = modes_study(scenario, positions=args.positions, method=method, rope=args.rope,

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 from hoisttwin.cli.options import add_model_option, add_out, add_overwrite, add_quiet, override
+from hoisttwin.logs import progress_logger
 
 __all__ = ["register", "cmd_traction_tests"]
 
@@ -25,10 +25,11 @@ def cmd_traction_tests(args: argparse.Namespace) -> int:
 
     params = load_params(args.params) if args.params else None
 
+    log = progress_logger(__name__)
+
     def progress(i: int, n: int, name: str) -> None:
         if not args.quiet:
-            print(f"traction test {i + 1}/{n}: {name} ({args.model})", file=sys.stderr,
-                  flush=True)
+            log.info(f"traction test {i + 1}/{n}: {name} ({args.model})")
 
     with staged_out(args, inputs=[args.params], own_subfolders=("runs",)) as folder:
         report = run_traction_tests(params, model=args.model, overrides=dict(args.set),

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 
 import numpy as np
 
+from hoisttwin.logs import progress_logger
 from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["ProgressFn", "sample_times", "stderr_progress"]
@@ -27,14 +27,19 @@ def sample_times(scenario: Scenario) -> np.ndarray:
 
 
 def stderr_progress(total_s: float, label: str = "") -> ProgressFn:
-    """A progress callback printing a line on stderr at most every ~10 % of simulated time."""
+    """A progress callback logging a line at most every ~10 % of simulated time.
+
+    The line goes to the ``hoisttwin`` logger (INFO; stderr unless configured otherwise,
+    :mod:`hoisttwin.logs`).
+    """
     state = {"next": 0.0, "start": time.perf_counter()}
+    log = progress_logger(__name__)
 
     def report(t: float) -> None:
         frac = t / total_s if total_s > 0 else 1.0
         if frac + 1e-12 >= state["next"] or frac >= 1.0:
             wall = time.perf_counter() - state["start"]
-            print(f"[hoisttwin] {label} t = {t:6.2f} / {total_s:.2f} s "
-                  f"({100 * frac:3.0f} %), wall {wall:5.1f} s", file=sys.stderr, flush=True)
+            log.info(f"[hoisttwin] {label} t = {t:6.2f} / {total_s:.2f} s "
+                     f"({100 * frac:3.0f} %), wall {wall:5.1f} s")
             state["next"] = frac + 0.1
     return report

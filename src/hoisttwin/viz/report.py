@@ -29,7 +29,6 @@ import json
 import math
 import os
 import re
-import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -40,6 +39,7 @@ import numpy as np
 from hoisttwin.analysis import sensors
 from hoisttwin.analysis.sensors import TractionAssumptions
 from hoisttwin.files import write_atomic
+from hoisttwin.logs import progress_logger
 from hoisttwin.params import ParameterError
 from hoisttwin.plant.controller import thesis_balance_torque_error_N_m
 from hoisttwin.plant.result import RunResult, drive_summary, key_figures
@@ -485,13 +485,17 @@ def _unique(names: list[str]) -> list[str]:
 
 
 def stderr_printer(enabled: bool) -> Callable[[str], None]:
-    """A progress printer for stderr (time since creation + message); silent if not enabled."""
+    """A progress printer (time since creation + message); silent if not enabled.
+
+    The lines go to the ``hoisttwin`` logger (INFO; stderr unless configured otherwise,
+    :mod:`hoisttwin.logs`).
+    """
     start = time.perf_counter()
+    log = progress_logger(__name__) if enabled else None
 
     def say(msg: str) -> None:
-        if enabled:
-            print(f"[hoisttwin report] {time.perf_counter() - start:6.1f} s  {msg}",
-                  file=sys.stderr, flush=True)
+        if log is not None:
+            log.info(f"[hoisttwin report] {time.perf_counter() - start:6.1f} s  {msg}")
     return say
 
 

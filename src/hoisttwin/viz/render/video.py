@@ -17,7 +17,6 @@ import math
 import os
 import resource
 import secrets
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hoisttwin.logs import progress_logger
 from hoisttwin.params import ParameterError
 from hoisttwin.viz.render.gl import gl_backend
 from hoisttwin.viz.render.overlay import Glyphs, TracePanel, deformation_label, draw_labels
@@ -315,9 +315,10 @@ def render_video(result: RunResult, out: str | Path, *, start_s: float | None = 
                         timer.add("stills", t0)
                     if progress and ((k + 1) % report_every == 0 or k + 1 == n):
                         wall = time.perf_counter() - wall0
-                        print(f"[hoisttwin] render {k + 1:5d} / {n} frames "
-                              f"({100 * (k + 1) / n:3.0f} %), wall {wall:6.1f} s, "
-                              f"{(k + 1) / wall:5.1f} frames/s", file=sys.stderr, flush=True)
+                        progress_logger(__name__).info(
+                            f"[hoisttwin] render {k + 1:5d} / {n} frames "
+                            f"({100 * (k + 1) / n:3.0f} %), wall {wall:6.1f} s, "
+                            f"{(k + 1) / wall:5.1f} frames/s")
                 t0 = time.perf_counter()
             timer.add("finish", t0)
             os.replace(tmp, path)
