@@ -19,6 +19,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -1089,6 +1090,32 @@ def test_signal_while_writing_the_csv(tmp_path, sig):
     _assert_interrupted(proc, sig, tmp_path)
 
 
+#: hoisttwin modules that run before the CLI's start-up SIGINT handler exists (boundary.py
+#: installs it at its ``_begin_startup()`` line, after its own imports).
+_BEFORE_HANDLER = ("hoisttwin/__init__.py", "hoisttwin/version.py", "hoisttwin/cli/__init__.py")
+
+
+def _before_start_up_handler(err: str) -> bool:
+    """Whether ``err`` is Python's own KeyboardInterrupt traceback from before the start-up
+    handler existed: in the interpreter's start-up, or in a hoisttwin module that runs before
+    the handler (boundary.py above its ``_begin_startup()`` line). 0.1 s after the process
+    start ends there on a loaded machine (pytest -n 2 on a contended 2-core machine); the
+    interpreter's start-up cannot be protected by any handler of ours."""
+    if not err.rstrip().endswith("KeyboardInterrupt"):
+        return False
+    boundary = (ROOT / "src" / "hoisttwin" / "cli" / "boundary.py").read_text(encoding="utf-8")
+    begin = next(i for i, line in enumerate(boundary.splitlines(), 1)
+                 if line.startswith("_begin_startup()"))
+    ours = [(f, int(n)) for f, n in re.findall(r'File "([^"]+)", line (\d+)', err)
+            if "/hoisttwin/" in f]
+    if not ours:
+        return True
+    name, line = ours[-1]
+    if name.endswith("hoisttwin/cli/boundary.py"):
+        return line < begin
+    return name.endswith(_BEFORE_HANDLER)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.1, 0.2, 0.4])
 def test_sigint_during_start_up(tmp_path, delay):
@@ -1097,6 +1124,9 @@ def test_sigint_during_start_up(tmp_path, delay):
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
+    if _before_start_up_handler(err):
+        pytest.skip(f"SIGINT after {delay} s came before the start-up handler existed (a "
+                    "loaded machine): nothing of hoisttwin's to test")
     assert "Traceback" not in err, err
     if proc.returncode == 0:  # finished before the signal: a complete output
         assert (tmp_path / "o" / "summary.json").is_file()
