@@ -685,6 +685,25 @@ def _report_fails_halfway(mp: Any) -> None:
 case("report-fails-halfway", [*REP, OUT], 4, ["Input/output error"],
      setup=lambda c: c.run_copy(), patch=_report_fails_halfway)
 
+# ---- mjcf: the self-standing model file ----------------------------------------------------------
+MJ = ["mjcf", "--case", "case1", "--out"]
+case("mjcf-load-negative", ["mjcf", "--load", "-5", "--out", "{tmp}/m.xml"], 2,
+     ["load_kg = -5", "kg"])
+case("mjcf-case-unknown", ["mjcf", "--case", "case9", "--out", "{tmp}/m.xml"], 2,
+     ["case = 'case9'"])
+case("mjcf-not-xml", [*MJ, "{tmp}/m.txt"], 2, ["--out", ".xml"])
+case("mjcf-out-exists", [*MJ, "{in}/m.xml"], 2, ["exists", "--overwrite"],
+     setup=lambda c: c.file("m.xml", "<mujoco/>"))
+case("mjcf-out-folder", [*MJ, "{in}/m.xml"], 2, ["m.xml", "folder"],
+     setup=lambda c: c.file("m.xml/a", "x"))
+case("mjcf-out-under-file", [*MJ, "{in}/f/m.xml"], 2, ["is a file"],
+     setup=lambda c: c.file("f", "x"))
+case("mjcf-out-proc", [*MJ, "/proc/hoisttwin-x/m.xml"], 4, ["cannot create"])
+case("mjcf-segments-zero", [*MJ, "{tmp}/m.xml", "--rope", "segments", "--rope-segments", "0"],
+     2, ["--rope-segments"])
+case("mjcf-set-unknown", [*MJ, "{tmp}/m.xml", "--set", "rope.nope=1"], 2,
+     ["rope.nope", "unknown parameter"])
+
 # ---- render: options and outputs ---------------------------------------------------------------
 RND = ["render", "--quiet", "--case", "case1", "--duration", "1", "--out"]
 case("render-not-mp4", [*RND, "{tmp}/x.avi"], 2, ["--out", ".mp4"])
