@@ -24,6 +24,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -1086,12 +1087,34 @@ def _stage(folder: Path) -> bool:
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_while_simulating(tmp_path, sig):
-    proc = _cli("run", "--case", "case1", "--model", "mujoco", "--quiet", "--out",
-                str(tmp_path / "o"), cwd=tmp_path)
-    _wait_for(lambda: _stage(tmp_path))
-    time.sleep(0.3)  # inside the MuJoCo loop
+    _signal_in_the_mujoco_loop(tmp_path, sig, "run", "--case", "case1", "--model", "mujoco",
+                               "--out", str(tmp_path / "o"))
+
+
+def _signal_in_the_mujoco_loop(tmp_path: Path, sig: int, *args: str) -> None:
+    """Run the CLI (without --quiet) and send ``sig`` once its first MuJoCo progress line
+    shows the simulation loop runs; then assert the clean interruption.
+
+    (A fixed sleep after the stage appeared was, on a loaded machine, still inside MuJoCo's
+    import, where a signal can land in an import lock's weakref callback, which swallows the
+    exception: the command then finished with exit 0.)
+    """
+    proc = _cli(*args, cwd=tmp_path)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")),
+                              daemon=True)
+    reader.start()
+    _wait_for(lambda: any(line.startswith("[hoisttwin] mujoco") for line in lines),
+              timeout=120)
     proc.send_signal(sig)
-    _assert_interrupted(proc, sig, tmp_path)
+    proc.wait(timeout=60)
+    reader.join(timeout=60)
+    proc.stdout.close()
+    proc.stderr.close()
+    err = "".join(lines)
+    assert proc.returncode == 128 + sig, (proc.returncode, err)
+    assert "interrupted" in err.strip().splitlines()[-1] and "Traceback" not in err, err
+    assert not list(tmp_path.iterdir()), list(tmp_path.iterdir())  # no output, stage, tmp
 
 
 @pytest.mark.slow
@@ -1172,12 +1195,9 @@ def test_sigterm_while_writing_a_report(assets, tmp_path):
 
 @pytest.mark.slow
 def test_sigint_while_comparing(assets, tmp_path):
-    proc = _cli("compare", str(assets["log"]), "--load", "320", "--duration", "30",
-                "--model", "mujoco", "--quiet", "--out", str(tmp_path / "c"), cwd=tmp_path)
-    _wait_for(lambda: _stage(tmp_path))
-    time.sleep(0.8)
-    proc.send_signal(signal.SIGINT)
-    _assert_interrupted(proc, signal.SIGINT, tmp_path)
+    _signal_in_the_mujoco_loop(tmp_path, signal.SIGINT, "compare", str(assets["log"]),
+                               "--load", "320", "--duration", "30", "--model", "mujoco",
+                               "--out", str(tmp_path / "c"))
 
 
 @pytest.mark.slow
