@@ -1080,10 +1080,6 @@ def _assert_interrupted(proc: subprocess.Popen, sig: int, folder: Path) -> None:
     assert not list(folder.iterdir()), list(folder.iterdir())  # no output, no stage, no tmp
 
 
-def _stage(folder: Path) -> bool:
-    return any(p.name.endswith(".tmp") for p in folder.iterdir())
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_while_simulating(tmp_path, sig):
