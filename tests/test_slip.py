@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 
 import numpy as np
 import pytest
@@ -245,7 +246,10 @@ def test_thesis_trip_slips_and_resticks_mujoco_vs_analytic():
         assert r["rope_slip_speed_m_s"][-1] == 0.0  # sticking again at the end
         assert len(slip["sliding_intervals_s"]) == 3
     assert m.solver["switches"] == a.solver["switches"] == 6
-    assert m.wall_time_s < 0.1 * m.scenario.duration_s  # ≥ 10x real time (measured ~25x)
+    # ≥ 10x real time (measured ~25x alone); under pytest-xdist the cores are shared with
+    # the other worker (measured 6x on a loaded 2-core machine): ≥ 3x there.
+    floor = 3.0 if os.environ.get("PYTEST_XDIST_WORKER") else 10.0
+    assert m.wall_time_s < m.scenario.duration_s / floor
 
 
 @pytest.mark.slow
