@@ -20,11 +20,13 @@ import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import stat
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -395,10 +397,12 @@ case("out-too-big-for-disk", [*CASE1], 4, ["needs about", "free"],
 
 
 def _disk_full(mp: Any) -> None:
-    def savetxt(fh: Any, *a: Any, **k: Any) -> None:
+    import hoisttwin.plant.result as res
+
+    def write_rows(fh: Any, *a: Any, **k: Any) -> None:
         fh.write("0.1,0.2\n")
         raise OSError(errno.ENOSPC, "No space left on device")
-    mp.setattr(np, "savetxt", savetxt)
+    mp.setattr(res, "write_rows", write_rows)
 
 
 def _solver_gives_up(mp: Any) -> None:
@@ -702,6 +706,25 @@ def _report_fails_halfway(mp: Any) -> None:
 
 case("report-fails-halfway", [*REP, OUT], 4, ["Input/output error"],
      setup=lambda c: c.run_copy(), patch=_report_fails_halfway)
+
+# ---- mjcf: the self-standing model file ----------------------------------------------------------
+MJ = ["mjcf", "--case", "case1", "--out"]
+case("mjcf-load-negative", ["mjcf", "--load", "-5", "--out", "{tmp}/m.xml"], 2,
+     ["load_kg = -5", "kg"])
+case("mjcf-case-unknown", ["mjcf", "--case", "case9", "--out", "{tmp}/m.xml"], 2,
+     ["case = 'case9'"])
+case("mjcf-not-xml", [*MJ, "{tmp}/m.txt"], 2, ["--out", ".xml"])
+case("mjcf-out-exists", [*MJ, "{in}/m.xml"], 2, ["exists", "--overwrite"],
+     setup=lambda c: c.file("m.xml", "<mujoco/>"))
+case("mjcf-out-folder", [*MJ, "{in}/m.xml"], 2, ["m.xml", "folder"],
+     setup=lambda c: c.file("m.xml/a", "x"))
+case("mjcf-out-under-file", [*MJ, "{in}/f/m.xml"], 2, ["is a file"],
+     setup=lambda c: c.file("f", "x"))
+case("mjcf-out-proc", [*MJ, "/proc/hoisttwin-x/m.xml"], 4, ["cannot create"])
+case("mjcf-segments-zero", [*MJ, "{tmp}/m.xml", "--rope", "segments", "--rope-segments", "0"],
+     2, ["--rope-segments"])
+case("mjcf-set-unknown", [*MJ, "{tmp}/m.xml", "--set", "rope.nope=1"], 2,
+     ["rope.nope", "unknown parameter"])
 
 # ---- render: options and outputs ---------------------------------------------------------------
 RND = ["render", "--quiet", "--case", "case1", "--duration", "1", "--out"]
@@ -1254,19 +1277,37 @@ def _assert_interrupted(proc: subprocess.Popen, sig: int, folder: Path) -> None:
     assert not list(folder.iterdir()), list(folder.iterdir())  # no output, no stage, no tmp
 
 
-def _stage(folder: Path) -> bool:
-    return any(p.name.endswith(".tmp") for p in folder.iterdir())
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_while_simulating(tmp_path, sig):
-    proc = _cli("run", "--case", "case1", "--model", "mujoco", "--quiet", "--out",
-                str(tmp_path / "o"), cwd=tmp_path)
-    _wait_for(lambda: _stage(tmp_path))
-    time.sleep(0.3)  # inside the MuJoCo loop
+    _signal_in_the_mujoco_loop(tmp_path, sig, "run", "--case", "case1", "--model", "mujoco",
+                               "--out", str(tmp_path / "o"))
+
+
+def _signal_in_the_mujoco_loop(tmp_path: Path, sig: int, *args: str) -> None:
+    """Run the CLI (without --quiet) and send ``sig`` once its first MuJoCo progress line
+    shows the simulation loop runs; then assert the clean interruption.
+
+    (A fixed sleep after the stage appeared was, on a loaded machine, still inside MuJoCo's
+    import, where a signal can land in an import lock's weakref callback, which swallows the
+    exception: the command then finished with exit 0.)
+    """
+    proc = _cli(*args, cwd=tmp_path)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")),
+                              daemon=True)
+    reader.start()
+    _wait_for(lambda: any(line.startswith("[hoisttwin] mujoco") for line in lines),
+              timeout=120)
     proc.send_signal(sig)
-    _assert_interrupted(proc, sig, tmp_path)
+    proc.wait(timeout=60)
+    reader.join(timeout=60)
+    proc.stdout.close()
+    proc.stderr.close()
+    err = "".join(lines)
+    assert proc.returncode == 128 + sig, (proc.returncode, err)
+    assert "interrupted" in err.strip().splitlines()[-1] and "Traceback" not in err, err
+    assert not list(tmp_path.iterdir()), list(tmp_path.iterdir())  # no output, stage, tmp
 
 
 @pytest.mark.slow
@@ -1284,6 +1325,32 @@ def test_signal_while_writing_the_csv(tmp_path, sig):
     _assert_interrupted(proc, sig, tmp_path)
 
 
+#: hoisttwin modules that run before the CLI's start-up SIGINT handler exists (boundary.py
+#: installs it at its ``_begin_startup()`` line, after its own imports).
+_BEFORE_HANDLER = ("hoisttwin/__init__.py", "hoisttwin/version.py", "hoisttwin/cli/__init__.py")
+
+
+def _before_start_up_handler(err: str) -> bool:
+    """Whether ``err`` is Python's own KeyboardInterrupt traceback from before the start-up
+    handler existed: in the interpreter's start-up, or in a hoisttwin module that runs before
+    the handler (boundary.py above its ``_begin_startup()`` line). 0.1 s after the process
+    start ends there on a loaded machine (pytest -n 2 on a contended 2-core machine); the
+    interpreter's start-up cannot be protected by any handler of ours."""
+    if not err.rstrip().endswith("KeyboardInterrupt"):
+        return False
+    boundary = (ROOT / "src" / "hoisttwin" / "cli" / "boundary.py").read_text(encoding="utf-8")
+    begin = next(i for i, line in enumerate(boundary.splitlines(), 1)
+                 if line.startswith("_begin_startup()"))
+    ours = [(f, int(n)) for f, n in re.findall(r'File "([^"]+)", line (\d+)', err)
+            if "/hoisttwin/" in f]
+    if not ours:
+        return True
+    name, line = ours[-1]
+    if name.endswith("hoisttwin/cli/boundary.py"):
+        return line < begin
+    return name.endswith(_BEFORE_HANDLER)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.1, 0.2, 0.4])
 def test_sigint_during_start_up(tmp_path, delay):
@@ -1295,6 +1362,9 @@ def test_sigint_during_start_up(tmp_path, delay):
     time.sleep(start + delay)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
+    if _before_start_up_handler(err):
+        pytest.skip(f"SIGINT after {delay} s came before the start-up handler existed (a "
+                    "loaded machine): nothing of hoisttwin's to test")
     assert "Traceback" not in err, err
     if proc.returncode == 0:  # finished before the signal: a complete output
         assert (tmp_path / "o" / "summary.json").is_file()
@@ -1321,12 +1391,9 @@ def test_sigterm_while_writing_a_report(assets, tmp_path):
 
 @pytest.mark.slow
 def test_sigint_while_comparing(assets, tmp_path):
-    proc = _cli("compare", str(assets["log"]), "--load", "320", "--duration", "30",
-                "--model", "mujoco", "--quiet", "--out", str(tmp_path / "c"), cwd=tmp_path)
-    _wait_for(lambda: _stage(tmp_path))
-    time.sleep(0.8)
-    proc.send_signal(signal.SIGINT)
-    _assert_interrupted(proc, signal.SIGINT, tmp_path)
+    _signal_in_the_mujoco_loop(tmp_path, signal.SIGINT, "compare", str(assets["log"]),
+                               "--load", "320", "--duration", "30", "--model", "mujoco",
+                               "--out", str(tmp_path / "c"))
 
 
 @pytest.mark.slow

@@ -3,7 +3,8 @@
 Layers, lowest first (a module may import from its own layer and the layers below only,
 including imports inside functions):
 
-    0  hoisttwin.version, .constants, .errors, .interrupt, .files, .assets, .params, .data
+    0  hoisttwin.version, .constants, .errors, .interrupt, .files, .assets, .params, .data,
+       .logs
     1  hoisttwin.plant      (trajectory, ropes, controller, analytic, MuJoCo twin, results)
     2  hoisttwin.io         (run folders, measured logs, synthetic logs)
     3  hoisttwin.analysis   (sensors, ride quality, crosscheck, replication, compare)
@@ -18,6 +19,7 @@ import os
 import subprocess
 import sys
 import tomllib
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -26,8 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "hoisttwin"
 
 LAYERS = {"version": 0, "constants": 0, "errors": 0, "interrupt": 0, "files": 0, "assets": 0,
-          "params": 0, "data": 0, "plant": 1, "io": 2, "analysis": 3, "viz": 4, "cli": 5,
-          "__main__": 5}
+          "params": 0, "data": 0, "logs": 0, "plant": 1, "io": 2, "analysis": 3, "viz": 4,
+          "cli": 5, "__main__": 5}
 
 
 def _modules() -> dict[str, Path]:
@@ -161,6 +163,10 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
                     "-q", "-w", str(wheel_dir), str(ROOT)], check=True, capture_output=True)
     wheel = next(wheel_dir.glob("hoisttwin-*.whl"))
+    with zipfile.ZipFile(wheel) as zf:  # package data of its own package; the licence
+        names = zf.namelist()
+    assert "hoisttwin/data/scenarios/thesis_trips.toml" in names
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names), names
     venv = tmp_path / "venv"
     # The venv sees this interpreter's packages (numpy, mujoco, ...) but not its hoisttwin.
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],

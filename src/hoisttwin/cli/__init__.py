@@ -21,6 +21,7 @@ import sys
 from hoisttwin.cli import (
     compare,
     fmu,
+    mjcf,
     modes,
     render,
     report,
@@ -30,6 +31,8 @@ from hoisttwin.cli import (
     traction,
 )
 from hoisttwin.cli.options import EXIT_USAGE, Parser
+from hoisttwin.logs import cli_logging
+from hoisttwin.version import __version__
 
 __all__ = ["build_parser", "main", "EXIT_USAGE"]
 
@@ -37,13 +40,15 @@ __all__ = ["build_parser", "main", "EXIT_USAGE"]
 REGISTRY = (run.register_run, run.register_cases, run.register_params,
             report.register_replicate, compare.register, report.register, render.register,
             run.register_crosscheck, sweep.register, modes.register, scenarios.register,
-            traction.register, fmu.register)
+            traction.register, fmu.register, mjcf.register)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``hoisttwin`` argument parser."""
     parser = Parser(prog="hoisttwin", description="hoisttwin — digital twin of an elevator "
                     "hoisting machine (Sokka 2018): analytic 5-DOF model and MuJoCo twin.")
+    # argparse's version action prints and exits 0 before the sub-command is required.
+    parser.add_argument("--version", action="version", version=f"hoisttwin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for register in REGISTRY:
         register(sub)
@@ -68,7 +73,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def command() -> int:
         args = build_parser().parse_args(argv)
-        return int(args.func(args))
+        # Progress lines are hoisttwin log records; the command line shows them on stderr
+        # unless --quiet (hoisttwin.logs).
+        with cli_logging(quiet=bool(getattr(args, "quiet", False))):
+            return int(args.func(args))
 
     if not process:
         return boundary.guard(command, debug=debug)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import json
 import platform
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -30,7 +31,7 @@ __all__ = ["RunResult", "make_result", "COLUMNS", "SLIP_COLUMNS", "DRIVE_COLUMNS
            "EXCITATION_COLUMNS", "ALL_COLUMNS", "ENERGY_KEYS", "energy_balance", "drive_summary",
            "key_figures", "slack_summary", "slip_summary", "EVENT_COLUMNS",
            "events_summary", "BRAKE_SLIDING_SPEED_RAD_S", "Readouts", "run_warnings",
-           "CAR_ERROR_WARNING_M"]
+           "CAR_ERROR_WARNING_M", "register_plotter", "write_rows"]
 
 #: Output columns: name -> (unit, description). The order is the CSV order. The names are a
 #: contract users' scripts rely on: add columns, never rename or remove them.
@@ -113,6 +114,26 @@ BRAKE_SLIDING_SPEED_RAD_S = 1e-5
 
 ENERGY_KEYS = ("W_motor", "W_gravity", "W_dissipated", "W_parametric", "W_friction")
 
+#: Rows of ``timeseries.csv`` formatted per write (one write per chunk of rows, not per row).
+_CSV_ROWS_PER_WRITE = 4096
+
+#: The function :meth:`RunResult.plot` calls, ``plot(result, **options) -> Figure``. Plotting
+#: lives in the viz layer, above this one, which may not be imported from here: the viz
+#: module registers its function (:func:`register_plotter`) when it is imported, and the
+#: package facade (``hoisttwin.simulate``, ``hoisttwin.load_run``, ``hoisttwin.plot_run``)
+#: imports it, so results reached through ``import hoisttwin as ht`` can always plot.
+_PLOTTER: dict[str, Callable[..., Any]] = {}
+
+
+def register_plotter(function: Callable[..., Any]) -> Callable[..., Any]:
+    """Make ``function(result, **options)`` the one :meth:`RunResult.plot` calls.
+
+    Called by :mod:`hoisttwin.viz.run_plot` at import; returns ``function`` (usable as a
+    decorator).
+    """
+    _PLOTTER["run"] = function
+    return function
+
 
 @dataclass
 class RunResult:
@@ -163,6 +184,44 @@ class RunResult:
         """The run's readouts, computed once on first use (:class:`Readouts`): what the
         printout, summary.json, the report, the sweep tables and the traction tests read."""
         return Readouts.of(self)
+
+    def to_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame`, as ``timeseries.csv`` holds it.
+
+        Columns are the CSV's columns in its order, except ``time_s``, which is the index
+        (name ``time_s``); values are the arrays of this result (not copies rounded to text).
+        The units are in ``frame.attrs["units"]`` (column -> unit, the index's included).
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (it is an optional extra: ``pip install
+            'hoisttwin[pandas]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("RunResult.to_pandas() needs pandas, an optional extra of "
+                              "hoisttwin: pip install 'hoisttwin[pandas]' (or pip install "
+                              "pandas)") from None
+        index = pd.Index(self.columns["time_s"], name="time_s")
+        frame = pd.DataFrame({k: v for k, v in self.columns.items() if k != "time_s"},
+                             index=index)
+        frame.attrs["units"] = self.units
+        return frame
+
+    def plot(self, **options: Any) -> Any:
+        """Plot the run: :func:`hoisttwin.plot_run` (``hoisttwin.viz.run_plot.plot_run``).
+
+        ``options`` go to that function (e.g. ``columns=[...]``, ``axes=[...]``); returns
+        its :class:`matplotlib.figure.Figure`.
+        """
+        plotter = _PLOTTER.get("run")
+        if plotter is None:
+            raise RuntimeError("no plot function is registered: import hoisttwin.viz.run_plot "
+                               "(hoisttwin.plot_run does), or call "
+                               "hoisttwin.plot_run(result)")
+        return plotter(self, **options)
 
     def summary(self) -> dict[str, Any]:
         """Key figures, inputs, parameters and solver settings as a JSON-ready dict."""
@@ -215,9 +274,7 @@ class RunResult:
         def write_csv(fh: Any) -> None:
             w = _Hashing(fh)
             w.write(",".join(names) + "\n")
-            # 12 significant digits: car positions (≤ 55 m) to 1e-10 m, so a run read back
-            # equals the simulation within 1e-9 m (sweeps are checked against saved runs).
-            np.savetxt(w, data, delimiter=",", fmt="%.12g")
+            write_rows(w, data)
 
         write_atomic(csv_path, write_csv)
         summary = self.summary()
@@ -226,6 +283,19 @@ class RunResult:
                             "timeseries_shape": [int(data.shape[0]), len(names)]}
         write_atomic(json_path, lambda fh: json.dump(jsonable(summary), fh, indent=2))
         return {"timeseries": csv_path, "summary": json_path}
+
+
+def write_rows(fh: Any, data: np.ndarray) -> None:
+    """Write the rows of ``data`` as CSV lines, every value to the last bit.
+
+    ``repr`` of a Python float is the shortest text that reads back as the same double (at
+    most 17 significant digits, e.g. ``0.005``, ``-4.386501234567891e-07``, ``inf``), so
+    :func:`hoisttwin.io.runs.load_run` of a saved run is bit-identical to the run.
+    """
+    rows = data.tolist()
+    for k in range(0, len(rows), _CSV_ROWS_PER_WRITE):
+        fh.write("".join(",".join(map(repr, row)) + "\n"
+                         for row in rows[k:k + _CSV_ROWS_PER_WRITE]))
 
 
 def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v: np.ndarray,
