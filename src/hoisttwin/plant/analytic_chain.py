@@ -10,6 +10,8 @@ differences of the compiled equations as for the lumped model (21 + 4·(N − 1)
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from hoisttwin.params import ParameterError
@@ -67,14 +69,26 @@ class ChainModel(AnalyticModel):
         self._chain_work = self._work
         self._jac_work = np.zeros((3, len(self.state_names)))
         self._jac_scale = np.concatenate([self._jac_scale, np.ones(4 * (segments - 1))])
+        self.fast_rhs = self._make_fast_rhs()
 
-    def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
-        """dx/dt (:func:`hoisttwin.plant.core.chain.chain_rhs`, compiled)."""
-        if self.guard_shaft and not self.q4_min < x[3] < self.q4_max:
-            raise self.shaft_error(t, float(x[3]))
-        out = np.empty(x.size)
-        self._chain_rhs(float(t), x, self.P, self.D, self.n, *self._tables, self._work, out)
-        return out
+    def _make_fast_rhs(self) -> Callable[[float, np.ndarray], np.ndarray] | None:
+        """:meth:`rhs` as a closure (:meth:`AnalyticModel._make_fast_rhs`), for the chain."""
+        if not hasattr(self, "_chain_rhs"):  # (called first by the lumped constructor)
+            return None
+        f, P, D, n, work = self._chain_rhs, self.P, self.D, self.n, self._work
+        starts, speedc, posc, ripple = self._tables
+        empty, model = np.empty, self
+
+        def fast_rhs(t: float, x: np.ndarray) -> np.ndarray:
+            if model.guard_shaft:
+                q4 = float(x[3])
+                if not model.q4_min < q4 < model.q4_max:
+                    raise model.shaft_error(t, q4)
+            out = empty(x.size)
+            f(t, x, P, D, n, starts, speedc, posc, ripple, work, out)
+            return out
+
+        return fast_rhs
 
     def atol(self, scale: float = 1.0) -> np.ndarray:
         """Node positions to 10 nm, their rates to 1e-7 m/s, as the lumped positions."""

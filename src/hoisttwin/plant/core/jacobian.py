@@ -21,8 +21,9 @@ from hoisttwin.plant.core.lumped import lumped_rhs
 
 __all__ = ["fd_jacobian", "FD_STEP", "LUMPED", "CHAIN"]
 
-#: Relative perturbation of each state.
-FD_STEP = 1e-7
+#: Relative perturbation of each state: ε^(1/3) ≈ 6e-6 (ε = 2.2e-16), the central
+#: difference's optimum between truncation (∝ h²) and round-off (∝ ε/h).
+FD_STEP = 6e-6
 #: Which equations: :func:`~hoisttwin.plant.core.lumped.lumped_rhs` or
 #: :func:`~hoisttwin.plant.core.chain.chain_rhs`.
 LUMPED, CHAIN = 0, 1
