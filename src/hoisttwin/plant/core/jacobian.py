@@ -1,10 +1,13 @@
 """The Jacobian of the equations, d(dx/dt)/dx, by central differences of the compiled laws.
 
 One mechanism for every model and setting (lumped or N-link ropes, any controller, slip,
-brake, buffers, events): each column is (f(x + h·e_i) − f(x − h·e_i)) / (2h), with
-h = :data:`FD_STEP`·max(s_i, |x_i|) and s_i the state's typical scale (1 for positions,
-angles and speeds, 1e3 for the torque M in N·m); the difference is taken between the two
-perturbed states as stored, so that round-off in x ± h does not bias the slope. The
+brake, buffers, events): each column is (f(x + h·e_i) − f(x − h·e_i)) / (2h), with the
+absolute step h = :data:`FD_STEP`·s_i and s_i the state's scale (1 for positions in m,
+angles in rad and speeds, 1e3 for the torque M in N·m). Absolute, not relative to |x_i|:
+the equations depend on differences of positions (rope elongations of 0.1–10 mm between a
+sheave, nodes and a car tens of metres apart), so a step scaled by |x_i| would slacken the
+links it probes. The difference is taken between the two perturbed states as stored, so
+that round-off in x ± h does not bias the slope. The
 equations are linear in every state but q4 while the ropes are taut, so the differences are
 exact there up to round-off (within 1e-6 of the equations differentiated by hand,
 tests/test_analytic.py); across a switch of a one-sided law (a rope going slack, a limit)
@@ -21,7 +24,7 @@ from hoisttwin.plant.core.lumped import lumped_rhs
 
 __all__ = ["fd_jacobian", "FD_STEP", "LUMPED", "CHAIN"]
 
-#: Relative perturbation of each state: ε^(1/3) ≈ 6e-6 (ε = 2.2e-16), the central
+#: Perturbation of a state of scale 1: ε^(1/3) ≈ 6e-6 (ε = 2.2e-16), the central
 #: difference's optimum between truncation (∝ h²) and round-off (∝ ε/h).
 FD_STEP = 6e-6
 #: Which equations: :func:`~hoisttwin.plant.core.lumped.lumped_rhs` or
@@ -41,8 +44,7 @@ def fd_jacobian(kind: int, t: float, x: Any, P: Any, D: Any, n: int, starts: Any
         xp[k] = x[k]
     for i in range(size):
         xi = x[i]
-        a = xi if xi > 0.0 else -xi
-        h = FD_STEP * (a if a > scale[i] else scale[i])
+        h = FD_STEP * scale[i]
         hi = xi + h
         lo = xi - h
         xp[i] = hi
