@@ -178,3 +178,13 @@ def test_cli_writes_table_json_figures_and_run_folders(tmp_path: Path, capsys):
             assert run.scenario.coupling == "slip"
             assert (out / f"{r['scenario']}.png").stat().st_size > 10_000
     assert load_params("mx_rope_corrected").traction.friction_coefficient == 0.1  # untouched
+
+
+def test_car_stalled_with_model_mujoco_runs_on_the_analytic_chain():
+    """``--model mujoco``: the car-stalled test needs slip on distributed ropes, which the
+    segmented MuJoCo twin does not have, so that row runs on the analytic chain model and
+    says so in its model column (before this, the whole command failed)."""
+    rep = run_traction_tests("thesis_machine", model="mujoco", names=("en81_car_stalled",))
+    row = rep.rows[0]
+    assert (row["model"], row["rope"]) == ("analytic", "segments")
+    assert row["simulated_met"] is False and row["hand_met"] is False

@@ -315,7 +315,9 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         ``progress(i, n, name)`` before each test.
     rope : {"lumped", "segments"}, optional
         Rope model for every test; by default the car-stalled test runs on distributed
-        ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes.
+        ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes. Tests on
+        distributed ropes run on the analytic model whatever ``model`` says (the segmented
+        MuJoCo twin has no rope slip); the row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.simulate import simulate
@@ -348,15 +350,18 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         scenario = build_scenario(sf, params=p.replace(mu), overrides={}, coupling="slip")
         test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
+        # The segmented MuJoCo twin has no rope slip: distributed ropes with slip are the
+        # analytic model's (the row's model column says which ran).
+        test_model = "analytic" if test_rope == "segments" else model
         try:
-            result = simulate(scenario, model, rope=test_rope, rope_segments=segments)
+            result = simulate(scenario, test_model, rope=test_rope, rope_segments=segments)
         except ShaftLimitError as exc:
             # The car ran beyond a buffer's stroke: a physical outcome of this test (the
             # traction did not stop it), reported as not met, not as a failed simulation.
             # The run up to shortly before that instant is kept, so that the verdict has its
             # run folder and figure like every other.
-            row = _overrun_row(sf, hand, model, test_rope, str(exc))
-            result = _run_until(sf, p.replace(mu), model, test_rope, segments, exc.t_s)
+            row = _overrun_row(sf, hand, test_model, test_rope, str(exc))
+            result = _run_until(sf, p.replace(mu), test_model, test_rope, segments, exc.t_s)
             if result is not None:
                 judged = judge(result, hand, sf)
                 row.update({k: judged[k] for k in (
