@@ -167,8 +167,15 @@ def test_run_command_with_segments(tmp_path, capsys):
                  "--rope-segments", "5", "--quiet", "--out", str(out3)]) == 0
     s3 = json.loads((out3 / "summary.json").read_text())
     assert s3["solver"]["rope"] == "segments" and s3["model"] == "analytic"
+    assert s["solver"]["callback"] == "compiled (numba)"  # auto: compiled where it can
+    # The Python callback on request (the same per-step body, core/mujoco_step.py).
+    out4 = tmp_path / "p"
+    assert main(["run", "--case", "case2", "--duration", "0.5", "--model", "mujoco",
+                 "--rope", "segments", "--rope-segments", "5", "--callback", "python",
+                 "--quiet", "--out", str(out4)]) == 0
+    assert json.loads((out4 / "summary.json").read_text())["solver"]["callback"] == "Python"
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--case", "case2", "--rope", "segments", "--model", "mujoco",
+        main(["run", "--case", "case2", "--rope", "segments", "--model", "analytic",
               "--callback", "compiled", "--quiet", "--out", str(tmp_path / "x")])
     assert exc.value.code == 2
     assert "--callback" in capsys.readouterr().err

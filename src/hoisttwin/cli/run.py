@@ -38,13 +38,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenario = scenario_from_args(args)
     size = check_output_size(scenario, args.force)
-    if args.callback != "auto" and (args.model != "mujoco" or args.rope == "segments"):
+    if args.callback != "auto" and args.model != "mujoco":
         from hoisttwin.params import ParameterError
 
-        raise ParameterError(f"--callback {args.callback}: applies to --model mujoco with "
-                             "lumped ropes only (leave it at auto)")
-    options = {"callback": args.callback} if args.model == "mujoco" and args.rope == "lumped" \
-        else {}
+        raise ParameterError(f"--callback {args.callback}: applies to --model mujoco only "
+                             "(leave it at auto)")
+    options = {"callback": args.callback} if args.model == "mujoco" else {}
     # The machine file a scenario file names is an input too (the output may not replace it).
     machine = scenario.params.source if os.path.isfile(scenario.params.source) else None
     with staged_out(args, inputs=[args.params, args.scenario, machine],

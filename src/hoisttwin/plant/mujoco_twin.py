@@ -243,12 +243,19 @@ class MujocoTwin:
     live_events : bool
         Keep the callback's event branch on although the scenario has no events, so that
         events (the FMU's brake commands) can be given while stepping (:meth:`set_events`).
+    coupling : NoSlipCoupling, optional
+        The rope–sheave coupling to install instead of the scenario's (the segmented twin's
+        N-link ropes, :class:`~hoisttwin.plant.segmented.SegmentedCoupling`).
     """
+
+    #: Integrators with which the callback runs once per step, as events need (RK4 calls
+    #: it four times per step).
+    EVENT_INTEGRATORS: tuple[str, ...] = ("Euler",)
 
     def __init__(self, scenario: Scenario, *, timestep_s: float = DEFAULT_TIMESTEP_S,
                  integrator: str = DEFAULT_INTEGRATOR, scene: bool = False,
                  check_timestep: bool = True, callback: str = "auto",
-                 live_events: bool = False) -> None:
+                 live_events: bool = False, coupling: NoSlipCoupling | None = None) -> None:
         if callback not in CALLBACKS:
             raise ParameterError(
                 f"callback = {callback!r}: expected one of {', '.join(CALLBACKS)}")
@@ -263,7 +270,8 @@ class MujocoTwin:
                 f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {h_max:.3g} s (stability "
                 f"limit of the speed loop with {integrator} for Km, τ and J2 of this machine)")
         self.params = p
-        self.coupling = make_coupling(scenario.coupling, p)
+        self.coupling = coupling if coupling is not None else make_coupling(scenario.coupling,
+                                                                            p)
         #: The slip coupling, or None (no slip degree of freedom).
         self.slip: SlipCoupling | None = (self.coupling if self.coupling.has_slip
                                           else None)
@@ -273,11 +281,11 @@ class MujocoTwin:
             # step with RK4; implicitfast couples the dofs through the implicit damping).
             raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
                                  "Euler only")
-        if (scenario.events or live_events) and integrator != "Euler":
+        if (scenario.events or live_events) and integrator not in self.EVENT_INTEGRATORS:
             # The callback holds the car and switches the drive per step; it runs once per
             # step only with Euler (four times with RK4).
             raise ParameterError(f"integrator = {integrator!r}: runs with events run with "
-                                 "Euler only")
+                                 f"{' or '.join(self.EVENT_INTEGRATORS)} only")
         # Hydraulic buffers are no contacts: MuJoCo's contact force cannot be c_h·ẋ²; the
         # callback applies the orifice law (core.mujoco_step.safety_forces) instead.
         self.hydraulic = (scenario.buffers_active and p.buffers is not None
@@ -286,6 +294,7 @@ class MujocoTwin:
                                timestep_s=timestep_s, integrator=integrator,
                                buffers=scenario.buffers_active and not self.hydraulic)
         self.spec.nuserdata = native.RECORD_SIZE  # the compiled callback's case record
+        self._edit_spec(self.spec)
         self.model = self.spec.compile()
         if scenario.buffers_active and not self.hydraulic:
             set_buffer_contacts(self.model, p, scenario.load_kg)
@@ -295,6 +304,8 @@ class MujocoTwin:
         self.timestep_s = timestep_s
         self.integrator = integrator
         self.ropes = RopeModel(p, scenario.load_kg)
+        #: The lumped rope numbers the case record carries (also for N-link ropes).
+        self.lumped_ropes = self.ropes
         self.loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
         #: The controller block (docs/control.md) and its integrals ξ_ω, ξ_x (a list: indexing
         #: it in the callback yields Python floats).
@@ -468,7 +479,7 @@ class MujocoTwin:
         R = d.userdata
         I = R.view(np.int64)
         R[:] = 0.0
-        p, loop, ro, drive = self.params, self.loop, self.ropes, self.drive
+        p, loop, ro, drive = self.params, self.loop, self.lumped_ropes, self.drive
         m = p.machine
         h = self.timestep_s
         tables = (*profile_tables(self.scenario.reference),
@@ -529,6 +540,9 @@ class MujocoTwin:
             "BRAKE_DELAY": plan.delay_s if plan is not None else 0.0,
             **safety_record(sg, self.scenario),
         }
+        more_ints, more_floats = self._record_extra()
+        ints.update(more_ints)
+        floats.update(more_floats)
         if drive.sheave_radius_m != loop.sheave_radius_m:  # one r for both, as in the params
             raise RuntimeError("controller and speed loop radii differ")
         for name, value in ints.items():
@@ -541,6 +555,13 @@ class MujocoTwin:
             self.model.tendon_frictionloss[self.tendon_gap] = brake_capacity(
                 d.time, tables[5][k, 3], plan.rise_s, plan.brake_torque_N_m)
         return tables
+
+    def _edit_spec(self, spec: mujoco.MjSpec) -> None:
+        """Change the spec before it is compiled (none here; the segmented twin's hook)."""
+
+    def _record_extra(self) -> tuple[dict[str, int], dict[str, float]]:
+        """More case-record fields (none here; the segmented twin's N-link ropes)."""
+        return {}, {}
 
     def make_callback(self, tables: tuple[np.ndarray, ...]) -> Any:
         """The Python ``mjcb_control``: :mod:`hoisttwin.plant.core.mujoco_step` run as Python
@@ -558,14 +579,31 @@ class MujocoTwin:
         pht, phf = tables[4], tables[5]
         before, step = mujoco_step.before_step, mujoco_step.control_step
         fwd_velocity = mujoco.mj_fwdVelocity
+        if int(I[rec.SEG]) == 0:
+            def callback(_m: Any, _d: Any) -> None:
+                t = d.time
+                if before(R, I, t, qvel, bmass, pht, phf):
+                    fwd_velocity(mdl, d)
+                step(R, I, t, *arrays, *tables)
 
-        def callback(_m: Any, _d: Any) -> None:
+            return callback
+        # N-link ropes: core.mujoco_step.segment_ropes after the step, as the compiled entry
+        eq = int(I[rec.SEG_EQ])
+        eq_rows = (d.eq_active[eq:eq + 1].view(np.uint8), mdl.eq_data[eq]) if eq >= 0 else \
+            (np.zeros(1, np.uint8), np.zeros(1))  # no held car: never read
+        seg_arrays = (*(arrays[i] for i in (0, 1, 4, 6, 7, 10, 12)),
+                      memoryview(mdl.body_inertia.reshape(-1)),
+                      *(memoryview(a) for a in eq_rows))
+        seg = mujoco_step.segment_ropes
+
+        def seg_callback(_m: Any, _d: Any) -> None:
             t = d.time
             if before(R, I, t, qvel, bmass, pht, phf):
                 fwd_velocity(mdl, d)
             step(R, I, t, *arrays, *tables)
+            seg(R, I, *seg_arrays)
 
-        return callback
+        return seg_callback
 
     # -- a stepping session: start → advance … → stop (run, the FMU) ----------------------
     def start(self, x0: tuple[np.ndarray, np.ndarray, float], t0_s: float = 0.0, *,

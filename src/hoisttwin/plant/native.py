@@ -142,6 +142,7 @@ def compile_kernel(data: mujoco.MjData) -> Any:
         from hoisttwin.plant.core import compiled
 
         before_step, control_step = compiled.before_step, compiled.control_step
+        segment_ropes = compiled.segment_ropes
         as_ptr, as_int = compiled.as_ptr, compiled.as_int
         ud_word = _layout(data)["userdata"]
         fwd_velocity = _libmujoco().mj_fwdVelocity
@@ -169,22 +170,28 @@ def compile_kernel(data: mujoco.MjData) -> Any:
             if before_step(R, I, time, qvel, bmass, pht, phf):
                 fwd_velocity(m, d)
             ns = I[rec.N_STARTS]
+            qpos = carray(as_ptr(I[rec.A_QPOS]), (I[rec.NQ],), f8)
+            tlen = carray(as_ptr(I[rec.A_TLEN]), (nten,), f8)
+            tstiff = carray(as_ptr(I[rec.A_TSTIFF]), (nten,), f8)
+            tdamp = carray(as_ptr(I[rec.A_TDAMP]), (nten,), f8)
+            applied = carray(as_ptr(I[rec.A_APPLIED]), (nv,), f8)
             control_step(
-                R, I, time, carray(as_ptr(I[rec.A_QPOS]), (I[rec.NQ],), f8), qvel,
+                R, I, time, qpos, qvel,
                 carray(as_ptr(I[rec.A_CTRL]), (I[rec.NU],), f8),
                 carray(as_ptr(I[rec.A_ACT]), (I[rec.NA],), f8),
-                carray(as_ptr(I[rec.A_TLEN]), (nten,), f8),
-                carray(as_ptr(I[rec.A_TVEL]), (nten,), f8),
-                carray(as_ptr(I[rec.A_TSTIFF]), (nten,), f8),
-                carray(as_ptr(I[rec.A_TDAMP]), (nten,), f8),
+                tlen, carray(as_ptr(I[rec.A_TVEL]), (nten,), f8), tstiff, tdamp,
                 carray(as_ptr(I[rec.A_TFRIC]), (nten,), f8),
-                carray(as_ptr(I[rec.A_PASSIVE]), (nv,), f8),
-                carray(as_ptr(I[rec.A_APPLIED]), (nv,), f8),
+                carray(as_ptr(I[rec.A_PASSIVE]), (nv,), f8), applied,
                 carray(as_ptr(I[rec.A_BIAS]), (nv,), f8), bmass,
                 carray(as_ptr(I[rec.A_STARTS]), (ns,), f8),
                 carray(as_ptr(I[rec.A_SPEEDC]), (ns + 1, 4), f8),
                 carray(as_ptr(I[rec.A_POSC]), (ns + 1, 5), f8),
                 carray(as_ptr(I[rec.A_RIPPLE]), (I[rec.NRIP], 2), f8), pht, phf)
+            if I[rec.SEG] != 0:  # N-link ropes (core.mujoco_step.segment_ropes)
+                segment_ropes(R, I, qpos, qvel, tlen, tstiff, tdamp, applied, bmass,
+                              carray(as_ptr(I[rec.A_BINERTIA]), (3 * nb,), f8),
+                              carray(as_ptr(I[rec.A_EQACT]), (1,), np.uint8),
+                              carray(as_ptr(I[rec.A_EQDATA]), (1,), f8))
 
         _state["cfunc"] = entry
         _state["first_call_s"] = _time.perf_counter() - t0
@@ -219,8 +226,12 @@ def install(twin: Twin, tables: tuple[np.ndarray, ...]) -> Any:
         "A_TSTIFF": mdl.tendon_stiffness, "A_TDAMP": mdl.tendon_damping,
         "A_TFRIC": mdl.tendon_frictionloss, "A_BMASS": mdl.body_mass,
         "A_STARTS": starts, "A_SPEEDC": speed, "A_POSC": position, "A_RIPPLE": ripple,
-        "A_PHT": pht, "A_PHF": phf,
+        "A_PHT": pht, "A_PHF": phf, "A_BINERTIA": mdl.body_inertia,
     }
+    eq = int(I[rec.SEG_EQ]) if int(I[rec.SEG]) != 0 else -1
+    if eq >= 0:  # the held car's equality row (its flag is a byte, its data doubles)
+        addresses["A_EQACT"] = int(d.eq_active.ctypes.data) + eq * d.eq_active.itemsize
+        addresses["A_EQDATA"] = int(mdl.eq_data.ctypes.data) + eq * 8 * mdl.eq_data.shape[1]
     for name, value in addresses.items():
         if isinstance(value, np.ndarray):
             if not (value.flags.c_contiguous and value.dtype == np.float64):

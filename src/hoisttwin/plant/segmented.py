@@ -59,10 +59,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hoisttwin import interrupt
 from hoisttwin.constants import JOINTS
 from hoisttwin.params import HoistParams, ParameterError
-from hoisttwin.plant.analytic import AnalyticModel
+from hoisttwin.plant import native
 from hoisttwin.plant.chain_ropes import (
     DEFAULT_SEGMENTS,
     MAX_SEGMENTS,
@@ -72,21 +71,16 @@ from hoisttwin.plant.chain_ropes import (
     chain_mechanical_energy,
     link_elongations,
 )
-from hoisttwin.plant.controller import DriveController, SpeedLoop
-from hoisttwin.plant.core.laws import brake_capacity, drive_block, phase_index, rope_state
-from hoisttwin.plant.core.tables import phase_table
-from hoisttwin.plant.events import EventPlan
-from hoisttwin.plant.health import SimulationError
+from hoisttwin.plant.controller import DriveController
+from hoisttwin.plant.core import record as rec
+from hoisttwin.plant.health import SimulationError, check_recorded
 from hoisttwin.plant.mujoco_twin import (
     DEFAULT_TIMESTEP_S,
     INTEGRATORS,
-    MujocoDivergenceError,
-    build_spec,
-    set_buffer_contacts,
+    MujocoTwin,
     speed_loop_step_limit,
 )
 from hoisttwin.plant.result import (
-    BRAKE_SLIDING_SPEED_RAD_S,
     ENERGY_KEYS,
     RunResult,
     energy_balance,
@@ -108,6 +102,8 @@ _SLACK_LENGTH_M = 1e6
 _SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 #: Sides: name, joint axis (car side up +, counterweight side down +).
 _SIDES = ("car", "cw")
+#: The held car's joint equality (q4 fixed; on while the car is held).
+_HOLD_EQ = "car_hold"
 
 
 def node_joint(side: str, j: int) -> str:
@@ -227,6 +223,8 @@ class SegmentedCoupling:
 
     name = "noslip"
     has_slip = False
+    #: The top links: the tendons the case record names as the ropes (TC, TW).
+    tendon_names = ("rope_car_link1", "rope_cw_link1")
 
     def __init__(self, params: HoistParams, segments: int) -> None:
         self.params = params
@@ -326,8 +324,11 @@ def rope_only_frequencies(model: mujoco.MjModel, data: mujoco.MjData, count: int
 
 
 # -- the twin --------------------------------------------------------------------------------
-class SegmentedTwin:
-    """The MuJoCo twin with N-link ropes (module docstring).
+class SegmentedTwin(MujocoTwin):
+    """The MuJoCo twin with N-link ropes (module docstring): :class:`MujocoTwin` with the
+    coupling :class:`SegmentedCoupling`, stepped by the same per-step body
+    (:mod:`hoisttwin.plant.core.mujoco_step`, whose ``segment_ropes`` writes the links, the
+    nodes and the rim), in Python or compiled.
 
     Parameters
     ----------
@@ -337,6 +338,8 @@ class SegmentedTwin:
         Links per rope, N (1 … :data:`MAX_SEGMENTS`).
     timestep_s : float
         MuJoCo time step, s.
+    callback : {"auto", "python", "compiled"}
+        The per-step callback, as :class:`MujocoTwin`'s.
 
     Attributes
     ----------
@@ -344,10 +347,14 @@ class SegmentedTwin:
         Compiled MuJoCo model and data.
     dadr, qadr : list of int
         Addresses of q1..q5 (the lumped twin's joints).
+    ropes : SegmentedRopes
+        The rope numbers by link (``lumped_ropes`` the lumped ones the record carries).
     """
 
+    EVENT_INTEGRATORS = ("Euler", SEGMENTED_INTEGRATOR)
+
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS, *,
-                 timestep_s: float = DEFAULT_TIMESTEP_S) -> None:
+                 timestep_s: float = DEFAULT_TIMESTEP_S, callback: str = "auto") -> None:
         if scenario.coupling != "noslip":
             raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
                                  "with the no-slip coupling only")
@@ -376,7 +383,7 @@ class SegmentedTwin:
                                  "the segmented ropes run without rotor imbalance and torque "
                                  "ripple (docs/control.md §6): expected 0")
         p = scenario.params
-        self.ropes = SegmentedRopes(p, scenario.load_kg, segments)
+        ropes = SegmentedRopes(p, scenario.load_kg, segments)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
         h_rope = segment_step_limit(p, segments)
         if not 0.0 < timestep_s <= min(h_loop, h_rope):
@@ -384,29 +391,11 @@ class SegmentedTwin:
                 f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {min(h_loop, h_rope):.3g} s "
                 f"(speed-loop limit {h_loop:.3g} s, rope-link limit {h_rope:.3g} s for "
                 f"{segments} links)")
-        self.scenario, self.params, self.n = scenario, p, segments
-        self.timestep_s = timestep_s
-        self.slip = None
-        self.coupling = SegmentedCoupling(p, segments)
-        spec = build_spec(p, scenario.load_kg, coupling=self.coupling, timestep_s=timestep_s,
-                          integrator=SEGMENTED_INTEGRATOR, buffers=scenario.buffers_active)
-        spec.body("sheave").simple = 0  # its mass and inertia change with the rope at the rim
-        self.spec = spec
-        self.model = spec.compile()
-        if scenario.buffers_active:
-            set_buffer_contacts(self.model, p, scenario.load_kg)
-        self.data = mujoco.MjData(self.model)
+        self.n = segments
+        super().__init__(scenario, timestep_s=timestep_s, integrator=SEGMENTED_INTEGRATOR,
+                         callback=callback, coupling=SegmentedCoupling(p, segments))
+        self.ropes = ropes
         mdl = self.model
-        # Events (plant.events): the brake as the friction loss of the motor_gap tendon, set
-        # per step to the torque available (as the lumped twin); the drive off or faulted.
-        self.plan = EventPlan(scenario.events, p.brake) if scenario.events else None
-        self.tendon_gap = mdl.tendon("motor_gap").id
-        if self.plan is not None:
-            mdl.tendon_solref_fri[self.tendon_gap] = [2.0 * timestep_s, 1.0]
-            mdl.tendon_solimp_fri[self.tendon_gap] = [0.9999, 0.9999, 0.001, 0.5, 2.0]
-        self.loop = SpeedLoop.from_params(p, scenario.balance_torque_error_N_m)
-        self.qadr = [int(mdl.joint(j).qposadr[0]) for j in JOINTS]
-        self.dadr = [int(mdl.joint(j).dofadr[0]) for j in JOINTS]
         nodes = range(1, segments)  # node j carries u_j = e_{j+1}; index j − 1 below
         self.node_qadr = {s: np.array([mdl.joint(node_joint(s, j)).qposadr[0] for j in nodes],
                                       dtype=int) for s in _SIDES}
@@ -416,17 +405,49 @@ class SegmentedTwin:
                                       dtype=int) for s in _SIDES}
         self.links = {s: np.array([mdl.tendon(link_tendon(s, i)).id
                                    for i in range(1, segments + 1)], dtype=int) for s in _SIDES}
-        for arr in self.links.values():
-            # Contiguous ids let the callback write each rope's links with one slice.
-            assert np.array_equal(arr, np.arange(arr[0], arr[0] + arr.size))
+        for s in _SIDES:
+            # Contiguous ids let the per-step body write each rope by its first id: links
+            # from the sheave down, node bodies and dofs from the bottom node up.
+            for ids in (self.links[s], self.node_body[s][::-1], self.node_dadr[s][::-1]):
+                assert ids.size == 0 or np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size))
         self.body_end = {"car": mdl.body("car").id, "cw": mdl.body("counterweight").id}
         self.body_sheave = mdl.body("sheave").id
-        self.act_motor = mdl.actuator("motor").id
-        self.act_balance = mdl.actuator("balance").id
-        self.act_adr = int(mdl.actuator_actadr[self.act_motor])
-        self._analytic = AnalyticModel(scenario)  # shaft limits and their message
-        self.energy = np.zeros(len(ENERGY_KEYS) + 1)
-        self.track_energy = False
+        #: The held car's joint equality (id), or None without events.
+        self.hold_eq = mdl.equality(_HOLD_EQ).id if scenario.events else None
+        #: Work of the top links' implicit damping coupling over the last run, J.
+        self.integrator_work = 0.0
+
+    def _edit_spec(self, spec: mujoco.MjSpec) -> None:
+        """The sheave's mass follows the rope at the rim; with events, the held car's
+        equality (off until the car is held)."""
+        spec.body("sheave").simple = 0  # its mass and inertia change with the rope at the rim
+        if self.scenario.events:
+            eq = spec.add_equality(name=_HOLD_EQ, type=mujoco.mjtEq.mjEQ_JOINT,
+                                   name1=JOINTS[3], active=False)
+            eq.solref = [2.0 * spec.option.timestep, 1.0]
+            eq.solimp = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+
+    def _record_extra(self) -> tuple[dict[str, int], dict[str, float]]:
+        """The N-link fields of the case record (:mod:`hoisttwin.plant.core.record`)."""
+        mdl, d = self.model, self.data
+        m = self.params.machine
+        q4 = float(d.qpos[self.qadr[3]])
+        m2, m3 = self.side_masses(q4)
+        n = self.n
+        first = {s: (int(self.node_body[s][-1]), int(self.node_dadr[s][-1])) if n > 1
+                 else (0, 0) for s in _SIDES}
+        ints = {"SEG": 1, "NSEG": n, "NBC": first["car"][0], "NBW": first["cw"][0],
+                "DNC": first["car"][1], "DNW": first["cw"][1], "BSH": self.body_sheave,
+                "SEG_EQ": -1 if self.hold_eq is None else self.hold_eq, "SEG_PREV": 0}
+        floats = {"M_ROTOR": m.rotor_mass_kg,
+                  "J_ROTOR": m.rotor_inertia_kg_m2 + self.params.deflector_inertia_at_rotor_kg_m2,
+                  "SEG_M2": m2, "SEG_M3": m3, "SEG_WINT": 0.0,
+                  "SEG_F1": float(d.qfrc_applied[self.dadr[0]]),
+                  "SEG_F3": float(d.qfrc_applied[self.dadr[2]])}
+        if self.hold_eq is not None:
+            d.eq_active[self.hold_eq] = False
+            assert mdl.qpos0[self.qadr[3]] == 0.0  # the equality holds q4 − qpos0 = eq_data[0]
+        return ints, floats
 
     # -- rope numbers into the model ---------------------------------------------------------
     def top_masses(self, q4: float) -> dict[str, float]:
@@ -451,7 +472,8 @@ class SegmentedTwin:
         top = self.top_masses(q4)
         m_top = top["car"] + top["cw"]
         mdl.body_mass[self.body_sheave] = m.rotor_mass_kg + m_top
-        mdl.body_inertia[self.body_sheave] = m.rotor_inertia_kg_m2 + r * r * m_top
+        mdl.body_inertia[self.body_sheave] = (m.rotor_inertia_kg_m2 + r * r * m_top
+                                              + self.params.deflector_inertia_at_rotor_kg_m2)
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self.dadr[0]] = -g * m_top
         d.qfrc_applied[self.dadr[2]] = -r * g * (top["car"] - top["cw"])
@@ -553,156 +575,26 @@ class SegmentedTwin:
         below = np.cumsum(vn[:, ::-1], axis=1)[:, ::-1]  # Σ_{k ≥ j} u̇_k
         return v[:, [3]] + below if side == "car" else v[:, [4]] - below
 
-    # -- the per-step callback ---------------------------------------------------------------
-    def make_callback(self) -> Any:
-        """The ``mjcb_control`` function: speed loop and balance torque as the lumped twin,
-        then the rope numbers at the predicted next car position q4 + h·v4 (one slice write
-        per rope), and with ``track_energy`` the energy flows of the step."""
-        d, mdl = self.data, self.model
-        qpos, qvel, act, ctrl = d.qpos, d.qvel, d.act, d.ctrl
-        tlen, tvel = d.ten_length, d.ten_velocity
-        tstiff, tdamp = mdl.tendon_stiffness, mdl.tendon_damping
-        bmass, binertia = mdl.body_mass, mdl.body_inertia
-        applied = d.qfrc_applied
-        i4 = self.qadr[3]
-        j1, j2, j3, j4, j5 = self.dadr
-        am, ab, aa = self.act_motor, self.act_balance, self.act_adr
-        speed_at = self.scenario.reference.speed_at
-        loop = self.loop
-        Km, r, g = loop.gain_N_m_s, loop.sheave_radius_m, loop.gravity_m_s2
-        err = loop.balance_torque_error_N_m
-        h = self.timestep_s
-        n = self.n
-        ro = self.ropes
-        EA, rhoA, dps = ro.EA_N, ro.rho_A_kg_m, ro.d_s
-        L0, Ltot = ro.lumped.L0_m, ro.lumped.travel_m
-        m_car, m_cw = ro.end_fixed_kg["car"], ro.end_fixed_kg["cw"]
-        m_rotor = self.params.machine.rotor_mass_kg
-        J_rotor = self.params.machine.rotor_inertia_kg_m2
-        c1 = self.params.machine.support_damping_N_s_per_m
-        c2 = self.params.machine.support_rotational_damping_N_m_s_per_rad
-        lc, lw = self.links["car"], self.links["cw"]
-        sc = slice(int(lc[0]), int(lc[0]) + n)
-        sw = slice(int(lw[0]), int(lw[0]) + n)
-        nb_c, nb_w = self.node_body["car"], self.node_body["cw"]
-        dn_c, dn_w = self.node_dadr["car"], self.node_dadr["cw"]
-        b_car, b_cw, b_sh = self.body_end["car"], self.body_end["cw"], self.body_sheave
-        filt = 1.0 - math.exp(-h / loop.time_constant_s)
-        tau = loop.time_constant_s
-        W = self.energy
-        track = self.track_energy
-        t_shift = 0.5 * h  # semi-implicit: velocities half a step behind (models/README.md)
-        rg = r * g
-        m2_0, m3_0 = self.side_masses(float(qpos[i4]))
-        masses = {"m2": m2_0, "m3": m3_0}  # the lumped totals in force (set at the last call)
-        # The top links couple the machine's tree to the ropes' trees. MuJoCo's implicit step
-        # keeps only the diagonal blocks of their damping, M·Δv = h·[f(v⁺-damped) + D_x·Δv]
-        # with D_x = c₁·(a·bᵀ + b·aᵀ) (a: rim part of the link's Jacobian, b: rope part): the
-        # work of that extra force, h·vᵀ·D_x·Δv, is kept as W_integrator (self.integrator_work)
-        # from the previous step's velocities.
-        prev = {"set": False}
-        self.integrator_work = 0.0
-        twin = self
+    # -- states as a run needs them (full qpos/qvel: the nodes too) --------------------------
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(qpos, qvel, M) of the start: static equilibrium at rest, M = 0."""
+        qpos, _ = self.equilibrium()
+        return qpos, np.zeros(self.model.nv), 0.0
 
-        plan = self.plan
-        pht, phf = phase_table(plan)
-        tfric, tg = mdl.tendon_frictionloss, self.tendon_gap
-        if plan is not None:
-            tfric[tg] = brake_capacity(d.time, phf[phase_index(pht, d.time), 3], plan.rise_s,
-                                       plan.brake_torque_N_m)
+    def set_state(self, q: np.ndarray, v: np.ndarray, M: float, time_s: float = 0.0) -> None:
+        """Write a full state (``qpos``, ``qvel`` of every joint, node joints included)
+        and the rope numbers for its car position."""
+        self.set_full_state(np.asarray(q, dtype=float), np.asarray(v, dtype=float), M,
+                            float(q[self.qadr[3]]), time_s)
 
-        def callback(_m: Any, _d: Any) -> None:
-            v3 = qvel[j3]
-            q4 = qpos[i4]
-            v4 = qvel[j4]
-            u = drive_block(True, Km, 0.0, 0.0, 0.0, 0.0, 0.0, tau, r, 0.0,
-                            speed_at(d.time - t_shift), q4, v3, act[aa], 0.0, 0.0, 0.0)[2]
-            ctrl[am] = u
-            Mbal = rg * (masses["m2"] - masses["m3"]) + err
-            ctrl[ab] = Mbal
-            if plan is not None:  # the laws of core.mujoco_step's event block
-                k = phase_index(pht, d.time)
-                if phf[k, 0] == 0.0:  # the drive off: no torque (M = 0)
-                    act[aa] = 0.0
-                    ctrl[am] = 0.0
-                    ctrl[ab] = 0.0
-                else:
-                    ctrl[ab] += phf[k, 2]
-                tn = d.time + h  # the friction loss written now acts at the next step
-                cap = brake_capacity(tn, phf[phase_index(pht, tn), 3], plan.rise_s,
-                                     plan.brake_torque_N_m)
-                w = v3 - qvel[j2]
-                ws = BRAKE_SLIDING_SPEED_RAD_S
-                tfric[tg] = cap if -ws < w < ws else plan.kinetic_ratio * cap
-            if track:
-                v1, v2, v5 = qvel[j1], qvel[j2], qvel[j5]
-                M = act[aa]
-                p_motor = (M + (u - M) * filt + Mbal) * (v3 - v2)
-                # Absolute node speeds: the end body's ± the link rates below each node.
-                wc = v4 + np.cumsum(qvel[dn_c][::-1])[::-1]
-                ww = v5 - np.cumsum(qvel[dn_w][::-1])[::-1]
-                top_c = wc[0] if n > 1 else v4  # the top node's speed (up +)
-                top_w = ww[0] if n > 1 else v5  # (down +)
-                now = (v1 + r * v3, -top_c, v1 - r * v3, top_w)  # a·v, b·v per side
-                if prev["set"]:
-                    a_c, b_c, a_w, b_w = prev["v"]
-                    twin.integrator_work += h * (
-                        prev["c_car"] * (a_c * (now[1] - b_c) + b_c * (now[0] - a_c))
-                        + prev["c_cw"] * (a_w * (now[3] - b_w) + b_w * (now[2] - a_w)))
-                prev.update(set=True, v=now, c_car=tdamp[sc.start], c_cw=tdamp[sw.start])
-                mn_c, mn_w = bmass[nb_c], bmass[nb_w]
-                # Gravity on every rope body, end body and (qfrc_applied) the rim half-nodes.
-                p_grav = (-g * (bmass[b_car] * v4 + float(mn_c @ wc))
-                          + g * (bmass[b_cw] * v5 + float(mn_w @ ww))
-                          + applied[j1] * v1 + applied[j3] * v3)
-                ecd, ewd = tvel[sc], tvel[sw]
-                p_diss = (c1 * v1 * v1 + c2 * v2 * v2 + float(tdamp[sc] @ (ecd * ecd))
-                          + float(tdamp[sw] @ (ewd * ewd)))
-                # Parametric power ½ṁv² + ½k̇e²: L̇_car = −v4, L̇_cw = +v4; node masses
-                # ρA·L/N, the end bodies and the rim half of that; link stiffness N·EA/L.
-                L_c, L_w = L0 - q4, L0 + Ltot + q4
-                dm_c, dm_w = -rhoA * v4 / n, rhoA * v4 / n
-                kin = (dm_c * (float(wc @ wc) + 0.5 * v4 * v4)
-                       + dm_w * (float(ww @ ww) + 0.5 * v5 * v5)
-                       + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
-                ecp, ewp = np.maximum(tlen[sc], 0.0), np.maximum(tlen[sw], 0.0)
-                ela = n * EA * v4 * (float(ecp @ ecp) / L_c**2 - float(ewp @ ewp) / L_w**2)
-                W[0] += h * p_motor
-                W[1] += h * p_grav
-                W[2] += h * p_diss
-                W[3] += h * 0.5 * (kin + ela)
-                W[5] += h * abs(p_motor)
-            # Rope numbers for the next evaluation, at the predicted car position.
-            qn = q4 + h * v4
-            L_c, L_w = L0 - qn, L0 + Ltot + qn
-            kc, kw, _cc, _cw, m2n, m3n = rope_state(qn, L0, Ltot, EA, dps, rhoA, m_car, m_cw)
-            k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
-            mc, mw = rhoA * L_c / n, rhoA * L_w / n
-            tstiff[sc] = k_c
-            tstiff[sw] = k_w
-            tdamp[sc] = np.where(tlen[sc] > 0.0, dps * k_c, 0.0)
-            tdamp[sw] = np.where(tlen[sw] > 0.0, dps * k_w, 0.0)
-            bmass[nb_c] = mc
-            bmass[nb_w] = mw
-            bmass[b_car] = m_car + 0.5 * mc
-            bmass[b_cw] = m_cw + 0.5 * mw
-            m_top = 0.5 * (mc + mw)
-            bmass[b_sh] = m_rotor + m_top
-            binertia[b_sh] = J_rotor + r * r * m_top
-            applied[j1] = -g * m_top
-            applied[j3] = -rg * 0.5 * (mc - mw)
-            masses["m2"] = m2n
-            masses["m3"] = m3n
-
-        return callback
-
-    def run(self, t_samples: np.ndarray, qpos0: np.ndarray, q4_0: float,
+    def run(self, t_samples: np.ndarray, x0: tuple[np.ndarray, np.ndarray, float],
             progress: Any = None) -> dict[str, Any]:
-        """Step from the full state ``qpos0`` (at rest, M = 0) and record at ``t_samples``.
+        """Step from the full state ``x0`` = (qpos, qvel, M) and record at ``t_samples``.
 
+        A session of :class:`MujocoTwin` (:meth:`start`, :meth:`advance`, :meth:`stop`).
         Returns the thesis coordinates ``q``, ``v`` (samples × 5), ``M``, the node
         coordinates and rates by side (``qn_car``, ``vn_car``, ``qn_cw``, ``vn_cw``: samples ×
-        (N − 1), the elongations of links 2…N) and the energy integrals.
+        (N − 1), the elongations of links 2…N), the energy integrals and ``W_integrator``.
 
         Raises
         ------
@@ -717,71 +609,54 @@ class SegmentedTwin:
         if np.any(np.abs(n_steps * h - dts) > 1e-9 * np.maximum(dts, 1.0)) or np.any(n_steps < 1):
             raise ParameterError(f"sample_interval_s = {float(dts[0]):g}: expected a whole "
                                  f"multiple of the MuJoCo time step ({h:g} s), e.g. 0.005 s")
-        mdl, d = self.model, self.data
-        mujoco.mj_resetData(mdl, d)
-        self.set_full_state(qpos0, np.zeros(mdl.nv), 0.0, q4_0, float(t_samples[0]))
-        self.energy[:] = 0.0
+        d = self.data
         n = t_samples.size
-        rec: dict[str, Any] = {"q": np.empty((n, 5)), "v": np.empty((n, 5)), "M": np.empty(n),
-                               "W_integrator": np.zeros(n)}
+        out: dict[str, Any] = {"q": np.empty((n, 5)), "v": np.empty((n, 5)), "M": np.empty(n),
+                               "W_integrator": np.zeros(n), "xi_speed": np.zeros(n),
+                               "xi_position": np.zeros(n)}
         for s in _SIDES:
-            rec[f"qn_{s}"] = np.empty((n, self.n - 1))
-            rec[f"vn_{s}"] = np.empty((n, self.n - 1))
-        E = np.empty((n, self.energy.size))
+            out[f"qn_{s}"] = np.empty((n, self.n - 1))
+            out[f"vn_{s}"] = np.empty((n, self.n - 1))
+        E = np.zeros((n, self.energy.size))
 
         def record(i: int) -> None:
             # After mj_step MuJoCo's tendon lengths are those of the step's start; the link
             # elongations at the sample come from the positions (link_elongations).
-            rec["q"][i] = d.qpos[self.qadr]
-            rec["v"][i] = d.qvel[self.dadr]
-            rec["M"][i] = d.act[self.act_adr]
+            out["q"][i] = d.qpos[self.qadr]
+            out["v"][i] = d.qvel[self.dadr]
+            out["M"][i] = d.act[self.act_adr]
             for s in _SIDES:
-                rec[f"qn_{s}"][i] = d.qpos[self.node_qadr[s]]
-                rec[f"vn_{s}"][i] = d.qvel[self.node_dadr[s]]
+                out[f"qn_{s}"][i] = d.qpos[self.node_qadr[s]]
+                out[f"vn_{s}"][i] = d.qvel[self.node_dadr[s]]
             E[i] = self.energy
-            rec["W_integrator"][i] = self.integrator_work
+            out["W_integrator"][i] = d.userdata[rec.SEG_WINT]
+            out["xi_speed"][i], out["xi_position"][i] = self.xi
 
-        self.integrator_work = 0.0
-        record(0)
-        mujoco.set_mjcb_control(self.make_callback())
-        q4_min, q4_max = self._analytic.q4_min, self._analytic.q4_max
+        self.start(x0, float(t_samples[0]))
         steps = 0
         try:
-            # A signal while stepping only sets a flag (a ctypes callback cannot raise);
-            # it is checked after each sample interval.
-            with interrupt.deferred():
-                for i in range(1, n):
-                    k = int(n_steps[i - 1])
-                    mujoco.mj_step(mdl, d, nstep=k)
-                    interrupt.check()
-                    steps += k
-                    warned = []
-                    if d.warning.number.any():
-                        warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning)
-                                  if w.number]
-                    q4 = float(d.qpos[self.qadr[3]])
-                    if warned or not np.isfinite(d.qpos).all() or \
-                            abs(d.time - t_samples[i]) > 0.5 * h:
-                        what = f"MuJoCo warning {', '.join(warned)}" if warned else \
-                            "non-finite state"
-                        raise MujocoDivergenceError(
-                            f"segmented MuJoCo twin diverged between t = {t_samples[i - 1]:.4f} s "
-                            f"and the next sample ({what}); time step {h:g} s, {self.n} links")
-                    if not q4_min < q4 < q4_max:
-                        raise self._analytic.shaft_error(float(d.time), q4)
-                    record(i)
-                    if progress is not None and i % 200 == 0:
-                        progress(float(t_samples[i]))
+            record(0)
+            E[0] = 0.0
+            for i in range(1, n):
+                steps += self.advance(float(t_samples[i]))
+                record(i)
+                if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
+                    check_recorded(self.params, t_samples, out["q"], out["v"], out["M"],
+                                   max(i - 200, 0), i, cause=self._cause,
+                                   limits=self._analytic.limits)
+                if progress is not None and i % 200 == 0:
+                    progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
-            mujoco.set_mjcb_control(None)
-        rec["steps"] = steps
+            self.integrator_work = float(d.userdata[rec.SEG_WINT])
+            self.stop()
+        out["steps"] = steps
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
-            rec[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
+            out[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
         if not self.track_energy:
-            rec["W_integrator"][:] = np.nan
-        return rec
+            out["W_integrator"][:] = np.nan
+        return out
 
     def mechanical_energy(self, rec: dict[str, Any]) -> np.ndarray:
         """Kinetic + elastic energy (J) at the recorded samples
@@ -792,7 +667,7 @@ class SegmentedTwin:
 
 def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                        progress: bool = False, timestep_s: float = DEFAULT_TIMESTEP_S,
-                       track_energy: bool = False) -> RunResult:
+                       track_energy: bool = False, callback: str = "auto") -> RunResult:
     """Run a scenario on the segmented MuJoCo twin and return the common RunResult.
 
     Columns are those of every backend (:func:`~hoisttwin.plant.result.make_result`), with
@@ -801,29 +676,32 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     link's, plus the weight of the half-node at the rim), and ``car_accel_m_s2`` is the
     bottom link's tension on the car body, T_N/m_car − g. ``rope_elongation_*`` are the sums
     of the link elongations (the lumped definition), ``rope_stiffness_*`` the series
-    stiffness E·A/L.
+    stiffness E·A/L. ``callback`` picks the per-step callback as for the lumped twin
+    (:class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`); the solver JSON says which ran.
     """
     if scenario.start != "equilibrium":
         raise ParameterError(f"start = {scenario.start!r}: the segmented ropes start from "
                              "static equilibrium only")
-    twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s)
+    twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
     if track_energy and (scenario.events or scenario.buffers_active):
         raise ParameterError("track_energy = True: the segmented MuJoCo twin does not book "
                              "the brake's and the buffers' work; the analytic model with "
                              "--rope segments integrates every energy flow")
     twin.track_energy = track_energy
-    qpos0, q4_0 = twin.equilibrium()
+    if twin.callback == "compiled":
+        native.compile_kernel(twin.data)  # once per process, outside the run's wall time
+    x0 = twin.initial_state()
     t = sample_times(scenario)
     cb = stderr_progress(scenario.duration_s, f"mujoco (segments) {scenario.label}") \
         if progress else None
     wall0 = time.perf_counter()
-    rec = twin.run(t, qpos0, q4_0, progress=cb)
+    rec_ = twin.run(t, x0, progress=cb)
     wall = time.perf_counter() - wall0
     sg = scenario.params.safety_gear
     if sg is not None and scenario.events:
-        # This twin has no safety chain (its own callback): a run the governor would have
-        # stopped is refused, not reported as if nothing had tripped.
-        v4 = np.asarray(rec["v"])[:, 3]
+        # This twin has no safety chain yet: a run the governor would have stopped is
+        # refused, not reported as if nothing had tripped.
+        v4 = np.asarray(rec_["v"])[:, 3]
         over = np.flatnonzero((-v4 > sg.governor_trip_speed_m_s)
                               | ((sg.ascending_trip_speed_m_s > 0.0)
                                  & (v4 > sg.ascending_trip_speed_m_s)))
@@ -832,25 +710,30 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                 f"the overspeed governor would trip at t = {t[int(over[0])]:.3f} s (car speed "
                 f"{v4[int(over[0])]:+.2f} m/s): the segmented MuJoCo twin does not model the "
                 "safety chain; run the analytic model (--rope segments --model analytic)")
-    energy = {k: rec[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    energy = {k: rec_[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
+    used = native.BACKEND_NAME if twin.callback == "compiled" else "Python"
     solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml + {segments}-link "
-                         "ropes), Python callback",
+                         f"ropes), {used} callback",
+              "callback": used,
               "rope": "segments", "rope_segments": segments,
-              "method": SEGMENTED_INTEGRATOR, "timestep_s": timestep_s, "steps": rec["steps"],
+              "method": SEGMENTED_INTEGRATOR, "timestep_s": timestep_s, "steps": rec_["steps"],
               "rope_update": "every step, in mjcb_control, at the predicted next car position",
               "energy_integration": "rectangle rule per step" if track_energy else "off",
               "columns_from_links": ["rope_tension_car_N", "rope_tension_cw_N",
                                      "car_accel_m_s2"]}
-    result = make_result(scenario, "mujoco", t, rec["q"], rec["v"], rec["M"], energy, solver,
-                         wall)
+    if twin.fallback_reason is not None and callback == "auto":
+        solver["callback_fallback"] = twin.fallback_reason
+    drive = {"xi_speed": rec_["xi_speed"], "xi_position": rec_["xi_position"]}
+    result = make_result(scenario, "mujoco", t, rec_["q"], rec_["v"], rec_["M"], energy, solver,
+                         wall, drive_states=drive)
     result.columns.update(chain_link_columns(
-        twin.ropes, scenario.params.machine.sheave_radius_m, rec["q"], rec["v"],
-        {s: (rec[f"qn_{s}"], rec[f"vn_{s}"]) for s in _SIDES}, result.columns))
-    result.energy["E_mech"] = twin.mechanical_energy(rec)
-    result.energy["W_integrator"] = rec["W_integrator"]
+        twin.ropes, scenario.params.machine.sheave_radius_m, rec_["q"], rec_["v"],
+        {s: (rec_[f"qn_{s}"], rec_[f"vn_{s}"]) for s in _SIDES}, result.columns))
+    result.energy["E_mech"] = twin.mechanical_energy(rec_)
+    result.energy["W_integrator"] = rec_["W_integrator"]
     if track_energy:
         bal = energy_balance(result)
-        w_int = float(rec["W_integrator"][-1])
+        w_int = float(rec_["W_integrator"][-1])
         gross = bal["motor_work_gross_J"]
         result.solver["integrator_work"] = {
             "note": "work of the top links' damping coupling that MuJoCo's implicit step "

@@ -25,7 +25,8 @@ from numba.extending import intrinsic, register_jitable
 
 from hoisttwin.plant.core import chain, jacobian, laws, lumped, mujoco_step
 
-__all__ = ["before_step", "control_step", "lumped_rhs", "chain_rhs", "fd_jacobian", "CACHE_DIR",
+__all__ = ["before_step", "control_step", "segment_ropes", "lumped_rhs", "chain_rhs",
+           "fd_jacobian", "CACHE_DIR",
            "as_ptr", "as_int"]
 
 
@@ -64,7 +65,7 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
 for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
             lumped.rotor_accelerations, lumped.buffer_forces, lumped.rope_slip,
             lumped.write_machine_rates, chain.chain_links, lumped.lumped_rhs, chain.chain_rhs,
-            mujoco_step._brake_start, mujoco_step.safety_forces):
+            mujoco_step._brake_start, mujoco_step.safety_forces, mujoco_step.segment_energy):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR
@@ -73,6 +74,7 @@ try:
     _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
     before_step = _jit(mujoco_step.before_step)
     control_step = _jit(mujoco_step.control_step)
+    segment_ropes = _jit(mujoco_step.segment_ropes)
     lumped_rhs = _jit(lumped.lumped_rhs)
     chain_rhs = _jit(chain.chain_rhs)
     fd_jacobian = _jit(jacobian.fd_jacobian)

@@ -53,7 +53,7 @@ from hoisttwin.plant.core.laws import (
     ucm_witness,
 )
 
-__all__ = ["before_step", "control_step", "safety_forces"]
+__all__ = ["before_step", "control_step", "safety_forces", "segment_energy", "segment_ropes"]
 
 
 def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, phf: Any
@@ -78,6 +78,10 @@ def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, ph
             j4 = I[rec.J4]
             if I[rec.TRACK] != 0:  # its kinetic energy: dissipated in the impact
                 R[rec.W0 + 2] += 0.5 * bmass[I[rec.BC]] * qvel[j4] * qvel[j4]
+            if I[rec.SEG] != 0 and I[rec.NSEG] > 1:
+                # The rope nodes hang from the car (nested): the bottom link's rate takes up
+                # q̇4, so that every node keeps its speed (only the car stops).
+                qvel[I[rec.DNC]] += qvel[j4]
             qvel[j4] = 0.0
             again = True
     return again
@@ -210,6 +214,8 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
     q4 = qpos[I[rec.I4]]
     v4 = qvel[j4]
     m2, m3 = bmass[bc], bmass[bw]  # in force during this evaluation (set at the previous)
+    if I[rec.SEG] != 0:  # N-link ropes: the end bodies carry half a node; the lumped totals
+        m2, m3 = R[rec.SEG_M2], R[rec.SEG_M3]
     r = R[rec.RADIUS]
     filt = R[rec.FILT]
     M = act[aa]
@@ -287,11 +293,15 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
             p_motor = (p_motor + offset * w32) if drive_on else 0.0
         W = rec.W0
         R[W] += h * p_motor
-        R[W + 1] += h * R[rec.G] * (m3 * v5 - m2 * v4)
-        R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
-                         + tdamp[tw] * ewd * ewd)
-        R[W + 3] += h * 0.5 * v4 * (s2 * v4 * v4 + s3 * v5 * v5 + eai / L_car**2.0 * ecp * ecp
-                                    - eai / L_cw**2.0 * ewp * ewp)
+        if I[rec.SEG] != 0:  # gravity, damping and parametric power of the links and nodes
+            segment_energy(R, I, qvel, tlen, tvel, tdamp, bmass, q4, v4)
+        else:
+            R[W + 1] += h * R[rec.G] * (m3 * v5 - m2 * v4)
+            R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
+                             + tdamp[tw] * ewd * ewd)
+            R[W + 3] += h * 0.5 * v4 * (s2 * v4 * v4 + s3 * v5 * v5
+                                        + eai / L_car**2.0 * ecp * ecp
+                                        - eai / L_cw**2.0 * ewp * ewp)
         if Ttd > 0.0:  # the tie-down's damping, c·ė² while it holds
             R[W + 2] += h * R[rec.TDC] * (v4 - v5) * (v4 - v5)
         R[W + 4] -= h * F * vs  # rope friction work: 0 without slip and while sticking
@@ -319,6 +329,8 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
         if I[rec.GEAR] == -1:  # the gear's friction work, F·|q̇4|
             R[W + 2] -= h * safety_gear_force(I[rec.GEAR], R[rec.GEAR_F]) * v4
     # -- rope properties for the next evaluation, at the predicted car position --------------
+    if I[rec.SEG] != 0:  # N links per rope: segment_ropes (the callbacks call it next)
+        return
     kc, kw, cc, cw, m2n, m3n = rope_state(q4 + h * v4, L0, Ltot, ea, R[rec.DPS], rhoA,
                                           R[rec.M2FIX], R[rec.M3FIX], R[rec.RR], R[rec.HC],
                                           R[rec.HW])
@@ -330,3 +342,128 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
     tdamp[tw] = cw if ew > 0.0 else 0.0
     bmass[bc] = m2n
     bmass[bw] = m3n
+
+
+# -- N-link ropes (the segmented twin, hoisttwin.plant.segmented) ---------------------------
+def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, bmass: Any,
+                   q4: float, v4: float) -> None:
+    """The energy flows of N-link ropes over one step (rectangle rule), into the record.
+
+    Gravity on the end bodies, every node and the rim half-nodes (their forces in force,
+    ``SEG_F1``/``SEG_F3``); damping of the machine and every link; the parametric power
+    ½·ṁ·v² + ½·k̇·e² of every node and link (L̇_car = −q̇4, L̇_cw = +q̇4; node masses ρA·L/N,
+    the end bodies and the rim half of that; link stiffness N·E·A/L). Node speeds are the
+    end body's ± the link rates below each node (nested chain). The top links' implicit
+    damping coupling, which MuJoCo's implicit step drops between kinematic trees, is booked
+    in ``SEG_WINT`` from the previous step's velocities (hoisttwin.plant.segmented).
+    """
+    n = I[rec.NSEG]
+    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    v1, v2, v3, v5 = qvel[I[rec.J1]], qvel[I[rec.J2]], qvel[I[rec.J3]], qvel[I[rec.J5]]
+    mc = bmass[I[rec.NBC]] if n > 1 else 0.0
+    mw = bmass[I[rec.NBW]] if n > 1 else 0.0
+    wc, ww = v4, v5  # node speeds from the bottom node up (car up +, counterweight down +)
+    sum_c = sum_w = sq_c = sq_w = 0.0
+    dnc, dnw = I[rec.DNC], I[rec.DNW]
+    for k in range(n - 1):
+        wc += qvel[dnc + k]
+        ww -= qvel[dnw + k]
+        sum_c += wc
+        sum_w += ww
+        sq_c += wc * wc
+        sq_w += ww * ww
+    # wc, ww are now the top node's speeds (the end body's with one link)
+    a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
+    tc, tw = I[rec.TC], I[rec.TW]
+    if I[rec.SEG_PREV] != 0:
+        ac0, bc0, aw0, bw0 = R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW]
+        R[rec.SEG_WINT] += h * (R[rec.SEG_CC] * (ac0 * (b_c - bc0) + bc0 * (a_c - ac0))
+                                + R[rec.SEG_CW] * (aw0 * (b_w - bw0) + bw0 * (a_w - aw0)))
+    I[rec.SEG_PREV] = 1
+    R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW] = a_c, b_c, a_w, b_w
+    R[rec.SEG_CC], R[rec.SEG_CW] = tdamp[tc], tdamp[tw]
+    p_grav = (-g * (bmass[I[rec.BC]] * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5
+                                                               + mw * sum_w)
+              + R[rec.SEG_F1] * v1 + R[rec.SEG_F3] * v3)
+    p_diss = R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2
+    ela_c = ela_w = 0.0
+    for i in range(n):
+        p_diss += tdamp[tc + i] * tvel[tc + i] * tvel[tc + i]
+        p_diss += tdamp[tw + i] * tvel[tw + i] * tvel[tw + i]
+        ec, ew = tlen[tc + i], tlen[tw + i]
+        if ec > 0.0:
+            ela_c += ec * ec
+        if ew > 0.0:
+            ela_w += ew * ew
+    L0, Ltot, rhoA = R[rec.LBEYOND], R[rec.LTOT], R[rec.RHOA]
+    L_c, L_w = L0 - q4, L0 + Ltot + q4
+    dm_c, dm_w = -rhoA * v4 / n, rhoA * v4 / n
+    kin = (dm_c * (sq_c + 0.5 * v4 * v4) + dm_w * (sq_w + 0.5 * v5 * v5)
+           + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
+    ela = n * R[rec.EA] * v4 * (ela_c / L_c**2.0 - ela_w / L_w**2.0)
+    W = rec.W0
+    R[W + 1] += h * p_grav
+    R[W + 2] += h * p_diss
+    R[W + 3] += h * 0.5 * (kin + ela)
+
+
+def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, tdamp: Any,
+                  applied: Any, bmass: Any, binertia: Any, eq_active: Any, eq_data: Any
+                  ) -> None:
+    """N-link ropes: the rope numbers for the next evaluation, after :func:`control_step`.
+
+    At the predicted car position q4 + h·q̇4 (as the lumped ropes): link stiffness N·E·A/L
+    and damping d·N·E·A/L (off while a link is slack: tension-only), node masses ρA·L/N, the
+    end bodies + ½ node, the rim half-nodes on the sheave (mass, r²·m inertia, their weight
+    on q1 and q3 through ``qfrc_applied``, with the rotor imbalance when it is on), and the
+    lumped side masses for the balance torque. ``binertia`` is ``body_inertia`` flat;
+    ``eq_active``/``eq_data`` the held car's joint equality (its flag and data row): on
+    while the car is held, at the position where the hold began.
+    """
+    n = I[rec.NSEG]
+    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    j1 = I[rec.J1]
+    q4 = qpos[I[rec.I4]]
+    qn = q4 + h * qvel[I[rec.J4]]
+    L0, Ltot, ea, rhoA, dps = R[rec.LBEYOND], R[rec.LTOT], R[rec.EA], R[rec.RHOA], R[rec.DPS]
+    m2fix, m3fix = R[rec.M2FIX], R[rec.M3FIX]
+    kc, kw, _cc, _cw, m2n, m3n = rope_state(qn, L0, Ltot, ea, dps, rhoA, m2fix, m3fix,
+                                            R[rec.RR], R[rec.HC], R[rec.HW])
+    k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
+    mc, mw = rhoA * (L0 - qn) / n, rhoA * (L0 + Ltot + qn) / n
+    tc, tw = I[rec.TC], I[rec.TW]
+    for i in range(n):
+        tstiff[tc + i] = k_c
+        tstiff[tw + i] = k_w
+        tdamp[tc + i] = dps * k_c if tlen[tc + i] > 0.0 else 0.0
+        tdamp[tw + i] = dps * k_w if tlen[tw + i] > 0.0 else 0.0
+    nbc, nbw = I[rec.NBC], I[rec.NBW]
+    for j in range(n - 1):
+        bmass[nbc + j] = mc
+        bmass[nbw + j] = mw
+    bmass[I[rec.BC]] = m2fix + 0.5 * mc
+    bmass[I[rec.BW]] = m3fix + 0.5 * mw
+    m_top = 0.5 * (mc + mw)
+    bsh = I[rec.BSH]
+    bmass[bsh] = R[rec.M_ROTOR] + m_top
+    J = R[rec.J_ROTOR] + r * r * m_top
+    binertia[3 * bsh] = J
+    binertia[3 * bsh + 1] = J
+    binertia[3 * bsh + 2] = J
+    f1 = -g * m_top
+    f3 = -R[rec.RG] * 0.5 * (mc - mw)
+    R[rec.SEG_F1] = f1
+    R[rec.SEG_F3] = f3
+    if I[rec.EXCITE] != 0:  # control_step wrote the imbalance alone: add the rim's weight
+        f1 += imbalance_force(R[rec.IMB], qvel[I[rec.J3]], qpos[I[rec.I3]])
+    applied[j1] = f1
+    applied[I[rec.J3]] = f3
+    R[rec.SEG_M2] = m2n
+    R[rec.SEG_M3] = m3n
+    if I[rec.SEG_EQ] >= 0:  # the held car: the equality on from the next step, released off
+        held = I[rec.HELD] != 0
+        if held and eq_active[0] == 0:
+            eq_data[0] = q4
+            eq_active[0] = 1
+        elif not held and eq_active[0] != 0:
+            eq_active[0] = 0

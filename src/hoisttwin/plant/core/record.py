@@ -41,6 +41,20 @@ FIELDS = (
     "BRAKE_DELAY", "TRIPPED", "T_TRIP", "V_TRIP", "GEAR", "T_GEAR_STOP",
     # the unintended-car-movement watch (TRIPPED = 2 when it tripped)
     "UCM_ZONE", "UCM_X0", "UCM_UNTIL",
+    # -- N-link ropes (the segmented twin, hoisttwin.plant.segmented; SEG = 0 elsewhere) --
+    # switch, links per rope N; TC/TW above are then the top links (ids TC … TC + N − 1,
+    # TW … TW + N − 1); node bodies of each rope (ids NBC … NBC + N − 2, NBW …) and their
+    # slide dofs, listed from the bottom node up (DNC … DNC + N − 2, DNW …); the sheave
+    # body; the rotor's own mass and inertia (kg, kg·m²); the address of body_inertia
+    "SEG", "NSEG", "NBC", "NBW", "DNC", "DNW", "BSH", "M_ROTOR", "J_ROTOR", "A_BINERTIA",
+    # state: the lumped side masses m2, m3 (kg) and the rim half-nodes' forces on q1, q3
+    # (N, N·m) in force; the top links' implicit-damping work (J) and what it needs from
+    # the previous step (set flag, a·v and b·v per side, the top links' damping)
+    "SEG_M2", "SEG_M3", "SEG_F1", "SEG_F3", "SEG_WINT", "SEG_PREV", "SEG_AC", "SEG_BC",
+    "SEG_AW", "SEG_BW", "SEG_CC", "SEG_CW",
+    # the held car as a joint equality (id, −1: none; active in mjData.eq_active at address
+    # A_EQACT, its reference position in m.eq_data at A_EQDATA)
+    "SEG_EQ", "A_EQACT", "A_EQDATA",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
