@@ -426,12 +426,14 @@ def test_ripple_orders_short_run_both_backends():
     assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 20e-6
 
 
-def test_segmented_ropes_refuse_the_ripple_lists():
+def test_segmented_ropes_run_the_ripple_lists():
+    """The segmented twin runs the core's per-step body: the ripple orders act there too
+    (against the analytic chain model: tests/test_segmented.py)."""
     from hoisttwin.plant.segmented import simulate_segmented
 
     sc = ht.build_case(case="case1", duration_s=0.1, overrides=RIPPLE)
-    with pytest.raises(ParameterError, match="torque_ripple"):
-        simulate_segmented(sc, segments=4)
+    r = simulate_segmented(sc, segments=4)
+    assert np.max(np.abs(r["torque_ripple_Nm"])) > 0.0
 
 
 def test_run_prints_peak_torque_and_levelling(tmp_path, capsys):

@@ -212,3 +212,43 @@ def test_thesis_trip_energy_balance_and_lumping_error():
     # The car acceleration column is the car's (the bottom link on the car body).
     dv = np.gradient(seg["car_speed_m_s"], t)
     assert np.max(np.abs(dv - seg["car_accel_m_s2"])[5:-5]) < 0.05
+
+
+# -- every feature on the segmented twin, against the analytic chain model (N = 20) ----------
+# The reference is plant/analytic_chain.py with the same 20 links; tolerances: car position
+# within 50 µm in closed loop (measured ≤ 0.6 µm), docs/ropes.md §4.
+RIPPLE = {"drive.torque_ripple_orders": [6.0, 12.0],
+          "drive.torque_ripple_amplitudes_N_m": [40.0, 20.0]}
+CLOSED_LOOP = {
+    "pi": dict(controller="pi", duration_s=6.0),
+    "cascade": dict(controller="cascade", duration_s=6.0),
+    "imbalance_ripple": dict(controller="pi", duration_s=3.0, overrides={
+        **RIPPLE, "machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1}),
+    "start_position": dict(start_position_m=-20.0, trips=[(0.5, 10.0)], duration_s=6.0),
+}
+
+
+def _both(segments=20, **kw):
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    sc = ht.build_case(case="case1", **kw)
+    return sc, simulate_analytic_chain(sc, segments=segments), sg.simulate_segmented(
+        sc, segments=segments)
+
+
+@pytest.mark.parametrize("name", sorted(CLOSED_LOOP))
+def test_features_in_closed_loop_match_the_analytic_chain(name):
+    sc, a, m = _both(**CLOSED_LOOP[name])
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 50e-6
+    # motor torque within 2 % of its peak (measured 0.2 % PI, 1.1 % cascade)
+    assert np.max(np.abs(a["motor_torque_Nm"] - m["motor_torque_Nm"])) < 0.02 * np.max(
+        np.abs(a["motor_torque_Nm"]))
+    if name == "imbalance_ripple":  # the excitations act: the ripple column, the stator
+        assert np.max(np.abs(m["torque_ripple_Nm"])) > 50.0
+        assert np.max(np.abs(m["torque_ripple_Nm"] - a["torque_ripple_Nm"])) < 0.5
+        # the stator within 2 % of its swing (measured 1.2 %, 3e-10 m)
+        assert np.max(np.abs(a["stator_vertical_m"] - m["stator_vertical_m"])) < 0.02 * \
+            np.ptp(a["stator_vertical_m"])
+    if name == "start_position":
+        assert m["car_position_m"][0] == pytest.approx(a["car_position_m"][0], abs=1e-9)
+        assert m["car_position_m"][0] == pytest.approx(-20.0, abs=5e-3)

@@ -71,7 +71,6 @@ from hoisttwin.plant.chain_ropes import (
     chain_mechanical_energy,
     link_elongations,
 )
-from hoisttwin.plant.controller import DriveController
 from hoisttwin.plant.core import record as rec
 from hoisttwin.plant.health import SimulationError, check_recorded
 from hoisttwin.plant.mujoco_twin import (
@@ -358,30 +357,12 @@ class SegmentedTwin(MujocoTwin):
         if scenario.coupling != "noslip":
             raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
                                  "with the no-slip coupling only")
-        if not DriveController.from_params(scenario.params, scenario.controller).plain:
-            raise ParameterError(f"controller = {scenario.controller!r}: the segmented ropes "
-                                 "run with the thesis' speed loop only, without torque limits "
-                                 "(docs/control.md)")
         held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
         if held:
             raise ParameterError(f"events: {held[0]}: the held car is not modelled on the "
                                  "segmented MuJoCo twin (its rope nodes hang from the car "
                                  "body); run the analytic model (--rope segments --model "
                                  "analytic)")
-        if scenario.start_position_m != 0.0:
-            raise ParameterError(f"start_position_m = {scenario.start_position_m!r}: the "
-                                 "segmented ropes start at the top landing (0 m)")
-        b = scenario.params.buffers
-        if scenario.buffers_active and b is not None and b.type == "hydraulic":
-            raise ParameterError("buffers.type = 'hydraulic': the segmented MuJoCo twin has "
-                                 "contact (linear) buffers only; run the analytic model "
-                                 "(--rope segments --model analytic) or lumped ropes")
-        mach, drv = scenario.params.machine, scenario.params.drive
-        if mach.imbalance_mass_kg * mach.imbalance_eccentricity_m != 0.0 \
-                or drv.ripple_terms():
-            raise ParameterError("machine.imbalance_mass_kg / drive.torque_ripple_amplitude_N_m: "
-                                 "the segmented ropes run without rotor imbalance and torque "
-                                 "ripple (docs/control.md §6): expected 0")
         p = scenario.params
         ropes = SegmentedRopes(p, scenario.load_kg, segments)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
@@ -491,21 +472,23 @@ class SegmentedTwin(MujocoTwin):
         With ``q4`` the car is put there (the rotor angle follows; with ``rotor_angle_rad``
         the rotor has that angle instead and the car, counterweight and ropes are shifted
         rigidly — the linearisation point, where ``qpos``'s car position is not q4); without,
-        the start state: q3 = 0 and the car where the stretched ropes hold it (a fixed point
-        in q4, as :func:`hoisttwin.plant.analytic.equilibrium_state`).
+        the start state: q3 = p/r (p the scenario's start position) and the car where the
+        stretched ropes hold it (a fixed point in q4, as
+        :meth:`hoisttwin.plant.analytic_chain.ChainModel.initial_state`).
         """
         ro, p = self.ropes, self.params
         g, r = ro.g, p.machine.sheave_radius_m
         k1 = p.machine.support_stiffness_N_per_m
         if q4 is None:
-            x = 0.0
+            start = self.scenario.start_position_m
+            x = start
             for _ in range(50):
                 m2, m3 = self.side_masses(x)
-                new = -(m2 + m3) * g / k1 - float(ro.static_elongations("car", x).sum())
+                new = -(m2 + m3) * g / k1 + start - float(ro.static_elongations("car", x).sum())
                 if new == x:
                     break
                 x = new
-            q4_phys, q3 = x, 0.0
+            q4_phys, q3 = x, start / r
         else:
             q4_phys = float(q4)
             m2, m3 = self.side_masses(q4_phys)
