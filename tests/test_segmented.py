@@ -252,3 +252,24 @@ def test_features_in_closed_loop_match_the_analytic_chain(name):
     if name == "start_position":
         assert m["car_position_m"][0] == pytest.approx(a["car_position_m"][0], abs=1e-9)
         assert m["car_position_m"][0] == pytest.approx(-20.0, abs=5e-3)
+
+
+def test_torque_limit_open_loop_needs_the_top_link_coupling():
+    """At the torque limit the car accelerates open loop, where an inertia error shows: the
+    coupling MuJoCo's implicit step drops between the top links' trees acts as an extra
+    mass c·h at both link ends (0.6 % of the machine's inertia, 4.5 mm after 4 s, ∝ h).
+    Restored per step (core.mujoco_step._top_coupling): within 50 µm of the analytic chain
+    model (measured 1.0 µm); MuJoCo's step as it is: off by more than 1 mm."""
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+    from hoisttwin.plant.sampling import sample_times
+
+    sc = ht.build_case(case="case1", duration_s=4.0, controller="pi",
+                       overrides={"drive.torque_limit_N_m": 3000.0})
+    a = simulate_analytic_chain(sc, segments=20)
+    assert np.mean(a["torque_at_limit"]) > 0.5
+    m = sg.simulate_segmented(sc, segments=20)
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 50e-6
+    twin = sg.SegmentedTwin(sc, 20)
+    twin.restore_coupling = False
+    out = twin.run(sample_times(sc), twin.initial_state())
+    assert np.max(np.abs(a["car_position_m"] - out["q"][:, 3])) > 1e-3

@@ -593,7 +593,8 @@ class MujocoTwin:
             (np.zeros(1, np.uint8), np.zeros(1))  # no held car: never read
         seg_arrays = (*(arrays[i] for i in (0, 1, 4, 6, 7, 10, 12)),
                       memoryview(mdl.body_inertia.reshape(-1)),
-                      *(memoryview(a) for a in eq_rows))
+                      *(memoryview(a) for a in eq_rows),
+                      memoryview(d.xfrc_applied.reshape(-1)))
         seg = mujoco_step.segment_ropes
 
         def seg_callback(_m: Any, _d: Any) -> None:

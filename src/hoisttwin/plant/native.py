@@ -191,7 +191,8 @@ def compile_kernel(data: mujoco.MjData) -> Any:
                 segment_ropes(R, I, qpos, qvel, tlen, tstiff, tdamp, applied, bmass,
                               carray(as_ptr(I[rec.A_BINERTIA]), (3 * nb,), f8),
                               carray(as_ptr(I[rec.A_EQACT]), (1,), np.uint8),
-                              carray(as_ptr(I[rec.A_EQDATA]), (1,), f8))
+                              carray(as_ptr(I[rec.A_EQDATA]), (1,), f8),
+                              carray(as_ptr(I[rec.A_XFRC]), (6 * nb,), f8))
 
         _state["cfunc"] = entry
         _state["first_call_s"] = _time.perf_counter() - t0
@@ -227,6 +228,7 @@ def install(twin: Twin, tables: tuple[np.ndarray, ...]) -> Any:
         "A_TFRIC": mdl.tendon_frictionloss, "A_BMASS": mdl.body_mass,
         "A_STARTS": starts, "A_SPEEDC": speed, "A_POSC": position, "A_RIPPLE": ripple,
         "A_PHT": pht, "A_PHF": phf, "A_BINERTIA": mdl.body_inertia,
+        "A_XFRC": d.xfrc_applied,
     }
     eq = int(I[rec.SEG_EQ]) if int(I[rec.SEG]) != 0 else -1
     if eq >= 0:  # the held car's equality row (its flag is a byte, its data doubles)

@@ -72,7 +72,7 @@ from hoisttwin.plant.chain_ropes import (
     link_elongations,
 )
 from hoisttwin.plant.core import record as rec
-from hoisttwin.plant.health import SimulationError, check_recorded
+from hoisttwin.plant.health import check_recorded
 from hoisttwin.plant.mujoco_twin import (
     DEFAULT_TIMESTEP_S,
     INTEGRATORS,
@@ -357,12 +357,6 @@ class SegmentedTwin(MujocoTwin):
         if scenario.coupling != "noslip":
             raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
                                  "with the no-slip coupling only")
-        held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
-        if held:
-            raise ParameterError(f"events: {held[0]}: the held car is not modelled on the "
-                                 "segmented MuJoCo twin (its rope nodes hang from the car "
-                                 "body); run the analytic model (--rope segments --model "
-                                 "analytic)")
         p = scenario.params
         ropes = SegmentedRopes(p, scenario.load_kg, segments)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
@@ -397,6 +391,9 @@ class SegmentedTwin(MujocoTwin):
         self.hold_eq = mdl.equality(_HOLD_EQ).id if scenario.events else None
         #: Work of the top links' implicit damping coupling over the last run, J.
         self.integrator_work = 0.0
+        #: Restore the top links' damping coupling that the implicit step drops
+        #: (core.mujoco_step._top_coupling); False: MuJoCo's step as it is.
+        self.restore_coupling = True
 
     def _edit_spec(self, spec: mujoco.MjSpec) -> None:
         """The sheave's mass follows the rope at the rim; with events, the held car's
@@ -419,7 +416,10 @@ class SegmentedTwin(MujocoTwin):
                  else (0, 0) for s in _SIDES}
         ints = {"SEG": 1, "NSEG": n, "NBC": first["car"][0], "NBW": first["cw"][0],
                 "DNC": first["car"][1], "DNW": first["cw"][1], "BSH": self.body_sheave,
-                "SEG_EQ": -1 if self.hold_eq is None else self.hold_eq, "SEG_PREV": 0}
+                "SEG_EQ": -1 if self.hold_eq is None else self.hold_eq, "SEG_PREV": 0,
+                "SEG_FIX": int(self.restore_coupling),
+                "TOPC": (int(self.node_body["car"][0]) if n > 1 else self.body_end["car"]),
+                "TOPW": (int(self.node_body["cw"][0]) if n > 1 else self.body_end["cw"])}
         floats = {"M_ROTOR": m.rotor_mass_kg,
                   "J_ROTOR": m.rotor_inertia_kg_m2 + self.params.deflector_inertia_at_rotor_kg_m2,
                   "SEG_M2": m2, "SEG_M3": m3, "SEG_WINT": 0.0,
@@ -666,10 +666,6 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
         raise ParameterError(f"start = {scenario.start!r}: the segmented ropes start from "
                              "static equilibrium only")
     twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
-    if track_energy and (scenario.events or scenario.buffers_active):
-        raise ParameterError("track_energy = True: the segmented MuJoCo twin does not book "
-                             "the brake's and the buffers' work; the analytic model with "
-                             "--rope segments integrates every energy flow")
     twin.track_energy = track_energy
     if twin.callback == "compiled":
         native.compile_kernel(twin.data)  # once per process, outside the run's wall time
@@ -680,19 +676,6 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     wall0 = time.perf_counter()
     rec_ = twin.run(t, x0, progress=cb)
     wall = time.perf_counter() - wall0
-    sg = scenario.params.safety_gear
-    if sg is not None and scenario.events:
-        # This twin has no safety chain yet: a run the governor would have stopped is
-        # refused, not reported as if nothing had tripped.
-        v4 = np.asarray(rec_["v"])[:, 3]
-        over = np.flatnonzero((-v4 > sg.governor_trip_speed_m_s)
-                              | ((sg.ascending_trip_speed_m_s > 0.0)
-                                 & (v4 > sg.ascending_trip_speed_m_s)))
-        if over.size:
-            raise SimulationError(
-                f"the overspeed governor would trip at t = {t[int(over[0])]:.3f} s (car speed "
-                f"{v4[int(over[0])]:+.2f} m/s): the segmented MuJoCo twin does not model the "
-                "safety chain; run the analytic model (--rope segments --model analytic)")
     energy = {k: rec_[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
     used = native.BACKEND_NAME if twin.callback == "compiled" else "Python"
     solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml + {segments}-link "
@@ -706,6 +689,20 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                                      "car_accel_m_s2"]}
     if twin.fallback_reason is not None and callback == "auto":
         solver["callback_fallback"] = twin.fallback_reason
+    if twin.restore_coupling:
+        solver["top_link_coupling"] = ("the top links' damping coupling that the implicit "
+                                       "step drops between trees, applied per step "
+                                       "(core.mujoco_step._top_coupling)")
+    if scenario.events or scenario.buffers_active:
+        solver["events"] = ("brake: friction loss on tendon motor_gap set per step; buffers: "
+                            "contact pairs (solref/solimp from [buffers]) or the orifice law "
+                            "in mjcb_control; held car: a joint equality on car_z (eq_active), "
+                            "the car joint's forces cancelled on the step the hold begins")
+    if twin.safety:
+        solver["safety_chain"] = dict(twin.safety)
+    if twin.hydraulic:
+        solver["buffers"] = ("hydraulic: the orifice law applied in mjcb_control "
+                             "(qfrc_applied on car_z and cw_z)")
     drive = {"xi_speed": rec_["xi_speed"], "xi_position": rec_["xi_position"]}
     result = make_result(scenario, "mujoco", t, rec_["q"], rec_["v"], rec_["M"], energy, solver,
                          wall, drive_states=drive)
@@ -720,8 +717,9 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
         gross = bal["motor_work_gross_J"]
         result.solver["integrator_work"] = {
             "note": "work of the top links' damping coupling that MuJoCo's implicit step "
-                    "drops between kinematic trees (an O(h) integrator error, hoisttwin."
-                    "plant.segmented); the energy balance's residual is minus this",
+                    "drops between kinematic trees (an O(h) integrator error), plus that of "
+                    "the force restoring it (core.mujoco_step._top_coupling); the energy "
+                    "balance's residual is minus this",
             "work_J": w_int, "rel_gross_motor_work": w_int / gross,
             "residual_with_it_rel": (bal["residual_J"] + w_int) / gross}
     return result

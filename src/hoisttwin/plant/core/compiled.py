@@ -65,7 +65,8 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
 for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
             lumped.rotor_accelerations, lumped.buffer_forces, lumped.rope_slip,
             lumped.write_machine_rates, chain.chain_links, lumped.lumped_rhs, chain.chain_rhs,
-            mujoco_step._brake_start, mujoco_step.safety_forces, mujoco_step.segment_energy):
+            mujoco_step._brake_start, mujoco_step.safety_forces, mujoco_step.segment_energy,
+            mujoco_step._top_coupling):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR

@@ -353,9 +353,8 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
     ``SEG_F1``/``SEG_F3``); damping of the machine and every link; the parametric power
     ½·ṁ·v² + ½·k̇·e² of every node and link (L̇_car = −q̇4, L̇_cw = +q̇4; node masses ρA·L/N,
     the end bodies and the rim half of that; link stiffness N·E·A/L). Node speeds are the
-    end body's ± the link rates below each node (nested chain). The top links' implicit
-    damping coupling, which MuJoCo's implicit step drops between kinematic trees, is booked
-    in ``SEG_WINT`` from the previous step's velocities (hoisttwin.plant.segmented).
+    end body's ± the link rates below each node (nested chain). The work of the top links'
+    coupling terms is booked by :func:`segment_ropes` (``SEG_WINT``).
     """
     n = I[rec.NSEG]
     h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
@@ -372,16 +371,7 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
         sum_w += ww
         sq_c += wc * wc
         sq_w += ww * ww
-    # wc, ww are now the top node's speeds (the end body's with one link)
-    a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
     tc, tw = I[rec.TC], I[rec.TW]
-    if I[rec.SEG_PREV] != 0:
-        ac0, bc0, aw0, bw0 = R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW]
-        R[rec.SEG_WINT] += h * (R[rec.SEG_CC] * (ac0 * (b_c - bc0) + bc0 * (a_c - ac0))
-                                + R[rec.SEG_CW] * (aw0 * (b_w - bw0) + bw0 * (a_w - aw0)))
-    I[rec.SEG_PREV] = 1
-    R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW] = a_c, b_c, a_w, b_w
-    R[rec.SEG_CC], R[rec.SEG_CW] = tdamp[tc], tdamp[tw]
     p_grav = (-g * (bmass[I[rec.BC]] * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5
                                                                + mw * sum_w)
               + R[rec.SEG_F1] * v1 + R[rec.SEG_F3] * v3)
@@ -407,9 +397,55 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
     R[W + 3] += h * 0.5 * (kin + ela)
 
 
+def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any) -> None:
+    """The top links' damping coupling that MuJoCo's implicit step drops, restored.
+
+    ``implicitfast`` keeps the damping derivative only within a kinematic tree; each top
+    link couples the machine's tree (rim velocity a·v: q̇1 ± r·q̇3) with its rope's (b·v: the
+    top node's speed, − for the car side). Its implicit step solves
+    (M − h·D_tree)·Δv = h·f, and the dropped part D_x = −c·(a·bᵀ + b·aᵀ) acts as a spurious
+    force −c·(a·(a·Δv) + b·(b·Δv)): in a steady acceleration (a·Δv = −b·Δv) an extra mass
+    c·h at both ends of the link, 0.6 % of the machine's inertia for N = 20 at h = 1.25e-4 s
+    (docs/ropes.md §2). The force h·D_x·Δv/h = −c·(a·(b·Δv) + b·(a·Δv)) with the last
+    step's Δv is applied here (on q1, q3 and the top node's body), which cancels it to
+    O(h·Δ(Δv)). With ``SEG_FIX`` = 0 only its work is booked (``SEG_WINT``), as before.
+    """
+    n = I[rec.NSEG]
+    h, r = R[rec.H], R[rec.RADIUS]
+    v1, v3 = qvel[I[rec.J1]], qvel[I[rec.J3]]
+    wc, ww = qvel[I[rec.J4]], qvel[I[rec.J5]]
+    dnc, dnw = I[rec.DNC], I[rec.DNW]
+    for k in range(n - 1):  # the top nodes' speeds (car up +, counterweight down +)
+        wc += qvel[dnc + k]
+        ww -= qvel[dnw + k]
+    a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
+    c_c, c_w = tdamp[I[rec.TC]], tdamp[I[rec.TW]]
+    fix = I[rec.SEG_FIX] != 0
+    if I[rec.SEG_PREV] != 0:
+        ac0, bc0, aw0, bw0 = R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW]
+        dac, dbc, daw, dbw = a_c - ac0, b_c - bc0, a_w - aw0, b_w - bw0
+        if I[rec.TRACK] != 0:  # the dropped coupling's work over the last step
+            R[rec.SEG_WINT] += h * (R[rec.SEG_CC] * (ac0 * dbc + bc0 * dac)
+                                    + R[rec.SEG_CW] * (aw0 * dbw + bw0 * daw))
+        if fix:
+            fa_c, fb_c = -c_c * dbc, -c_c * dac  # along a_c and along b_c
+            fa_w, fb_w = -c_w * dbw, -c_w * daw
+            applied[I[rec.J1]] += fa_c + fa_w
+            applied[I[rec.J3]] += r * (fa_c - fa_w)
+            # b = −(the top node's z Jacobian) on both sides (car up +; counterweight nodes:
+            # z = −(down + speed)): a force φ along b is −φ in z on the top node's body.
+            xfrc[6 * I[rec.TOPC] + 2] = -fb_c
+            xfrc[6 * I[rec.TOPW] + 2] = -fb_w
+            if I[rec.TRACK] != 0:  # its work over this step, at this step's velocities
+                R[rec.SEG_WINT] += h * (fa_c * a_c + fb_c * b_c + fa_w * a_w + fb_w * b_w)
+    I[rec.SEG_PREV] = 1
+    R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW] = a_c, b_c, a_w, b_w
+    R[rec.SEG_CC], R[rec.SEG_CW] = c_c, c_w
+
+
 def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, tdamp: Any,
-                  applied: Any, bmass: Any, binertia: Any, eq_active: Any, eq_data: Any
-                  ) -> None:
+                  applied: Any, bmass: Any, binertia: Any, eq_active: Any, eq_data: Any,
+                  xfrc: Any) -> None:
     """N-link ropes: the rope numbers for the next evaluation, after :func:`control_step`.
 
     At the predicted car position q4 + h·q̇4 (as the lumped ropes): link stiffness N·E·A/L
@@ -418,7 +454,9 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, 
     on q1 and q3 through ``qfrc_applied``, with the rotor imbalance when it is on), and the
     lumped side masses for the balance torque. ``binertia`` is ``body_inertia`` flat;
     ``eq_active``/``eq_data`` the held car's joint equality (its flag and data row): on
-    while the car is held, at the position where the hold began.
+    while the car is held, at the position where the hold began; ``xfrc`` is
+    ``xfrc_applied`` flat (:func:`_top_coupling`, which runs last: MuJoCo's implicit
+    step of this step takes the damping derivative from the damping written here).
     """
     n = I[rec.NSEG]
     h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
@@ -458,6 +496,7 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, 
         f1 += imbalance_force(R[rec.IMB], qvel[I[rec.J3]], qpos[I[rec.I3]])
     applied[j1] = f1
     applied[I[rec.J3]] = f3
+    _top_coupling(R, I, qvel, tdamp, applied, xfrc)
     R[rec.SEG_M2] = m2n
     R[rec.SEG_M3] = m3n
     if I[rec.SEG_EQ] >= 0:  # the held car: the equality on from the next step, released off

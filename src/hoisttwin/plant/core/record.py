@@ -55,6 +55,9 @@ FIELDS = (
     # the held car as a joint equality (id, −1: none; active in mjData.eq_active at address
     # A_EQACT, its reference position in m.eq_data at A_EQDATA)
     "SEG_EQ", "A_EQACT", "A_EQDATA",
+    # the top links' coupling restored (SEG_FIX 1: on): the top nodes' bodies (the end
+    # bodies with one link) and the address of xfrc_applied
+    "SEG_FIX", "TOPC", "TOPW", "A_XFRC",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
