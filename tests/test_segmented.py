@@ -273,3 +273,89 @@ def test_torque_limit_open_loop_needs_the_top_link_coupling():
     twin.restore_coupling = False
     out = twin.run(sample_times(sc), twin.initial_state())
     assert np.max(np.abs(a["car_position_m"] - out["q"][:, 3])) > 1e-3
+
+
+# -- events and the safety chain on N-link ropes (stopping distances within 1 %) -------------
+def _shipped(name, **kw):
+    from hoisttwin.io.scenario_file import build_scenario, load_scenario_file
+
+    return build_scenario(load_scenario_file(name), **kw)
+
+
+def _safety(sc, track_energy=False):
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=track_energy)
+    return a, m, a.summary()["safety"], m.summary()["safety"]
+
+
+def test_ucm_on_segments_matches_the_analytic_chain():
+    """The unintended-car-movement watch on 20-link ropes: detection, trip and the stop
+    from the landing within 1 % of the analytic chain model (measured 0.005 %)."""
+    a, m, sa, sm = _safety(_shipped("ucm_top_landing", coupling="noslip"))
+    ga, gm = sa["governor"], sm["governor"]
+    assert gm["kind"] == ga["kind"] == "ucm" and gm["stopped"]
+    assert gm["trip_s"] == pytest.approx(ga["trip_s"], abs=2e-3)
+    assert gm["stop_distance_from_landing_m"] == pytest.approx(
+        ga["stop_distance_from_landing_m"], rel=0.01)
+    assert m.solver["safety_chain"]["kind"] == "ucm"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["overspeed_safety_gear_down", "ascending_overspeed_up"])
+def test_governor_and_gear_on_segments_match_the_analytic_chain(name):
+    """The shipped overspeed scenarios on 20-link ropes: the governor trips at the same
+    speed and time (within 1 ms), the stop from the trip within 1 % (measured 0.004 %);
+    the gear's hold (the car at rest) keeps the car within 0.1 mm of the analytic chain's,
+    and the energy balance closes within 2e-3 of the gross motor work (measured 7e-4, 1e-4)."""
+    a, m, sa, sm = _safety(_shipped(name, coupling="noslip"), track_energy=True)
+    ga, gm = sa["governor"], sm["governor"]
+    assert gm["kind"] == ga["kind"] == "overspeed" and gm["stopped"]
+    assert gm["trip_speed_m_s"] == pytest.approx(ga["trip_speed_m_s"], rel=1e-3)
+    assert gm["trip_s"] == pytest.approx(ga["trip_s"], abs=1e-3)
+    assert gm["stop_distance_from_trip_m"] == pytest.approx(ga["stop_distance_from_trip_m"],
+                                                            rel=0.01)
+    if "gear_stop_s" in ga:
+        assert gm["gear_stop_s"] == pytest.approx(ga["gear_stop_s"], abs=5e-3)
+        held = m.time_s > ga["gear_stop_s"] + 0.05
+        assert np.ptp(m["car_position_m"][held]) < 1e-4
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 2e-3
+
+
+@pytest.mark.slow
+def test_hydraulic_buffer_on_segments_matches_the_analytic_chain():
+    """The loaded car onto its hydraulic buffer (tests/test_safety_chain.py's case) on 20-link
+    ropes: stop compression within 1 % (measured 1e-5), mean and peak deceleration within
+    2 % (measured 0.05 %, 0.2 %) of the analytic chain model."""
+    import dataclasses
+
+    hyd = {"buffers.type": "hydraulic", "buffers.terminal_slowdown": True,
+           "buffers.car_orifice_N_s2_m2": 3400.0,
+           "buffers.counterweight_orifice_N_s2_m2": 2600.0, "buffers.stiffness_N_m": 2e3,
+           "buffers.damping_N_s_m": 0.0}
+    p = dataclasses.replace(ht.thesis_params(), safety_gear=None).replace(hyd)
+    sc = ht.build_case(load_kg=1385.0, trips=[(0.5, -49.7)], duration_s=16.0, params=p,
+                       events=[(12.5, "drive_fault", None)])
+    a, m, sa, sm = _safety(sc)
+    ca, cm = sa["buffer_strikes"]["car"], sm["buffer_strikes"]["car"]
+    assert cm["stop_compression_m"] == pytest.approx(ca["stop_compression_m"], rel=0.01)
+    assert cm["mean_decel_g"] == pytest.approx(ca["mean_decel_g"], rel=0.02)
+    assert cm["peak_decel_g"] == pytest.approx(ca["peak_decel_g"], rel=0.02)
+    assert "hydraulic" in m.solver["buffers"]
+
+
+@pytest.mark.slow
+def test_emergency_stop_energy_balance_on_segments():
+    """The shipped emergency stop with energy tracking (brake, drive off): the stop within
+    1 % of the analytic chain (measured 7e-6) and the energy balance within 1e-3 of the
+    gross motor work (measured 5e-5)."""
+    sc = _shipped("emergency_stop_down", coupling="noslip")
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=True)
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3

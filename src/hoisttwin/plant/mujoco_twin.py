@@ -588,12 +588,8 @@ class MujocoTwin:
 
             return callback
         # N-link ropes: core.mujoco_step.segment_ropes after the step, as the compiled entry
-        eq = int(I[rec.SEG_EQ])
-        eq_rows = (d.eq_active[eq:eq + 1].view(np.uint8), mdl.eq_data[eq]) if eq >= 0 else \
-            (np.zeros(1, np.uint8), np.zeros(1))  # no held car: never read
-        seg_arrays = (*(arrays[i] for i in (0, 1, 4, 6, 7, 10, 12)),
+        seg_arrays = (*(arrays[i] for i in (0, 1, 4, 5, 6, 7, 10, 12)),
                       memoryview(mdl.body_inertia.reshape(-1)),
-                      *(memoryview(a) for a in eq_rows),
                       memoryview(d.xfrc_applied.reshape(-1)))
         seg = mujoco_step.segment_ropes
 

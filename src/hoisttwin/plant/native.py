@@ -175,11 +175,12 @@ def compile_kernel(data: mujoco.MjData) -> Any:
             tstiff = carray(as_ptr(I[rec.A_TSTIFF]), (nten,), f8)
             tdamp = carray(as_ptr(I[rec.A_TDAMP]), (nten,), f8)
             applied = carray(as_ptr(I[rec.A_APPLIED]), (nv,), f8)
+            tvel = carray(as_ptr(I[rec.A_TVEL]), (nten,), f8)
             control_step(
                 R, I, time, qpos, qvel,
                 carray(as_ptr(I[rec.A_CTRL]), (I[rec.NU],), f8),
                 carray(as_ptr(I[rec.A_ACT]), (I[rec.NA],), f8),
-                tlen, carray(as_ptr(I[rec.A_TVEL]), (nten,), f8), tstiff, tdamp,
+                tlen, tvel, tstiff, tdamp,
                 carray(as_ptr(I[rec.A_TFRIC]), (nten,), f8),
                 carray(as_ptr(I[rec.A_PASSIVE]), (nv,), f8), applied,
                 carray(as_ptr(I[rec.A_BIAS]), (nv,), f8), bmass,
@@ -188,10 +189,8 @@ def compile_kernel(data: mujoco.MjData) -> Any:
                 carray(as_ptr(I[rec.A_POSC]), (ns + 1, 5), f8),
                 carray(as_ptr(I[rec.A_RIPPLE]), (I[rec.NRIP], 2), f8), pht, phf)
             if I[rec.SEG] != 0:  # N-link ropes (core.mujoco_step.segment_ropes)
-                segment_ropes(R, I, qpos, qvel, tlen, tstiff, tdamp, applied, bmass,
+                segment_ropes(R, I, qpos, qvel, tlen, tvel, tstiff, tdamp, applied, bmass,
                               carray(as_ptr(I[rec.A_BINERTIA]), (3 * nb,), f8),
-                              carray(as_ptr(I[rec.A_EQACT]), (1,), np.uint8),
-                              carray(as_ptr(I[rec.A_EQDATA]), (1,), f8),
                               carray(as_ptr(I[rec.A_XFRC]), (6 * nb,), f8))
 
         _state["cfunc"] = entry
@@ -230,10 +229,6 @@ def install(twin: Twin, tables: tuple[np.ndarray, ...]) -> Any:
         "A_PHT": pht, "A_PHF": phf, "A_BINERTIA": mdl.body_inertia,
         "A_XFRC": d.xfrc_applied,
     }
-    eq = int(I[rec.SEG_EQ]) if int(I[rec.SEG]) != 0 else -1
-    if eq >= 0:  # the held car's equality row (its flag is a byte, its data doubles)
-        addresses["A_EQACT"] = int(d.eq_active.ctypes.data) + eq * d.eq_active.itemsize
-        addresses["A_EQDATA"] = int(mdl.eq_data.ctypes.data) + eq * 8 * mdl.eq_data.shape[1]
     for name, value in addresses.items():
         if isinstance(value, np.ndarray):
             if not (value.flags.c_contiguous and value.dtype == np.float64):

@@ -102,7 +102,7 @@ _SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 #: Sides: name, joint axis (car side up +, counterweight side down +).
 _SIDES = ("car", "cw")
 #: The held car's joint equality (q4 fixed; on while the car is held).
-_HOLD_EQ = "car_hold"
+_HOLD_MASS_FACTOR = 1e6
 
 
 def node_joint(side: str, j: int) -> str:
@@ -357,6 +357,15 @@ class SegmentedTwin(MujocoTwin):
         if scenario.coupling != "noslip":
             raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
                                  "with the no-slip coupling only")
+        held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
+        if held:
+            # The safety gear's hold (the car at rest when it is held) runs; a moving car
+            # stopped at once sends a slack wave up the links, which switch faster than the
+            # explicit link springs allow at this step (core.mujoco_step.segment_ropes).
+            raise ParameterError(f"events: {held[0]}: a car stopped at once is not modelled "
+                                 "on the segmented MuJoCo twin (its slack rope diverges at "
+                                 "this time step); run the analytic model (--rope segments "
+                                 "--model analytic)")
         p = scenario.params
         ropes = SegmentedRopes(p, scenario.load_kg, segments)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
@@ -387,8 +396,6 @@ class SegmentedTwin(MujocoTwin):
                 assert ids.size == 0 or np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size))
         self.body_end = {"car": mdl.body("car").id, "cw": mdl.body("counterweight").id}
         self.body_sheave = mdl.body("sheave").id
-        #: The held car's joint equality (id), or None without events.
-        self.hold_eq = mdl.equality(_HOLD_EQ).id if scenario.events else None
         #: Work of the top links' implicit damping coupling over the last run, J.
         self.integrator_work = 0.0
         #: Restore the top links' damping coupling that the implicit step drops
@@ -396,18 +403,12 @@ class SegmentedTwin(MujocoTwin):
         self.restore_coupling = True
 
     def _edit_spec(self, spec: mujoco.MjSpec) -> None:
-        """The sheave's mass follows the rope at the rim; with events, the held car's
-        equality (off until the car is held)."""
+        """The sheave's mass follows the rope at the rim."""
         spec.body("sheave").simple = 0  # its mass and inertia change with the rope at the rim
-        if self.scenario.events:
-            eq = spec.add_equality(name=_HOLD_EQ, type=mujoco.mjtEq.mjEQ_JOINT,
-                                   name1=JOINTS[3], active=False)
-            eq.solref = [2.0 * spec.option.timestep, 1.0]
-            eq.solimp = [0.9999, 0.9999, 0.001, 0.5, 2.0]
 
     def _record_extra(self) -> tuple[dict[str, int], dict[str, float]]:
         """The N-link fields of the case record (:mod:`hoisttwin.plant.core.record`)."""
-        mdl, d = self.model, self.data
+        d = self.data
         m = self.params.machine
         q4 = float(d.qpos[self.qadr[3]])
         m2, m3 = self.side_masses(q4)
@@ -416,18 +417,16 @@ class SegmentedTwin(MujocoTwin):
                  else (0, 0) for s in _SIDES}
         ints = {"SEG": 1, "NSEG": n, "NBC": first["car"][0], "NBW": first["cw"][0],
                 "DNC": first["car"][1], "DNW": first["cw"][1], "BSH": self.body_sheave,
-                "SEG_EQ": -1 if self.hold_eq is None else self.hold_eq, "SEG_PREV": 0,
+                "SEG_PREV": 0, "SEG_HOLD": 0, "SEG_HEAVY": 0,
                 "SEG_FIX": int(self.restore_coupling),
                 "TOPC": (int(self.node_body["car"][0]) if n > 1 else self.body_end["car"]),
                 "TOPW": (int(self.node_body["cw"][0]) if n > 1 else self.body_end["cw"])}
         floats = {"M_ROTOR": m.rotor_mass_kg,
                   "J_ROTOR": m.rotor_inertia_kg_m2 + self.params.deflector_inertia_at_rotor_kg_m2,
                   "SEG_M2": m2, "SEG_M3": m3, "SEG_WINT": 0.0,
+                  "SEG_MHOLD": _HOLD_MASS_FACTOR * self.lumped_ropes.car_side_fixed_kg,
                   "SEG_F1": float(d.qfrc_applied[self.dadr[0]]),
                   "SEG_F3": float(d.qfrc_applied[self.dadr[2]])}
-        if self.hold_eq is not None:
-            d.eq_active[self.hold_eq] = False
-            assert mdl.qpos0[self.qadr[3]] == 0.0  # the equality holds q4 − qpos0 = eq_data[0]
         return ints, floats
 
     # -- rope numbers into the model ---------------------------------------------------------
@@ -696,8 +695,8 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     if scenario.events or scenario.buffers_active:
         solver["events"] = ("brake: friction loss on tendon motor_gap set per step; buffers: "
                             "contact pairs (solref/solimp from [buffers]) or the orifice law "
-                            "in mjcb_control; held car: a joint equality on car_z (eq_active), "
-                            "the car joint's forces cancelled on the step the hold begins")
+                            "in mjcb_control; held car: its mass × 1e6 and its joint's forces "
+                            "cancelled in mjcb_control (the nodes keep their speeds)")
     if twin.safety:
         solver["safety_chain"] = dict(twin.safety)
     if twin.hydraulic:

@@ -198,9 +198,13 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
         w = qvel[j3] - qvel[j2]
         ws = R[rec.W_STICK]
         tfric[I[rec.TG]] = cap if -ws < w < ws else R[rec.BRAKE_KIN] * cap
-        if phf[k, 4] != 0.0 or I[rec.GEAR] == 2:
+        held_phase = phf[k, 4] != 0.0 or I[rec.GEAR] == 2
+        if I[rec.SEG] != 0:  # N-link ropes: held through the heavy car (segment_ropes)
+            I[rec.SEG_HOLD] = 1 if held_phase else 0
+            held_phase = held_phase or I[rec.SEG_HEAVY] != 0
+        if held_phase:
             held_now = True
-            applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
+            applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly (lumped ropes)
         else:
             if I[rec.HELD] != 0:
                 I[rec.HELD] = 0
@@ -372,8 +376,10 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
         sq_c += wc * wc
         sq_w += ww * ww
     tc, tw = I[rec.TC], I[rec.TW]
-    p_grav = (-g * (bmass[I[rec.BC]] * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5
-                                                               + mw * sum_w)
+    m_car = bmass[I[rec.BC]]
+    if I[rec.SEG_HEAVY] != 0:  # the held car's mass is a device: its own (it stands still)
+        m_car = R[rec.M2FIX] + 0.5 * R[rec.RHOA] * (R[rec.LBEYOND] - q4) / n
+    p_grav = (-g * (m_car * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5 + mw * sum_w)
               + R[rec.SEG_F1] * v1 + R[rec.SEG_F3] * v3)
     p_diss = R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2
     ela_c = ela_w = 0.0
@@ -443,9 +449,8 @@ def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any
     R[rec.SEG_CC], R[rec.SEG_CW] = c_c, c_w
 
 
-def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, tdamp: Any,
-                  applied: Any, bmass: Any, binertia: Any, eq_active: Any, eq_data: Any,
-                  xfrc: Any) -> None:
+def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, tstiff: Any,
+                  tdamp: Any, applied: Any, bmass: Any, binertia: Any, xfrc: Any) -> None:
     """N-link ropes: the rope numbers for the next evaluation, after :func:`control_step`.
 
     At the predicted car position q4 + h·q̇4 (as the lumped ropes): link stiffness N·E·A/L
@@ -453,9 +458,7 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, 
     end bodies + ½ node, the rim half-nodes on the sheave (mass, r²·m inertia, their weight
     on q1 and q3 through ``qfrc_applied``, with the rotor imbalance when it is on), and the
     lumped side masses for the balance torque. ``binertia`` is ``body_inertia`` flat;
-    ``eq_active``/``eq_data`` the held car's joint equality (its flag and data row): on
-    while the car is held, at the position where the hold began; ``xfrc`` is
-    ``xfrc_applied`` flat (:func:`_top_coupling`, which runs last: MuJoCo's implicit
+    ``xfrc`` is ``xfrc_applied`` flat (:func:`_top_coupling`, which runs last: MuJoCo's implicit
     step of this step takes the damping derivative from the damping written here).
     """
     n = I[rec.NSEG]
@@ -470,6 +473,11 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, 
     k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
     mc, mw = rhoA * (L0 - qn) / n, rhoA * (L0 + Ltot + qn) / n
     tc, tw = I[rec.TC], I[rec.TW]
+    # Tension-only links: the damping acts while the link is taut (the dead-band spring is
+    # MuJoCo's). A link's spring is explicit: alone it is stable only below h·ω = 2 (2.6 for
+    # 0.25 m links at 1.25e-4 s); taut, its implicit damping keeps it stable (module
+    # docstring of plant.segmented). A rope going slack in a wave (a moving car stopped at
+    # once) switches links faster than that and diverges: the twin refuses stall_car.
     for i in range(n):
         tstiff[tc + i] = k_c
         tstiff[tw + i] = k_w
@@ -499,10 +507,13 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tstiff: Any, 
     _top_coupling(R, I, qvel, tdamp, applied, xfrc)
     R[rec.SEG_M2] = m2n
     R[rec.SEG_M3] = m3n
-    if I[rec.SEG_EQ] >= 0:  # the held car: the equality on from the next step, released off
-        held = I[rec.HELD] != 0
-        if held and eq_active[0] == 0:
-            eq_data[0] = q4
-            eq_active[0] = 1
-        elif not held and eq_active[0] != 0:
-            eq_active[0] = 0
+    # The held car: the nodes hang from it (one tree), where a force cancelling the car
+    # joint's own forces leaves q̈4 ≠ 0 through the tree's mass coupling, and an equality
+    # constraint fights the implicit link damping (measured: unstable in 30 steps). A car of
+    # SEG_MHOLD kg (1e6 × its own) with its joint's forces cancelled (control_step) is held
+    # to ~1e-6 of an acceleration while every node moves as before; it is released one step
+    # after the hold ends, when its own mass is in force again.
+    heavy = I[rec.SEG_HOLD] != 0
+    if heavy:
+        bmass[I[rec.BC]] = R[rec.SEG_MHOLD]
+    I[rec.SEG_HEAVY] = 1 if heavy else 0

@@ -52,9 +52,9 @@ FIELDS = (
     # the previous step (set flag, a·v and b·v per side, the top links' damping)
     "SEG_M2", "SEG_M3", "SEG_F1", "SEG_F3", "SEG_WINT", "SEG_PREV", "SEG_AC", "SEG_BC",
     "SEG_AW", "SEG_BW", "SEG_CC", "SEG_CW",
-    # the held car as a joint equality (id, −1: none; active in mjData.eq_active at address
-    # A_EQACT, its reference position in m.eq_data at A_EQDATA)
-    "SEG_EQ", "A_EQACT", "A_EQDATA",
+    # the held car: its mass while held (kg), held at the next step (0/1, set by
+    # control_step), the heavy car in force this step (0/1, set by segment_ropes)
+    "SEG_MHOLD", "SEG_HOLD", "SEG_HEAVY",
     # the top links' coupling restored (SEG_FIX 1: on): the top nodes' bodies (the end
     # bodies with one link) and the address of xfrc_applied
     "SEG_FIX", "TOPC", "TOPW", "A_XFRC",
