@@ -132,9 +132,7 @@ def test_twin_refuses_bad_settings(kwargs, words):
         sg.SegmentedTwin(ht.build_case(case="case1"), **kwargs)
 
 
-def test_twin_refuses_slip_and_zero_start():
-    with pytest.raises(ht.ParameterError, match="no-slip"):
-        sg.SegmentedTwin(ht.build_case(case="case1", coupling="slip"), 5)
+def test_twin_refuses_zero_start():
     with pytest.raises(ht.ParameterError, match="equilibrium only"):
         sg.simulate_segmented(ht.build_case(case="case1", start="zero", duration_s=0.1))
 
@@ -316,7 +314,7 @@ def test_governor_and_gear_on_segments_match_the_analytic_chain(name):
     assert gm["trip_s"] == pytest.approx(ga["trip_s"], abs=1e-3)
     assert gm["stop_distance_from_trip_m"] == pytest.approx(ga["stop_distance_from_trip_m"],
                                                             rel=0.01)
-    if "gear_stop_s" in ga:
+    if ga.get("gear_stop_s") is not None:
         assert gm["gear_stop_s"] == pytest.approx(ga["gear_stop_s"], abs=5e-3)
         held = m.time_s > ga["gear_stop_s"] + 0.05
         assert np.ptp(m["car_position_m"][held]) < 1e-4
@@ -359,3 +357,42 @@ def test_emergency_stop_energy_balance_on_segments():
     dm = m.readouts.events["events"][0]["stopping_distance_m"]
     assert dm == pytest.approx(da, rel=0.01)
     assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3
+
+
+@pytest.mark.slow
+def test_emergency_stop_with_slip_on_segments():
+    """The shipped emergency stop on the slip coupling (the ropes slide on the sheave) on
+    20-link ropes: the stopping distance within 1 % and the slip within 2 % of the analytic
+    chain model (measured 6e-6 and 3e-6), the same stick/slip switches, and the energy
+    balance within 1e-3 (measured 5e-5)."""
+    sc = _shipped("emergency_stop_down", coupling="slip")
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=True)
+    assert m.solver["switches"] == a.solver["switches"] > 0
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)
+    sa, sm = np.max(np.abs(a["rope_slip_m"])), np.max(np.abs(m["rope_slip_m"]))
+    assert sa > 1.0
+    assert sm == pytest.approx(sa, rel=0.02)
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3
+
+
+@pytest.mark.slow
+def test_slip_on_segments_sticks_exactly():
+    """The shipped power loss on the slip coupling, where the ropes hold: on the segmented
+    twin (implicitfast) ṡ stays exactly 0 (the slip joint is a tree of its own, its force
+    cancelled while sticking), and the stop is within 1 % of the analytic chain model
+    (measured 3e-5)."""
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    sc = _shipped("power_loss_up_slip", coupling="slip")
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20)
+    assert m.solver["switches"] == a.solver["switches"] == 0 and "stick_slip" in m.solver
+    assert np.all(m["rope_slip_m"] == 0.0)
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)

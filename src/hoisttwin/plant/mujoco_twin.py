@@ -251,6 +251,8 @@ class MujocoTwin:
     #: Integrators with which the callback runs once per step, as events need (RK4 calls
     #: it four times per step).
     EVENT_INTEGRATORS: tuple[str, ...] = ("Euler",)
+    #: Integrators with which cancelling the slip joint's force holds ṡ = 0 exactly.
+    SLIP_INTEGRATORS: tuple[str, ...] = ("Euler",)
 
     def __init__(self, scenario: Scenario, *, timestep_s: float = DEFAULT_TIMESTEP_S,
                  integrator: str = DEFAULT_INTEGRATOR, scene: bool = False,
@@ -275,12 +277,12 @@ class MujocoTwin:
         #: The slip coupling, or None (no slip degree of freedom).
         self.slip: SlipCoupling | None = (self.coupling if self.coupling.has_slip
                                           else None)
-        if self.slip is not None and integrator != "Euler":
+        if self.slip is not None and integrator not in self.SLIP_INTEGRATORS:
             # The stick phase holds ṡ at exactly 0 by cancelling the slip joint's force in
             # the callback, which MuJoCo calls once per step only with Euler (four times per
             # step with RK4; implicitfast couples the dofs through the implicit damping).
             raise ParameterError(f"integrator = {integrator!r}: the slip coupling runs with "
-                                 "Euler only")
+                                 f"{' or '.join(self.SLIP_INTEGRATORS)} only")
         if (scenario.events or live_events) and integrator not in self.EVENT_INTEGRATORS:
             # The callback holds the car and switches the drive per step; it runs once per
             # step only with Euler (four times with RK4).

@@ -59,7 +59,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hoisttwin.constants import JOINTS
+from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant import native
 from hoisttwin.plant.chain_ropes import (
@@ -85,6 +85,7 @@ from hoisttwin.plant.result import (
     energy_balance,
     make_result,
 )
+from hoisttwin.plant.ropes import SLIP_BODY, SlipCoupling
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
@@ -243,6 +244,39 @@ class SegmentedCoupling:
                    self.top["cw"][1], L0 + Ltot)
 
 
+class SegmentedSlipCoupling(SegmentedCoupling):
+    """N-link ropes that may slip on the sheave: the slip joint of
+    :class:`~hoisttwin.plant.ropes.SlipCoupling` (a body of its own, the rope on the wrap
+    arc), and the top links' tendons gain it as the lumped ropes' tendons do (car: −s,
+    counterweight: +s), so the capstan law acts between the top links' tensions. The law,
+    its gains and modes are the lumped coupling's (attributes read through to it).
+    """
+
+    name = "slip"
+    has_slip = True
+
+    def __init__(self, params: HoistParams, segments: int) -> None:
+        super().__init__(params, segments)
+        self.law = SlipCoupling.from_params(params)
+        self.top["car"][0].append((SLIP_JOINT, -1.0))
+        self.top["cw"][0].append((SLIP_JOINT, 1.0))
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "law":  # (not set yet: while unpickling)
+            raise AttributeError(name)
+        return getattr(self.law, name)
+
+    def install(self, spec: Any) -> None:
+        """The slip body and joint (as the lumped slip coupling), then both chains."""
+        body = spec.worldbody.add_body(name=SLIP_BODY)
+        body.mass = self.law.slip_inertia_kg
+        body.inertia = [1.0, 1.0, 1.0]  # rotational inertia of a body that cannot rotate
+        body.explicitinertial = True
+        body.gravcomp = 1.0  # the rope on the arc is carried by the sheave, not free to fall
+        body.add_joint(name=SLIP_JOINT, type=_SLIDE, axis=[1.0, 0.0, 0.0])
+        super().install(spec)
+
+
 def rope_only_model(length_m: float, end_mass_kg: float, EA_N: float, rho_A_kg_m: float,
                     segments: int, gravity_m_s2: float = 9.81,
                     damping_per_stiffness_s: float = 0.0,
@@ -351,12 +385,12 @@ class SegmentedTwin(MujocoTwin):
     """
 
     EVENT_INTEGRATORS = ("Euler", SEGMENTED_INTEGRATOR)
+    #: The slip joint is a tree of its own: the implicit step keeps its damping diagonal
+    #: only, so cancelling its force still holds ṡ = 0 exactly.
+    SLIP_INTEGRATORS = ("Euler", SEGMENTED_INTEGRATOR)
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS, *,
                  timestep_s: float = DEFAULT_TIMESTEP_S, callback: str = "auto") -> None:
-        if scenario.coupling != "noslip":
-            raise ParameterError(f"coupling = {scenario.coupling!r}: the segmented ropes run "
-                                 "with the no-slip coupling only")
         held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
         if held:
             # The safety gear's hold (the car at rest when it is held) runs; a moving car
@@ -377,7 +411,9 @@ class SegmentedTwin(MujocoTwin):
                 f"{segments} links)")
         self.n = segments
         super().__init__(scenario, timestep_s=timestep_s, integrator=SEGMENTED_INTEGRATOR,
-                         callback=callback, coupling=SegmentedCoupling(p, segments))
+                         callback=callback,
+                         coupling=(SegmentedSlipCoupling if scenario.coupling == "slip"
+                                   else SegmentedCoupling)(p, segments))
         self.ropes = ropes
         mdl = self.model
         nodes = range(1, segments)  # node j carries u_j = e_{j+1}; index j − 1 below
@@ -593,7 +629,9 @@ class SegmentedTwin(MujocoTwin):
                                  f"multiple of the MuJoCo time step ({h:g} s), e.g. 0.005 s")
         d = self.data
         n = t_samples.size
-        out: dict[str, Any] = {"q": np.empty((n, 5)), "v": np.empty((n, 5)), "M": np.empty(n),
+        ncol = 5 if self.slip is None else 6  # with slip: s, ṡ as the sixth column
+        out: dict[str, Any] = {"q": np.empty((n, ncol)), "v": np.empty((n, ncol)),
+                               "M": np.empty(n),
                                "W_integrator": np.zeros(n), "xi_speed": np.zeros(n),
                                "xi_position": np.zeros(n)}
         for s in _SIDES:
@@ -604,8 +642,8 @@ class SegmentedTwin(MujocoTwin):
         def record(i: int) -> None:
             # After mj_step MuJoCo's tendon lengths are those of the step's start; the link
             # elongations at the sample come from the positions (link_elongations).
-            out["q"][i] = d.qpos[self.qadr]
-            out["v"][i] = d.qvel[self.dadr]
+            out["q"][i] = d.qpos[self._qadr_all]
+            out["v"][i] = d.qvel[self._dadr_all]
             out["M"][i] = d.act[self.act_adr]
             for s in _SIDES:
                 out[f"qn_{s}"][i] = d.qpos[self.node_qadr[s]]
@@ -634,6 +672,7 @@ class SegmentedTwin(MujocoTwin):
             self.integrator_work = float(d.userdata[rec.SEG_WINT])
             self.stop()
         out["steps"] = steps
+        out["switches"] = self.switches
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
             out[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
         if not self.track_energy:
@@ -699,6 +738,11 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                             "cancelled in mjcb_control (the nodes keep their speeds)")
     if twin.safety:
         solver["safety_chain"] = dict(twin.safety)
+    if twin.slip is not None:
+        solver["switches"] = rec_["switches"]
+        solver["stick_slip"] = ("per step in mjcb_control: stick cancels the slip joint's "
+                                "force (ṡ = 0 exactly), slide applies the kinetic capstan "
+                                "force; between the top links' tensions")
     if twin.hydraulic:
         solver["buffers"] = ("hydraulic: the orifice law applied in mjcb_control "
                              "(qfrc_applied on car_z and cw_z)")

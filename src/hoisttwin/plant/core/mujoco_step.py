@@ -415,6 +415,9 @@ def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any
     (docs/ropes.md §2). The force h·D_x·Δv/h = −c·(a·(b·Δv) + b·(a·Δv)) with the last
     step's Δv is applied here (on q1, q3 and the top node's body), which cancels it to
     O(h·Δ(Δv)). With ``SEG_FIX`` = 0 only its work is booked (``SEG_WINT``), as before.
+    With rope slip the top links have a third part, the slip joint (its own tree; ∓ṡ):
+    the coupling to it is restored on q1, q3 and the top nodes, and on the slip joint only
+    while the rope slides (sticking, control_step's cancellation holds ṡ = 0 exactly).
     """
     n = I[rec.NSEG]
     h, r = R[rec.H], R[rec.RADIUS]
@@ -425,27 +428,38 @@ def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any
         wc += qvel[dnc + k]
         ww -= qvel[dnw + k]
     a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
+    slip = I[rec.SLIP] != 0
+    vs = qvel[I[rec.JS]] if slip else 0.0  # the slip parts: −ṡ (car), +ṡ (counterweight)
     c_c, c_w = tdamp[I[rec.TC]], tdamp[I[rec.TW]]
     fix = I[rec.SEG_FIX] != 0
     if I[rec.SEG_PREV] != 0:
         ac0, bc0, aw0, bw0 = R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW]
-        dac, dbc, daw, dbw = a_c - ac0, b_c - bc0, a_w - aw0, b_w - bw0
+        vs0 = R[rec.SEG_VS]
+        dac, dbc, daw, dbw, dvs = a_c - ac0, b_c - bc0, a_w - aw0, b_w - bw0, vs - vs0
         if I[rec.TRACK] != 0:  # the dropped coupling's work over the last step
-            R[rec.SEG_WINT] += h * (R[rec.SEG_CC] * (ac0 * dbc + bc0 * dac)
-                                    + R[rec.SEG_CW] * (aw0 * dbw + bw0 * daw))
+            R[rec.SEG_WINT] += h * (
+                R[rec.SEG_CC] * (ac0 * dbc + bc0 * dac - (ac0 + bc0) * dvs - vs0 * (dac + dbc))
+                + R[rec.SEG_CW] * (aw0 * dbw + bw0 * daw + (aw0 + bw0) * dvs
+                                   + vs0 * (daw + dbw)))
         if fix:
-            fa_c, fb_c = -c_c * dbc, -c_c * dac  # along a_c and along b_c
-            fa_w, fb_w = -c_w * dbw, -c_w * daw
+            fa_c, fb_c = -c_c * (dbc - dvs), -c_c * (dac - dvs)  # along a_c and along b_c
+            fa_w, fb_w = -c_w * (dbw + dvs), -c_w * (daw + dvs)
             applied[I[rec.J1]] += fa_c + fa_w
             applied[I[rec.J3]] += r * (fa_c - fa_w)
             # b = −(the top node's z Jacobian) on both sides (car up +; counterweight nodes:
             # z = −(down + speed)): a force φ along b is −φ in z on the top node's body.
             xfrc[6 * I[rec.TOPC] + 2] = -fb_c
             xfrc[6 * I[rec.TOPW] + 2] = -fb_w
+            fs = 0.0
+            if slip and I[rec.MODE] != 0:  # along the slip parts (−1 car, +1 counterweight)
+                fs = c_c * (dac + dbc) - c_w * (daw + dbw)
+                applied[I[rec.JS]] += fs
             if I[rec.TRACK] != 0:  # its work over this step, at this step's velocities
-                R[rec.SEG_WINT] += h * (fa_c * a_c + fb_c * b_c + fa_w * a_w + fb_w * b_w)
+                R[rec.SEG_WINT] += h * (fa_c * a_c + fb_c * b_c + fa_w * a_w + fb_w * b_w
+                                        + fs * vs)
     I[rec.SEG_PREV] = 1
     R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW] = a_c, b_c, a_w, b_w
+    R[rec.SEG_VS] = vs
     R[rec.SEG_CC], R[rec.SEG_CW] = c_c, c_w
 
 

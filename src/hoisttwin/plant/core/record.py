@@ -58,6 +58,8 @@ FIELDS = (
     # the top links' coupling restored (SEG_FIX 1: on): the top nodes' bodies (the end
     # bodies with one link) and the address of xfrc_applied
     "SEG_FIX", "TOPC", "TOPW", "A_XFRC",
+    # the slip speed ṡ at the previous step (the top links' third part, with slip)
+    "SEG_VS",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
