@@ -59,6 +59,7 @@ nav:
       - Drive control: control.md
       - Rope slip: slip.md
       - Ropes beyond lumped masses: ropes.md
+      - "Segmented MuJoCo twin: the core's per-step body": segmented_twin.md
       - "Hoistway: roping, compensation ropes": hoistway.md
       - Events and traction tests: events.md
       - "Safety chain: governor, safety gear, buffers, brake sets": safety_chain.md

@@ -701,8 +701,11 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     (:class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`); the solver JSON says which ran.
     """
     if scenario.start != "equilibrium":
-        raise ParameterError(f"start = {scenario.start!r}: the segmented ropes start from "
-                             "static equilibrium only")
+        # Unstretched links start on the corner of their dead band (damping off, the
+        # explicit spring beyond its limit): tried, it diverged within 0.01 s.
+        raise ParameterError(f"start = {scenario.start!r}: the segmented MuJoCo twin starts "
+                             "from static equilibrium only; run the analytic model (--rope "
+                             "segments --model analytic)")
     twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
     twin.track_energy = track_energy
     if twin.callback == "compiled":
