@@ -450,7 +450,8 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         Rope model for every test; by default the car-stalled test runs on distributed
         ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes. Tests on
         distributed ropes run on the analytic model whatever ``model`` says (the segmented
-        MuJoCo twin has no rope slip); the row's ``model`` names the one that ran.
+        MuJoCo twin refuses the held car of the car-stalled test, docs/segmented_twin.md);
+        the row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.chain_ropes import hoistway_beyond_chain
@@ -488,8 +489,8 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         stalled_rope = "lumped" if hoistway_beyond_chain(p) else "segments"
         test_rope = rope or (stalled_rope if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
-        # The segmented MuJoCo twin has no rope slip: distributed ropes with slip are the
-        # analytic model's (the row's model column says which ran).
+        # The segmented MuJoCo twin refuses stall_car (a moving car stopped at once): the
+        # distributed-rope rows are the analytic model's (the row's model column says which).
         test_model = "analytic" if test_rope == "segments" else model
         try:
             result = simulate(scenario, test_model, rope=test_rope, rope_segments=segments)

@@ -46,8 +46,15 @@ tree — between separate trees it keeps the diagonal and drops the coupling, wh
 every node a tree of its own made the implicit step act as ~5× the node mass and put the
 car-rope mode 7 % low at h = 1.25e-4 s (measured). Hence the nested chain: every link but
 the top one lies inside its rope's tree and is integrated exactly; only the top link couples
-the rope to the machine (docs/ropes.md §2 gives what that leaves). The speed-loop limit
-(:func:`~hoisttwin.plant.mujoco_twin.speed_loop_step_limit`) holds as for the lumped twin.
+the rope to the machine, and the coupling the step drops there is restored per step
+(:func:`hoisttwin.plant.core.mujoco_step._top_coupling`; docs/segmented_twin.md). The
+speed-loop limit (:func:`~hoisttwin.plant.mujoco_twin.speed_loop_step_limit`) holds as for
+the lumped twin.
+
+**The per-step body.** :class:`SegmentedTwin` is a
+:class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`: the core's ``before_step`` and
+``control_step`` run the drive, events, safety chain, buffers and slip, and
+``segment_ropes`` writes the numbers above, in Python or compiled (``callback``).
 """
 
 from __future__ import annotations
@@ -59,6 +66,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from hoisttwin import interrupt
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams, ParameterError
 from hoisttwin.plant import native
@@ -657,15 +665,18 @@ class SegmentedTwin(MujocoTwin):
         try:
             record(0)
             E[0] = 0.0
-            for i in range(1, n):
-                steps += self.advance(float(t_samples[i]))
-                record(i)
-                if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
-                    check_recorded(self.params, t_samples, out["q"], out["v"], out["M"],
-                                   max(i - 200, 0), i, cause=self._cause,
-                                   limits=self._analytic.limits)
-                if progress is not None and i % 200 == 0:
-                    progress(float(t_samples[i]))
+            # A signal while stepping only sets a flag (a ctypes callback cannot raise);
+            # advance checks it after each sample interval.
+            with interrupt.deferred():
+                for i in range(1, n):
+                    steps += self.advance(float(t_samples[i]))
+                    record(i)
+                    if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed
+                        check_recorded(self.params, t_samples, out["q"], out["v"], out["M"],
+                                       max(i - 200, 0), i, cause=self._cause,
+                                       limits=self._analytic.limits)
+                    if progress is not None and i % 200 == 0:
+                        progress(float(t_samples[i]))
             if progress is not None:
                 progress(float(t_samples[-1]))
         finally:
