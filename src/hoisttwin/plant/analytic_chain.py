@@ -3,7 +3,9 @@
 Each rope as N links and N − 1 point masses (docs/ropes.md §2), the same discretisation as
 the segmented MuJoCo twin, so that distributed ropes have an analytic reference exactly as
 lumped ones do. Everything else — the drive, slip on the sheave, brake, buffers, events —
-is the lumped model's, through the same laws, and the run goes through the same hybrid
+is the lumped model's, through the same laws, and so is the hoistway (i:1 roping,
+compensation ropes and travelling cable on the end bodies, the tie-down, the deflector's
+inertia: docs/hoistway.md §6), and the run goes through the same hybrid
 integrator (:func:`hoisttwin.plant.analytic.integrate`), with the Jacobian by central
 differences of the compiled equations as for the lumped model (21 + 4·(N − 1) states).
 """
@@ -28,6 +30,7 @@ from hoisttwin.plant.chain_ropes import (
     SegmentedRopes,
     chain_link_columns,
     chain_mechanical_energy,
+    stored_energy_beyond_ropes,
 )
 from hoisttwin.plant.result import RunResult
 from hoisttwin.plant.scenario import Scenario
@@ -55,10 +58,12 @@ class ChainModel(AnalyticModel):
     """
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS) -> None:
-        super().__init__(scenario)
-        self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments)
+        # Before the lumped constructor: its parameter record takes the tie-down's reference
+        # from this model's initial state.
+        self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments, hoistway=True)
         self.n = segments
         self.state_names = (*STATE_NAMES, *node_state_names(segments))
+        super().__init__(scenario)
         self._work = np.zeros((4, segments))
         from hoisttwin.plant.core import compiled
 
@@ -115,32 +120,33 @@ class ChainModel(AnalyticModel):
         e, ed = np.zeros(self.n), np.zeros(self.n)
         out = []
         for side, name in ((0, "car"), (1, "cw")):
-            chain_links(x, self.n, side, self.r, s, vs, e, ed)
+            chain_links(x, self.n, side, self.r, s, vs, e, ed, self.chain.ratio)
             c = self.chain.chain(name, float(x[3]))
             out.append(tension(c.link_stiffness_N_per_m, c.link_damping_N_s_per_m,
                                float(e[0]), float(ed[0])))
         return out[0], out[1]
 
     def initial_state(self) -> np.ndarray:
-        """Static equilibrium with q3 = p/r (p the start position), or the zero start."""
+        """Static equilibrium with q3 = i·p/r (p the start position, i the roping ratio), or
+        the zero start."""
         p = self.scenario.start_position_m
         m = self.n - 1
+        i = self.chain.ratio
         if self.scenario.start == "zero":
             x = np.zeros(len(self.state_names))
-            x[STATE_INDEX["q3"]] = p / self.r
+            x[STATE_INDEX["q3"]] = i * p / self.r
             x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
-            x[21:21 + m] = p
-            x[21 + m:21 + 2 * m] = p
+            x[21:21 + 2 * m] = i * p  # the nodes in rope coordinates
             return x
         q4 = p
         for _ in range(50):  # the car where the stretched ropes hold it (a fixed point)
             m2, m3 = self.chain.lumped.side_masses(q4)
-            q1 = -(float(m2) + float(m3)) * self.g / self.k1
-            new = q1 + p - float(self.chain.static_elongations("car", q4).sum())
+            q1 = -(float(m2) + float(m3)) * self.g / (i * self.k1)
+            new = p + (q1 - float(self.chain.static_elongations("car", q4).sum())) / i
             if new == q4:
                 break
             q4 = new
-        return self.equilibrium_at(q4, p / self.r)
+        return self.equilibrium_at(q4, i * p / self.r)
 
     def equilibrium_at(self, q4: float, rotor_angle_rad: float | None = None) -> np.ndarray:
         """Static equilibrium with the car at ``q4`` (m); the rotor angle follows from the
@@ -149,23 +155,26 @@ class ChainModel(AnalyticModel):
         them apart; used with the angle the stretch gives)."""
         x = np.zeros(len(self.state_names))
         m = self.n - 1
-        ro, g, r = self.chain, self.g, self.r
+        ro, g, r, i = self.chain, self.g, self.r, self.chain.ratio
         m2, m3 = (float(v) for v in ro.lumped.side_masses(q4))
-        q1 = -(m2 + m3) * g / self.k1
+        # The frame carries both sheave tensions, (m2 + m3)·g/i (the top links and the rim
+        # half-nodes); the rope ends sit at i·q4 and i·q5.
+        q1 = -(m2 + m3) * g / (i * self.k1)
         e_car, e_cw = ro.static_elongations("car", q4), ro.static_elongations("cw", q4)
-        q3 = (q4 - q1 + float(e_car.sum())) / r if rotor_angle_rad is None else rotor_angle_rad
-        q5 = -q1 + r * q3 + float(e_cw.sum())
+        q3 = (i * q4 - q1 + float(e_car.sum())) / r if rotor_angle_rad is None \
+            else rotor_angle_rad
+        q5 = (-q1 + r * q3 + float(e_cw.sum())) / i
         x[STATE_INDEX["q1"]] = q1
         x[STATE_INDEX["q2"]] = -self.loop.balance_torque(m2, m3) / self.k2
         x[STATE_INDEX["q3"]] = q3
         x[STATE_INDEX["q4"]] = q4
         x[STATE_INDEX["q5"]] = q5
-        # Node j carries the links below it: y_j = q4 + Σ_{i>j} e_i (car, up +),
-        # q5 − Σ_{i>j} e_i (counterweight, down +).
-        below_c = np.cumsum(e_car[::-1])[::-1]  # Σ_{i≥k} e_i, k = 1…N
+        # Node j carries the links below it: y_j = i·q4 + Σ_{k>j} e_k (car, up +),
+        # i·q5 − Σ_{k>j} e_k (counterweight, down +).
+        below_c = np.cumsum(e_car[::-1])[::-1]  # Σ_{l≥k} e_l, k = 1…N
         below_w = np.cumsum(e_cw[::-1])[::-1]
-        x[21:21 + m] = q4 + below_c[1:]
-        x[21 + m:21 + 2 * m] = q5 - below_w[1:]
+        x[21:21 + m] = i * q4 + below_c[1:]
+        x[21 + m:21 + 2 * m] = i * q5 - below_w[1:]
         return x
 
     def node_elongations(self, y: np.ndarray, vy: np.ndarray, q: np.ndarray, v: np.ndarray
@@ -173,10 +182,11 @@ class ChainModel(AnalyticModel):
         """Per side, (u, u̇) of links 2…N at the samples from the node states (the segmented
         twin's node coordinates, for :func:`chain_link_columns`)."""
         m = self.n - 1
+        i = self.chain.ratio
         out = {}
         for side, col, sg, off in (("car", 3, 1.0, 0), ("cw", 4, -1.0, m)):
-            pos = np.column_stack([y[:, off:off + m], q[:, col]])
-            vel = np.column_stack([vy[:, off:off + m], v[:, col]])
+            pos = np.column_stack([y[:, off:off + m], i * q[:, col]])
+            vel = np.column_stack([vy[:, off:off + m], i * v[:, col]])
             out[side] = (sg * (pos[:, :-1] - pos[:, 1:]), sg * (vel[:, :-1] - vel[:, 1:]))
         return out
 
@@ -206,6 +216,8 @@ def simulate_analytic_chain(scenario: Scenario, *, segments: int = DEFAULT_SEGME
     nodes = model.node_elongations(x[:, 21:21 + 2 * m], x[:, 21 + 2 * m:21 + 4 * m], q, v)
     result.columns.update(chain_link_columns(model.chain, model.r, q, v, nodes,
                                              result.columns))
-    result.energy["E_mech"] = chain_mechanical_energy(model.chain, scenario.params.machine, q,
-                                                      v, nodes)
+    result.energy["E_mech"] = chain_mechanical_energy(
+        model.chain, scenario.params.machine, q, v, nodes,
+        deflector_at_rotor_kg_m2=scenario.params.deflector_inertia_at_rotor_kg_m2) \
+        + stored_energy_beyond_ropes(scenario, q)
     return result
