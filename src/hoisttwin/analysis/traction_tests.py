@@ -49,7 +49,8 @@ from hoisttwin.plant.analytic import ShaftLimitError
 from hoisttwin.plant.result import RunResult
 
 __all__ = ["verdict_text", "TractionTestResult", "TractionTestReport", "traction_test_scenarios",
-           "run_traction_tests", "adapt_to_machine", "judge", "TABLE_COLUMNS",
+           "run_traction_tests", "adapt_to_machine", "judge", "stalled_condition",
+           "TABLE_COLUMNS", "STALLED_WEIGHT_SHARE", "STALLED_BEYOND_SOLID_M",
            "MIN_EMERGENCY_DECEL_M_S2", "MAX_DECEL_M_S2", "REST_SPEED_M_S", "STALLED_SEGMENTS"]
 
 #: Smallest mean car deceleration of an emergency stop, m/s² (EN 81-50 §5.11.2: the
@@ -161,6 +162,59 @@ def _sheave_deceleration(result: RunResult, t_event: float) -> float | None:
     return float((w[i0] - w[i1]) / (t[i1] - t[i0]))
 
 
+#: Share of the counterweight's weight its buffer must carry for the car-stalled condition
+#: (the counterweight resting on its buffer, EN 81-50's T2 = the hanging rope alone).
+STALLED_WEIGHT_SHARE = 0.9
+
+
+def stalled_condition(result: RunResult, hand: dict[str, Any], row: dict[str, Any],
+                      i0: int) -> None:
+    """What a car-stalled verdict rests on, into ``row`` (in place).
+
+    The condition the hand formula takes — the counterweight's weight on its buffer — must
+    have been reached after ``i0`` (the buffer carrying :data:`STALLED_WEIGHT_SHARE` of the
+    counterweight's weight), else the verdict is not evaluable, never met. A verdict that
+    differs from the hand formula names what the formula lacks: the tie-down pulling the
+    car down, the counterweight-side tension at the sheave differing from the hanging fall's
+    weight (T2), or the car side's (T1) differing from m2·g/i.
+    """
+    p = result.scenario.params
+    g = p.environment.gravity_m_s2
+    weight = p.car.counterweight_mass_kg * g
+    carried = float(np.max(result["counterweight_buffer_force_N"][i0:]))
+    if carried < STALLED_WEIGHT_SHARE * weight:
+        row["simulated_met"] = None
+        row["verdict_reason"] = (
+            f"not evaluable: the counterweight stopped with its buffer carrying "
+            f"{1e-3 * carried:.1f} kN of its {1e-3 * weight:.1f} kN weight, so the stalled "
+            f"condition was not reached (simulated: {row['verdict_reason']}); use the hand "
+            f"formula ({verdict_text(hand['met'])})")
+        return
+    if row["simulated_met"] == hand["met"]:
+        return
+    lacks = []
+    t1, t2 = float(result["rope_tension_car_N"][i0]), float(result["rope_tension_cw_N"][i0])
+    t_slip = t1 / hand["available_ratio"]
+    if t2 > t_slip:
+        # The ropes hold until the counterweight side has unloaded to T1/e^(f·α); the rope
+        # paid out meanwhile is its stretch relief, ΔT·(i·L)/(E·A), the car's i times less.
+        lift = (t2 - t_slip) * float(result["rope_length_cw_m"][i0]) / p.rope.axial_stiffness_N
+        lacks.append(f"the counterweight rope's stretch: the ropes hold until its tension "
+                     f"at the sheave falls from {1e-3 * t2:.2f} kN to T1/e^(f·α) = "
+                     f"{1e-3 * t_slip:.2f} kN, the drive lifting the car by ≈ ΔT·L/(E·A) = "
+                     f"{1e3 * lift:.1f} mm")
+    v = float(result["car_speed_m_s"][i0])
+    if v > 0.0:
+        lacks.append(f"the car coasting up v²/(2g) = {1e3 * v * v / (2.0 * g):.1f} mm")
+    td = result.columns.get("tie_down_force_N")
+    if td is not None and float(np.max(td[i0:])) > 0.0:
+        lacks.append(f"the tie-down holding the compensation loop with up to "
+                     f"{1e-3 * float(np.max(td[i0:])):.1f} kN, pulling the car down")
+    what = "; ".join(lacks) if lacks else "the rope and car dynamics after the rest"
+    row["verdict_reason"] += (f" — the hand formula says {verdict_text(hand['met'])}; "
+                              f"physics it lacks: {what}")
+
+
 def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str, Any]:
     """The simulated verdict and the table row of one traction test (see the module text)."""
     tt = sf.traction_test
@@ -257,14 +311,21 @@ def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str
             i0 = int(on[0])
             lift = float(np.max(x[i0:]) - x[i0])
             row["car_lift_m"] = lift
-            row["slip_distance_m"] = float(np.max(np.abs(slip[i0:] - slip[i0])))
-            met = lift <= tol and row["slip_distance_m"] > tol
-            row["simulated_met"] = bool(met)
-            row["verdict_reason"] = (
-                f"car not lifted ({1e3 * lift:.1f} mm ≤ {1e3 * tol:g} mm), ropes slipped "
-                f"{1e3 * row['slip_distance_m']:.0f} mm" if met else
-                f"car lifted {1e3 * lift:.1f} mm after the counterweight rested on its "
-                f"buffer (> {1e3 * tol:g} mm)")
+            row["slip_distance_m"] = slip_d = float(np.max(np.abs(slip[i0:] - slip[i0])))
+            lifted, slipped = lift > tol, slip_d > tol
+            row["simulated_met"] = bool(not lifted and slipped)
+            if not lifted and slipped:
+                row["verdict_reason"] = (f"car not lifted ({1e3 * lift:.1f} mm ≤ {1e3 * tol:g} "
+                                         f"mm), ropes slipped {1e3 * slip_d:.0f} mm")
+            elif lifted:
+                row["verdict_reason"] = (f"car lifted {1e3 * lift:.1f} mm after the "
+                                         f"counterweight rested on its buffer (> "
+                                         f"{1e3 * tol:g} mm)")
+            else:
+                row["verdict_reason"] = (f"neither lifted ({1e3 * lift:.1f} mm) nor slipped "
+                                         f"({1e3 * slip_d:.1f} mm): the drive did not turn on "
+                                         "against the resting counterweight")
+            stalled_condition(result, hand, row, i0)
     t_rest = _rest_time(result) if row["rope"] == "lumped" else None
     if t_rest is not None and hand["must"] == "hold" and row["simulated_met"] is False:
         # Ropes that slid beyond the tolerance before any body came to rest on its buffer
@@ -410,22 +471,67 @@ def adapt_to_machine(sf: ScenarioFile, params: HoistParams) -> tuple[ScenarioFil
     return dataclasses.replace(sf, trips=trips, events=events, settings=settings), note
 
 
+#: How far a car-stalled trip drives on beyond a hydraulic counterweight buffer's solid
+#: stop, m (rope travel): the drive keeps turning "up" after the counterweight rests there.
+STALLED_BEYOND_SOLID_M = 0.1
+#: Time a car-stalled run lasts after its trip's reference has ended, s.
+_STALLED_SETTLE_S = 3.0
+
+
 def _adapt_stalled(sf: ScenarioFile, params: HoistParams) -> tuple[ScenarioFile, str]:
-    """The car-stalled trip up, kept within the counterweight buffer's runby and 90 % of its
-    stroke (the reference may not drive beyond the stroke): the counterweight still lands
-    on its buffer and the drive turns on against it."""
+    """The car-stalled trip up, as far as the counterweight needs to rest on its buffer.
+
+    Linear buffers: within the runby and 90 % of the stroke (the buffer carries the
+    counterweight's weight well before, and a linear buffer has no solid stop beyond it).
+    Hydraulic buffers carry the weight only at the end of their stroke — the orifice law
+    resists motion and the weak return spring holds a fraction of it — so the trip runs the
+    runby and the whole stroke (as far as a scenario's reference may go), the run lasting
+    :data:`_STALLED_SETTLE_S` after the reference has ended; :func:`_beyond_the_stop` then
+    drives on beyond the solid stop."""
     import dataclasses
+
+    from hoisttwin.plant.trajectory import trip_sequence
 
     b = params.buffers
     if b is None or len(sf.trips) != 1 or "distance_m" not in sf.trips[0]:
         return sf, ""
-    reach = b.counterweight_runby_m + 0.9 * b.counterweight_stroke_m
     d = sf.trips[0]["distance_m"]
-    if d <= reach:
-        return sf, ""
-    note = (f"adapted to this machine: trip up {reach:.3f} m instead of {d:g} m (the "
-            "counterweight buffer's runby and 90 % of its stroke)")
-    return dataclasses.replace(sf, trips=[{**sf.trips[0], "distance_m": reach}]), note
+    if b.type == "hydraulic":
+        reach = b.counterweight_runby_m + b.counterweight_stroke_m
+        why = (f"the counterweight buffer's runby, its whole stroke and "
+               f"{STALLED_BEYOND_SOLID_M:g} m beyond: a hydraulic buffer carries the weight "
+               "at its solid stop only")
+    else:
+        reach = b.counterweight_runby_m + 0.9 * b.counterweight_stroke_m
+        if d <= reach:
+            return sf, ""
+        why = "the counterweight buffer's runby and 90 % of its stroke"
+    beyond = STALLED_BEYOND_SOLID_M if b.type == "hydraulic" else 0.0
+    trips = [{**sf.trips[0], "distance_m": reach}]
+    ref = trip_sequence(((trips[0]["start_s"], reach + beyond),),
+                        limits=params.replace(dict(sf.overrides)).profile)
+    grid = DEFAULT_SAMPLE_INTERVAL_S
+    duration = max(float(sf.settings["duration_s"]),
+                   math.ceil((ref.trips[0].end_s + _STALLED_SETTLE_S) / grid) * grid)
+    note = (f"adapted to this machine: trip up {reach + beyond:.3f} m instead of {d:g} m "
+            f"({why})")
+    return dataclasses.replace(sf, trips=trips,
+                               settings={**sf.settings, "duration_s": duration}), note
+
+
+def _beyond_the_stop(scenario: Any) -> Any:
+    """The car-stalled run on hydraulic buffers: its trip :data:`STALLED_BEYOND_SOLID_M`
+    beyond the counterweight buffer's solid stop, where the drive must turn on against the
+    resting counterweight. (A scenario file's reference may not pass the stroke; the shaft
+    guard still watches the car — runby, stroke and the overtravel beyond — so a car the
+    ropes haul up ends the run as the car leaving the shaft, a verdict of not met.)"""
+    import dataclasses
+
+    b = scenario.params.buffers
+    if b is None or b.type != "hydraulic" or not scenario.trips or len(scenario.trips) != 1:
+        return scenario
+    (start, d), = scenario.trips
+    return dataclasses.replace(scenario, trips=((start, d + STALLED_BEYOND_SOLID_M),))
 
 
 def run_traction_tests(params: HoistParams | str | None = None, *, model: str = "analytic",
@@ -448,12 +554,13 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         ``progress(i, n, name)`` before each test.
     rope : {"lumped", "segments"}, optional
         Rope model for every test; by default the car-stalled test runs on distributed
-        ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes. Tests on
+        ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes, rerun on
+        distributed ropes when a body comes to rest on its buffer before their verdict is
+        decided (lumped ropes cannot judge that, :func:`judge`). Tests on
         distributed ropes run on the analytic model whatever ``model`` says (the segmented
         MuJoCo twin has no rope slip); the row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
-    from hoisttwin.plant.chain_ropes import hoistway_beyond_chain
     from hoisttwin.plant.simulate import simulate
 
     names = names or traction_test_scenarios()
@@ -483,10 +590,11 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         if sf.traction_test.get("friction", "en81-50") == "en81-50":
             mu = {"traction.friction_coefficient": hand["friction_coefficient"]}
         scenario = build_scenario(sf, params=p.replace(mu), overrides={}, coupling="slip")
-        # The N-link ropes are 1:1 hoist ropes only: a machine with more of a hoistway runs
-        # the car-stalled test on lumped ropes, where judge() finds it not evaluable.
-        stalled_rope = "lumped" if hoistway_beyond_chain(p) else "segments"
-        test_rope = rope or (stalled_rope if hand["must"] == "slip" else "lumped")
+        if check == "car stalled":
+            scenario = _beyond_the_stop(scenario)
+        # The analytic N-link ropes model the whole hoistway (roping, compensation, cable,
+        # tie-down, deflector): the car-stalled test runs on them on every machine.
+        test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
         # The segmented MuJoCo twin has no rope slip: distributed ropes with slip are the
         # analytic model's (the row's model column says which ran).
@@ -510,6 +618,18 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
             tests.append(TractionTestResult(sf.name, sf, result, hand, row))
             continue
         row = judge(result, hand, sf)
+        if rope is None and test_rope == "lumped" and row["simulated_met"] is None:
+            # A body came to rest on its buffer while the lumped ropes' verdict still
+            # mattered: the distributed ropes (analytic) give the verdict instead.
+            try:
+                result = simulate(scenario, "analytic", rope="segments",
+                                  rope_segments=STALLED_SEGMENTS)
+            except ShaftLimitError as exc:
+                row = _overrun_row(sf, hand, "analytic", "segments", str(exc))
+                result = _run_until(sf, p.replace(mu), "analytic", "segments",
+                                    STALLED_SEGMENTS, exc.t_s)
+            else:
+                row = judge(result, hand, sf)
         row["adapted_to_machine"] = adapted
         tests.append(TractionTestResult(sf.name, sf, result, hand, row))
     return TractionTestReport(machine=machine, model=model, tests=tests)
