@@ -60,6 +60,7 @@ nav:
       - Rope slip: slip.md
       - Ropes beyond lumped masses: ropes.md
       - "Hoistway: roping, compensation ropes": hoistway.md
+      - "Hoistway on N-link ropes": hoistway_chain.md
       - Events and traction tests: events.md
       - "Safety chain: governor, safety gear, buffers, brake sets": safety_chain.md
       - Events (developer note): events_model.md

@@ -171,11 +171,12 @@ def test_hoistway_energy_balance_and_backends_agree():
         assert np.max(np.abs(ra[name] - rm[name])) < 1e-3 * scale
 
 
-def test_segmented_ropes_refuse_the_hoistway():
-    """The N-link ropes are 1:1 hoist ropes only: refused with the reason."""
+def test_segmented_mujoco_twin_refuses_the_hoistway():
+    """The segmented MuJoCo twin has 1:1 hoist ropes only: refused with the reason and the
+    way to run it (the analytic N-link ropes, below)."""
     sc = ht.build_case(case="case1", overrides={"roping.ratio": 2}, duration_s=2.0)
-    with pytest.raises(ParameterError, match="roping.ratio = 2"):
-        ht.simulate(sc, "analytic", rope="segments")
+    with pytest.raises(ParameterError, match=r"roping.ratio = 2 .*--model analytic"):
+        ht.simulate(sc, "mujoco", rope="segments")
 
 
 # -- deflector sheave --------------------------------------------------------------------------
@@ -316,3 +317,187 @@ def test_set_roping_ratio_on_the_command_line(tmp_path):
                  "--quiet", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["parameters"]["roping"]["ratio"] == 2
+
+
+# -- the hoistway on the analytic N-link ropes (docs/hoistway.md §6) ---------------------------
+SEGMENTS = 20
+
+
+def _chain(overrides: dict, load: str = "case1", **kw) -> ht.RunResult:
+    sc = ht.build_case(case=load, overrides=overrides, duration_s=DURATION_S, **kw)
+    return ht.simulate(sc, "analytic", rope="segments", rope_segments=SEGMENTS)
+
+
+def test_chain_two_to_one_rotor_speed_and_tension_per_fall():
+    """2:1 on 20-link ropes: at constant 6 m/s the rotor turns at 2·v/r (1e-4), and the
+    static tension per fall where the rope leaves the sheave is (m_c + m_L)·g/2 + ρA·g·L
+    at the top and the bottom landing within 0.5 % (measured: 0 and 0.06 %, the residual
+    rope oscillation after the stop)."""
+    p = thesis_params()
+    r = _chain({"roping.ratio": 2}, load="case2")
+    v = _at(r, "car_speed_m_s", 10.0)
+    assert v == pytest.approx(-6.0, abs=1e-3)
+    assert _at(r, "rotor_speed_rad_s", 10.0) == pytest.approx(2 * v / 0.2, rel=1e-4)
+    rhoA, L0, travel = p.rope.mass_per_length_kg_m, p.rope.length_beyond_travel_m, \
+        p.rope.travel_m
+    load = p.cases["case2"]
+    for t, q4 in ((1.0, 0.0), (DURATION_S - 0.5, -travel)):
+        assert abs(_at(r, "car_speed_m_s", t)) < 1e-3
+        hand_car = (p.car.car_mass_kg + load) * G / 2 + rhoA * G * (L0 - q4)
+        hand_cw = p.car.counterweight_mass_kg * G / 2 + rhoA * G * (L0 + travel + q4)
+        assert _at(r, "rope_tension_car_N", t) == pytest.approx(hand_car, rel=5e-3)
+        assert _at(r, "rope_tension_cw_N", t) == pytest.approx(hand_cw, rel=5e-3)
+
+
+def test_chain_full_compensation_balances():
+    """Full compensation on 20-link ropes: the static difference of the sheave tensions,
+    car at top vs car at bottom, changes by < 3 % of 2·ρA·g·travel (11.9 kN), against
+    ≈ 100 % without compensation."""
+    p = thesis_params()
+    rhoA, travel = p.rope.mass_per_length_kg_m, p.rope.travel_m
+    comp = {"compensation.mass_per_length_kg_m": rhoA,
+            "compensation.tension_sheave_mass_kg": 800.0, "compensation.hang_below_m": 3.0}
+    diffs = {}
+    for label, over in (("bare", {}), ("full", comp)):
+        r = _chain(over)
+        top = _at(r, "rope_tension_cw_N", 1.0) - _at(r, "rope_tension_car_N", 1.0)
+        bottom = (_at(r, "rope_tension_cw_N", DURATION_S - 0.5)
+                  - _at(r, "rope_tension_car_N", DURATION_S - 0.5))
+        diffs[label] = top - bottom
+    assert diffs["bare"] == pytest.approx(2 * rhoA * G * travel, rel=0.01)
+    assert abs(diffs["full"]) < 0.03 * 2 * rhoA * G * travel
+
+
+TIE_DOWN = {**HOISTWAY, "compensation.tie_down": True, "compensation.axial_stiffness_N": 4e7,
+            "compensation.tie_down_clearance_m": 0.05, "compensation.tie_down_force_limit_N": 5e4}
+
+
+def test_chain_hoistway_compiled_equals_python_and_holds_still():
+    """2:1, compensation with a tie-down and a travelling cable on N-link ropes: the
+    compiled right-hand side gives the Python one's bits (random states near the static
+    equilibrium, the tie-down stretched in some), and the static start does not move
+    (1e-9 m) for N = 1, 2, 20."""
+    from hoisttwin.plant.analytic_chain import ChainModel, simulate_analytic_chain
+    from hoisttwin.plant.core import chain, compiled
+
+    sc = ht.build_case(case="case2", overrides=TIE_DOWN, duration_s=1.0, buffers=True,
+                       events=[(0.5, "emergency_stop")])
+    m = ChainModel(sc, 6)
+    assert m.P[m_index("TD")] == 1.0
+    x0 = m.initial_state()
+    rng = np.random.default_rng(21)
+    for _ in range(50):
+        x = x0 + rng.normal(0.0, 1e-3, x0.size)
+        a, b = np.empty(x.size), np.empty(x.size)
+        compiled.chain_rhs(0.2, x, m.P, m.D, m.n, *m._tables, np.zeros((4, m.n)), a)
+        chain.chain_rhs(0.2, x, m.P, m.D, m.n, *m._tables, np.zeros((4, m.n)), b)
+        assert np.array_equal(a, b)
+    still = ht.build_case(case="case2", overrides=TIE_DOWN, profile="static", duration_s=1.0)
+    for n in (1, 2, 20):
+        r = simulate_analytic_chain(still, segments=n)
+        for col in ("car_position_m", "counterweight_position_m", "stator_vertical_m"):
+            assert np.max(np.abs(r[col] - r[col][0])) < 1e-9, (n, col)
+
+
+def m_index(name: str) -> int:
+    from hoisttwin.plant.core.lumped import P_FIELDS
+
+    return P_FIELDS.index(name)
+
+
+def test_chain_hoistway_energy_balance_closes():
+    """2:1 + compensation + travelling cable on 20-link ropes, the thesis trip: the energy
+    balance closes within 1e-6 of the gross motor work (measured 3e-8); the lumped ropes'
+    car position within 1 mm (measured 0.6 mm: the distributed rope mass, below)."""
+    sc = ht.build_case(case="case2", overrides=HOISTWAY, duration_s=DURATION_S)
+    r = ht.simulate(sc, "analytic", rope="segments", rope_segments=SEGMENTS)
+    eb = r.summary()["energy_balance"]
+    assert abs(eb["residual_rel_gross_motor_work"]) < 1e-6, eb
+    lumped = ht.simulate(sc, "analytic")
+    assert np.max(np.abs(r["car_position_m"] - lumped["car_position_m"])) < 1e-3
+
+
+def distributed_mass_bound_m(p, load_kg: float) -> float:
+    """How far the car on N-link ropes may stray from the car on lumped ropes, m.
+
+    The lumped ropes hang the rope's whole weight at its end, the N-link ropes spread it
+    along the rope: the static stretch of a fall of length L differs by ρA·g·L²/(2·E·A)
+    (per fall at i:1 too, the car moving 1/i of the rope's i·L). And their car-rope modes
+    differ — on lumped ropes the whole rope mass moves with the car, on N-link ropes a third
+    of it (1.8 % in frequency at the bottom of the 2:1 machine) — so the oscillations an
+    acceleration a_max excites, of amplitude a_max/ω1² (ω1 the car-rope mode at the bottom,
+    :func:`two_to_one_frequencies_Hz`), drift out of phase: at most twice that amplitude
+    apart. Sum at the longest fall: 1.4 + 8.5 mm on the 2:1 machine, 14.5 + 31.9 mm on the
+    6 m/s machine."""
+    from hoisttwin.plant.chain_ropes import SegmentedRopes
+
+    L = p.rope.length_beyond_travel_m + p.rope.travel_m
+    EA, rhoA = p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m
+    bottom = -p.rope.travel_m
+    M = SegmentedRopes(p, load_kg, SEGMENTS, hoistway=True).body_mass("car", bottom)
+    f1 = two_to_one_frequencies_Hz(L, M, p.roping.ratio, EA, rhoA, count=1)[0]
+    return rhoA * G * L**2 / (2.0 * EA) + 2.0 * p.profile.accel_max_m_s2 / (2 * math.pi * f1)**2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["highrise_6ms", "mrl_2to1_1p6ms"])
+def test_chain_vs_lumped_on_the_hoistway_machines(machine):
+    """The shipped hoistway machines (deflector, full compensation with a tie-down and a
+    travelling cable at 1:1; 2:1 with a travelling cable), rated load, the case run: 20-link
+    ropes against lumped ropes, car position within :func:`distributed_mass_bound_m`
+    (46.4 mm and 10.0 mm; measured 24.1 mm and 3.3 mm) and following the static-stretch
+    difference ρA·g·(L² − L_top²)/(2·E·A) at constant speed within 1 mm; the energy
+    balance of the N-link run within 1e-6 (measured 5e-9, 1e-9)."""
+    from hoisttwin.params import load_params
+
+    p = load_params(machine)
+    sc = ht.build_case(case="rated", params=p)
+    ch = ht.simulate(sc, "analytic", rope="segments", rope_segments=SEGMENTS)
+    lu = ht.simulate(sc, "analytic")
+    assert abs(ch.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-6
+    d = ch["car_position_m"] - lu["car_position_m"]
+    assert np.max(np.abs(d)) < distributed_mass_bound_m(p, sc.load_kg)
+    q4 = lu["car_position_m"]
+    L = p.rope.length_beyond_travel_m - q4
+    static = p.rope.mass_per_length_kg_m * G * (L**2 - L[0]**2) / (2 * p.rope.axial_stiffness_N)
+    cruise = (np.abs(np.abs(lu["car_speed_m_s"]) - p.profile.speed_max_m_s) < 0.01) \
+        & (lu["time_s"] < 30.0)
+    assert cruise.sum() > 100
+    assert np.max(np.abs(d[cruise] - static[cruise])) < 1e-3
+
+
+def two_to_one_frequencies_Hz(L: float, M: float, i: int, EA: float, rhoA: float,
+                              count: int = 2) -> np.ndarray:
+    """The car on i falls of length L fixed at their tops (sheave and hitch), moving
+    together: each fall is a rope of mass ρA·L carrying M/i at its end, so
+    β·tan β = i·ρA·L/M and f = β·√(E·A/ρA)/(2π·L) (docs/hoistway.md §6)."""
+    from scipy.optimize import brentq
+
+    alpha = i * rhoA * L / M
+    out = []
+    for k in range(count):
+        beta = brentq(lambda b: b * math.tan(b) - alpha, k * math.pi + 1e-12,
+                      (k + 0.5) * math.pi - 1e-12, xtol=1e-15)
+        out.append(beta * math.sqrt(EA / rhoA) / (2 * math.pi * L))
+    return np.array(out)
+
+
+def test_chain_modes_two_to_one_closed_form():
+    """``modes --rope segments --model analytic`` on the 2:1 machine, rated load: the first
+    car-rope frequency at the top, middle and bottom landing against the 2:1 suspension's
+    closed form within 0.3 % (measured 0.16 %, 0.07 %, 0.06 %: the sheave is not quite a
+    fixed top); the lumped ropes 1.8 % low at the bottom (their rope mass sits on the car)."""
+    from hoisttwin.analysis.modes import modes_along_travel
+    from hoisttwin.params import load_params
+    from hoisttwin.plant.chain_ropes import SegmentedRopes
+
+    p = load_params("mrl_2to1_1p6ms")
+    sc = ht.build_case(case="rated", params=p)
+    pos = [0.0, -22.5, -45.0]
+    sets = modes_along_travel(sc, pos, method="analytic", rope="segments", segments=SEGMENTS)
+    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
+    for q4, ms in zip(pos, sets, strict=True):
+        f1 = next(m.frequency_Hz for m in ms.modes if m.family == "car_rope" and m.order == 1)
+        hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
+                                         p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
+        assert f1 == pytest.approx(hand[0], rel=3e-3), q4

@@ -208,9 +208,15 @@ def test_emergency_braking_scenarios_adapt_to_the_machine():
     t_dec = 0.5 + 150.0 / 6.0
     assert other.events[0]["time_s"] == pytest.approx(t_dec - lead, abs=2e-3)
     assert "adapted to this machine" in note
+    # Hydraulic buffers: the whole stroke (runby 0.2 m, stroke 0.2 m); the run drives on
+    # 0.1 m beyond the solid stop (traction_tests._beyond_the_stop) and lasts 3 s after.
     stalled, note = adapt_to_machine(load_scenario_file("en81_car_stalled"),
                                      load_params("mrl_2to1_1p6ms"))
-    assert stalled.trips[0]["distance_m"] == pytest.approx(0.2 + 0.9 * 0.2)
+    assert stalled.trips[0]["distance_m"] == pytest.approx(0.2 + 0.2)
+    assert "0.500 m" in note and "solid stop" in note
+    linear = load_params("thesis_machine").replace({"buffers.counterweight_stroke_m": 0.5})
+    stalled, note = adapt_to_machine(load_scenario_file("en81_car_stalled"), linear)
+    assert stalled.trips[0]["distance_m"] == pytest.approx(0.3 + 0.9 * 0.5)
 
 
 @pytest.mark.slow
@@ -246,3 +252,52 @@ def test_built_machine_traction_tests_agree_across_backends():
                 assert rm[key] is None or rm[key] < 1e-3, (ra["test"], key)
                 continue
             assert rm[key] == pytest.approx(ra[key], rel=tol), (ra["test"], key)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["highrise_6ms", "mrl_2to1_1p6ms"])
+def test_car_stalled_on_the_hoistway_machines(machine: str):
+    """The hoistway machines (hydraulic buffers; 1:1 with deflector, compensation, tie-down
+    and cable; 2:1 with cable) run the car-stalled test on 20-link ropes: the counterweight
+    rests on its buffer's solid stop carrying its weight, and the verdict — NOT met where the
+    hand formula says met (measured lift 75.4 and 15.9 mm) — never passes and names the
+    physics the hand formula lacks: the counterweight rope's stretch relief while the ropes
+    still hold (≈ 58.0 and 6.6 mm) and the car's coasting (4.6 and 4.1 mm)."""
+    from hoisttwin.analysis.traction_tests import STALLED_WEIGHT_SHARE
+
+    rep = run_traction_tests(machine, names=("en81_car_stalled",))
+    row = rep.rows[0]
+    assert (row["model"], row["rope"]) == ("analytic", "segments")
+    assert row["hand_met"] is True and row["simulated_met"] is False
+    assert "physics it lacks" in row["verdict_reason"]
+    assert "stretch" in row["verdict_reason"] and "coasting" in row["verdict_reason"]
+    assert row["car_lift_m"] > 0.01
+    r = rep.tests[0].result
+    p = r.scenario.params
+    weight = p.car.counterweight_mass_kg * p.environment.gravity_m_s2
+    assert np.max(r["counterweight_buffer_force_N"]) > STALLED_WEIGHT_SHARE * weight
+    assert np.max(r["counterweight_position_m"]) > p.buffers.counterweight_runby_m \
+        + p.buffers.counterweight_stroke_m - 1e-3  # on the solid stop
+
+
+def test_car_stalled_not_evaluable_before_the_buffer_carries_the_weight():
+    """A counterweight that stops on a hydraulic buffer before its solid stop (the drive
+    stopping mid-stroke: the orifice carries nothing at rest, the return spring a fraction)
+    is not at rest on its buffer in the standard's sense: not evaluable, never met."""
+    import dataclasses
+
+    from hoisttwin.analysis.traction_tests import judge
+    from hoisttwin.io.scenario_file import build_scenario, load_scenario_file
+    from hoisttwin.params import load_params
+    from hoisttwin.plant.simulate import simulate
+
+    p = load_params("mrl_2to1_1p6ms").replace({"profile.speed_max_m_s": 0.3,
+                                               "traction.friction_coefficient": 0.2})
+    sf = load_scenario_file("en81_car_stalled")
+    sf = dataclasses.replace(sf, trips=[{**sf.trips[0], "distance_m": 0.3}])
+    sc = build_scenario(sf, params=p, overrides={}, coupling="slip", duration_s=3.0)
+    r = simulate(sc, "analytic", rope="segments", rope_segments=10)
+    hand = {c["name"]: c for c in en81_50_checks(p)}["car stalled"]
+    row = judge(r, hand, sf)
+    assert row["simulated_met"] is None and row["simulated_verdict"] == "not evaluable"
+    assert "stalled condition was not reached" in row["verdict_reason"]
