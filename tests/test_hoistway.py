@@ -501,3 +501,21 @@ def test_chain_modes_two_to_one_closed_form():
         hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
                                          p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
         assert f1 == pytest.approx(hand[0], rel=3e-3), q4
+
+
+@pytest.mark.slow
+def test_chain_tie_down_jump_after_the_counterweight_strike():
+    """The counterweight strike of :func:`_jump_case` on 20-link ropes: the tie-down holds
+    the car back there too, but the car jumps farther than on lumped ropes (measured 1.263 m
+    against 1.179 m, tie-down force 181 against 148 kN): the lumped ropes stop the
+    counterweight-side rope's mass (830 kg) with the counterweight, the N-link rope runs on
+    over the sheave with the car. Energy balance within 1e-5 of the larger of the gross
+    motor work and the dissipated work (measured 1.5e-6)."""
+    rc = ht.simulate(_jump_case(True), "analytic", rope="segments", rope_segments=SEGMENTS)
+    rl = ht.simulate(_jump_case(True), "analytic")
+    v_c, jump_c = _jump(rc)
+    assert v_c == pytest.approx(4.0, abs=0.1)
+    assert 1.02 * _jump(rl)[1] < jump_c < 1.2 * _jump(rl)[1]
+    assert np.max(rc["tie_down_force_N"]) > np.max(rl["tie_down_force_N"])
+    eb = rc.summary()["energy_balance"]
+    assert abs(eb["residual_J"]) < 1e-5 * max(eb["motor_work_gross_J"], eb["dissipated_J"])
