@@ -23,9 +23,17 @@ slip coupling, and judges the simulated motion:
   (``rope="lumped"``), the verdict is **not evaluable** — a simulated "met" there would be
   a pass the physics does not support: the row then reports the simulated lift and slip
   for information, ``simulated_met`` None and the hand formula as the verdict to use.
+  The analytic N-link ropes model the whole hoistway (i:1 roping, compensation, travelling
+  cable, tie-down, deflector: docs/hoistway_chain.md), so this holds on every machine. On
+  hydraulic buffers, which carry the counterweight's weight only at their solid stop, the
+  trip runs the whole stroke and :data:`STALLED_BEYOND_SOLID_M` beyond; a rest with the
+  buffer carrying less than :data:`STALLED_WEIGHT_SHARE` of the counterweight's weight is
+  not evaluable (the stalled condition was not reached). A verdict that differs from the
+  hand formula names, with their sizes, what the static formula lacks (the counterweight
+  rope's stretch relief while the ropes still hold, the car coasting, the tie-down);
 * any other test in which a buffer is struck is judged with lumped ropes only as long as
-  the struck body does not come to rest on its buffer (then the same limit applies and the
-  verdict is not evaluable on lumped ropes).
+  the struck body does not come to rest on its buffer; if it does before the verdict is
+  decided, the test runs again on the N-link ropes (analytic), which judge it.
 
 Beside each simulated verdict stands the hand formula of the standard (T1/T2 against
 e^(f·α)) for the same machine, so a difference between them is a finding about dynamics

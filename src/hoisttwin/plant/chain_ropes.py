@@ -113,6 +113,13 @@ class SegmentedRopes:
             raise ParameterError(f"rope = 'segments': the segmented MuJoCo twin has 1:1 hoist "
                                  f"ropes only; this machine has {beyond} (expected --rope "
                                  "segments --model analytic, or rope = 'lumped')")
+        # A tension sheave with a motion of its own (a compensation model beyond weight per
+        # metre, as helper ts21's lumped one) is not in the chain: refused, not ignored.
+        sheave = getattr(params.compensation, "sheave_model", "weight")
+        if sheave != "weight":
+            raise ParameterError(f"compensation.sheave_model = {sheave!r}: the N-link ropes "
+                                 "hang the compensation as weight per metre only (expected "
+                                 "'weight', or rope = 'lumped')")
         self.n = segments
         self.lumped = RopeModel(params, load_kg)
         self.EA_N = self.lumped.EA_N
