@@ -379,11 +379,12 @@ def test_chain_hoistway_compiled_equals_python_and_holds_still():
     (1e-9 m) for N = 1, 2, 20."""
     from hoisttwin.plant.analytic_chain import ChainModel, simulate_analytic_chain
     from hoisttwin.plant.core import chain, compiled
+    from hoisttwin.plant.core.lumped import P_TD
 
     sc = ht.build_case(case="case2", overrides=TIE_DOWN, duration_s=1.0, buffers=True,
                        events=[(0.5, "emergency_stop")])
     m = ChainModel(sc, 6)
-    assert m.P[m_index("TD")] == 1.0
+    assert m.P[P_TD] == 1.0
     x0 = m.initial_state()
     rng = np.random.default_rng(21)
     for _ in range(50):
@@ -397,12 +398,6 @@ def test_chain_hoistway_compiled_equals_python_and_holds_still():
         r = simulate_analytic_chain(still, segments=n)
         for col in ("car_position_m", "counterweight_position_m", "stator_vertical_m"):
             assert np.max(np.abs(r[col] - r[col][0])) < 1e-9, (n, col)
-
-
-def m_index(name: str) -> int:
-    from hoisttwin.plant.core.lumped import P_FIELDS
-
-    return P_FIELDS.index(name)
 
 
 def test_chain_hoistway_energy_balance_closes():
