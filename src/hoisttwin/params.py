@@ -568,6 +568,8 @@ _OPTIONAL_KEYS: dict[str, dict[str, Any]] = {
 #: F = c_h·ẋ²/(1 − x/S) gives a constant deceleration at its design strike
 #: (docs/safety_chain.md §1).
 BUFFER_TYPES = ("linear", "hydraulic")
+#: How the compensation's tension sheave is modelled (docs/hoistway.md §3, §3a).
+SHEAVE_MODELS = ("weight", "moving")
 
 
 @dataclass(frozen=True)
@@ -760,6 +762,10 @@ class CompensationParams(_Validated):
     tie_down_clearance_m: float = _spec(
         "m", "how far the tension sheave may rise before the tie-down holds it", 0.0, True,
         plausible=(0.0, 1.0))
+    sheave_model: str = _spec(
+        "", "the tension sheave: \"weight\" (its weight shared by car and counterweight, "
+        "the loop rigid while the tie-down is free) or \"moving\" (a body on its guide, hung "
+        "on the compensation ropes' stiffness; docs/hoistway.md §3a)", choices=SHEAVE_MODELS)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -770,6 +776,21 @@ class CompensationParams(_Validated):
         if self.tie_down and not self.fitted:
             raise ParameterError("compensation.tie_down = true: expected compensation ropes "
                                  "(mass_per_length_kg_m > 0) to hold down")
+        if self.sheave_model == "moving":
+            if self.tension_sheave_mass_kg <= 0.0:
+                raise ParameterError(f"compensation.tension_sheave_mass_kg = "
+                                     f"{self.tension_sheave_mass_kg:g}: expected > 0 kg with "
+                                     "compensation.sheave_model = \"moving\"")
+            if self.axial_stiffness_N <= 0.0:
+                raise ParameterError(f"compensation.axial_stiffness_N = "
+                                     f"{self.axial_stiffness_N:g}: expected the compensation "
+                                     "ropes' E·A > 0 N with compensation.sheave_model = "
+                                     "\"moving\"")
+
+    @property
+    def moving_sheave(self) -> bool:
+        """Whether the tension sheave is a body of its own (``sheave_model = "moving"``)."""
+        return self.fitted and self.sheave_model == "moving"
 
     @property
     def fitted(self) -> bool:
@@ -800,7 +821,8 @@ HOISTWAY_DEFAULTS: dict[str, dict[str, Any]] = {
                "deflector_vertical_m": 0.0, "deflector_inertia_kg_m2": 0.0},
     "compensation": {"mass_per_length_kg_m": 0.0, "tension_sheave_mass_kg": 0.0,
                      "hang_below_m": 0.0, "tie_down": False, "tie_down_force_limit_N": 0.0,
-                     "axial_stiffness_N": 0.0, "tie_down_clearance_m": 0.0},
+                     "axial_stiffness_N": 0.0, "tie_down_clearance_m": 0.0,
+                     "sheave_model": "weight"},
     "travelling_cable": {"mass_per_length_kg_m": 0.0, "hang_point_m": 0.0,
                          "loop_below_car_m": 0.0},
 }

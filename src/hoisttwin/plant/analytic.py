@@ -73,6 +73,7 @@ from hoisttwin.plant.ropes import (
     RopeModel,
     SlipCoupling,
     make_coupling,
+    tension_sheave_law,
     tie_down_reference_m,
     tie_down_stiffness,
 )
@@ -80,8 +81,8 @@ from hoisttwin.plant.safety import safety_record, trip_plan
 from hoisttwin.plant.sampling import ProgressFn, sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
-__all__ = ["ShaftLimitError", "STATE_NAMES", "STATE_INDEX", "AnalyticModel", "SolverSettings",
-           "equilibrium_state", "SOLVER_METHODS"]
+__all__ = ["ShaftLimitError", "STATE_NAMES", "STATE_INDEX", "SHEAVE_STATES", "AnalyticModel",
+           "SolverSettings", "equilibrium_state", "SOLVER_METHODS"]
 
 class ShaftLimitError(SimulationError):
     """The car left the shaft (ran into the machine or into the pit): the run failed.
@@ -102,6 +103,11 @@ STATE_NAMES: tuple[str, ...] = (
 STATE_INDEX: dict[str, int] = {n: i for i, n in enumerate(STATE_NAMES)}
 N_MECH = 13  # mechanical + drive states; then energy quadratures, then controller integrals
 _N = len(STATE_NAMES)
+#: The moving tension sheave's states after :data:`STATE_NAMES` (``[compensation]
+#: sheave_model = "moving"``, docs/hoistway.md §3a): its position y_ts (m, up +, 0 where it
+#: would hang on unstretched compensation ropes) and speed (m/s).
+SHEAVE_STATES: tuple[str, ...] = ("y_ts", "v_ts")
+assert lumped.I_SHEAVE == _N
 
 #: Integration methods offered. "lsoda" (default) uses :meth:`AnalyticModel.jac`; the others exist
 #: for the benchmark and for cross-checks ("rk45" is the thesis' ode45).
@@ -146,6 +152,8 @@ BASE_ATOL = np.array([1e-10, 1e-9, 1e-8, 1e-8, 1e-8,
                       1e-7, 1e-6, 1e-6, 1e-7, 1e-7, 1e-1, 1e-8, 1e-7,
                       1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e-9, 1e-8])
 # (controller integrals: ξ_ω to 1e-9 rad = 0.2 N·m through Ki = 2e8, ξ_x to 1e-8 m·s)
+#: The moving tension sheave's position and speed, resolved as the car's.
+SHEAVE_ATOL = np.array([1e-8, 1e-7])
 
 
 def compiled_rhs() -> Callable[..., None]:
@@ -227,6 +235,11 @@ class AnalyticModel:
         #: :func:`_integrate_hybrid` fills it, :func:`make_result` reads it).
         self.safety: dict[str, Any] = {}
         self._gear_state = 0.0
+        #: The moving tension sheave's law (None: its weight in the side masses).
+        self.sheave = tension_sheave_law(p)
+        #: Names of the states, :data:`STATE_NAMES` (+ :data:`SHEAVE_STATES`).
+        self.state_names = STATE_NAMES + (SHEAVE_STATES if self.sheave is not None else ())
+        n_states = len(self.state_names)
         self.P = self._parameter_record()
         self.D = np.zeros(len(lumped.D_FIELDS))
         ref_tables = profile_tables(self.reference)
@@ -238,9 +251,9 @@ class AnalyticModel:
         self._jac = compiled.fd_jacobian
         self._jac_kind, self._links = jacobian.LUMPED, 1
         self._chain_work = np.zeros((4, 1))
-        self._jac_work = np.zeros((3, _N))
+        self._jac_work = np.zeros((3, n_states))
         #: Typical scale of each state for the Jacobian's steps (1; the torque M 1e3 N·m).
-        self._jac_scale = np.ones(_N)
+        self._jac_scale = np.ones(n_states)
         self._jac_scale[STATE_INDEX["M"]] = 1e3
         #: Raise ShaftLimitError from :meth:`rhs` when the car leaves the shaft. Set by
         #: :func:`integrate` (our implicit solvers evaluate near the solution, so the first
@@ -260,7 +273,8 @@ class AnalyticModel:
             "K1": self.k1, "C1": self.c1, "K2": self.k2, "C2": self.c2,
             "TAU": dr.time_constant_s, "ERR": self.err, "IMB": self.imb, "L0": ro.L0_m,
             "LTOT": ro.travel_m, "EA": ro.EA_N, "DPS": ro.damping_per_stiffness_s,
-            "RHOA": ro.rho_A_kg_m, "M2FIX": ro.car_side_fixed_kg, "M3FIX": ro.cw_side_fixed_kg,
+            "RHOA": ro.rho_A_kg_m, "M2FIX": ro.car_side_fixed_kg - self._sheave_share_kg(),
+            "M3FIX": ro.cw_side_fixed_kg - self._sheave_share_kg(),
             "KP": dr.kp, "KI": dr.ki, "KX": dr.kx, "KXI": dr.kxi,
             "TLIM": dr.torque_limit_N_m, "RDOT": dr.torque_rate_limit_N_m_s,
             "THESIS": dr.kind == "thesis", "SLIP": self.slip is not None,
@@ -282,8 +296,34 @@ class AnalyticModel:
             "SC": buf.car_stroke_m if buf is not None else 1.0,
             "SW": buf.counterweight_stroke_m if buf is not None else 1.0,
             **safety_record(self.safety_gear, self.scenario),
+            **self._sheave_values(),
         }
         return np.array([float(values[k]) for k in lumped.P_FIELDS])
+
+    def _sheave_share_kg(self) -> float:
+        """Half the tension sheave's mass, kg: in the static side masses of
+        :class:`~hoisttwin.plant.ropes.RopeModel`, taken out of the dynamics' when the sheave
+        moves (the compensation loop's tension carries it instead)."""
+        return 0.5 * self.sheave.mass_kg if self.sheave is not None else 0.0
+
+    def _sheave_values(self) -> dict[str, float]:
+        """TS … TSSC of the record: the moving tension sheave (docs/hoistway.md §3a), the
+        loop's e0 = q4 − q5 at the start and the tie-down's stop at the rest position plus
+        the clearance."""
+        ts = self.sheave
+        if ts is None:
+            return {"TS": 0.0, "TSM": 1.0, "TSE0": 0.0, "TSK": 0.0, "TSC": 0.0, "TSY0": 0.0,
+                    "TSSK": 0.0, "TSSC": 0.0}
+        x0 = self.initial_state()
+        return {"TS": 1.0, "TSM": ts.mass_kg, "TSE0": self.sheave_e0(x0),
+                "TSK": ts.stiffness_N_m, "TSC": ts.damping_N_s_m,
+                "TSY0": float(x0[lumped.I_SHEAVE]) + ts.clearance_m,
+                "TSSK": ts.stop_stiffness_N_m, "TSSC": ts.stop_damping_N_s_m}
+
+    def sheave_e0(self, x0: np.ndarray) -> float:
+        """e0 of the compensation loop (:func:`~hoisttwin.plant.core.laws.
+        tension_sheave_forces`): q4 − q5 of the start state ``x0``, m."""
+        return float(x0[STATE_INDEX["q4"]] - x0[STATE_INDEX["q5"]])
 
     def _tie_down_values(self) -> dict[str, float]:
         """TD, TDK, TDC and TDE0 of the record: the tie-down of the compensation's tension
@@ -301,7 +341,10 @@ class AnalyticModel:
     has_jacobian = True
 
     def atol(self, scale: float = 1.0) -> np.ndarray:
-        """Absolute tolerance per state (:data:`BASE_ATOL` times ``scale``)."""
+        """Absolute tolerance per state (:data:`BASE_ATOL`, :data:`SHEAVE_ATOL`, times
+        ``scale``)."""
+        if self.sheave is not None:
+            return np.concatenate([BASE_ATOL, SHEAVE_ATOL]) * scale
         return BASE_ATOL * scale
 
     def car_mass(self, x: np.ndarray) -> float:
@@ -387,7 +430,7 @@ class AnalyticModel:
         cost (3.7 → 2.3 µs per call measured)."""
         f, P, D = self._rhs, self.P, self.D
         starts, speedc, posc, ripple = self._tables
-        empty, n, model = np.empty, _N, self
+        empty, n, model = np.empty, len(self.state_names), self
 
         def fast_rhs(t: float, x: np.ndarray) -> np.ndarray:
             if model.guard_shaft:
@@ -461,7 +504,7 @@ class AnalyticModel:
         if self.scenario.start == "zero":
             # Everything at rest and unstretched, the car at the start position p: the rotor
             # turned by i·p/r and the counterweight moved by p keep both ropes unstretched.
-            x = np.zeros(len(STATE_NAMES))
+            x = np.zeros(len(self.state_names))
             p = self.scenario.start_position_m
             x[STATE_INDEX["q3"]] = self.i * p / self.r
             x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
@@ -496,12 +539,17 @@ def equilibrium_state(model: AnalyticModel) -> np.ndarray:
     kc, kw, _cc, _cw, m2, m3 = model.ropes.at(q4)
     q1 = -(m2 + m3) * g / (i * model.k1)
     Mbal = model.loop.balance_torque(m2, m3)
-    x = np.zeros(len(STATE_NAMES))
+    x = np.zeros(len(model.state_names))
     x[STATE_INDEX["q1"]] = q1
     x[STATE_INDEX["q2"]] = -Mbal / model.k2
     x[STATE_INDEX["q3"]] = i * p / model.r
     x[STATE_INDEX["q4"]] = q4
     x[STATE_INDEX["q5"]] = p + (m3 * g / (i * kw) - q1) / i
+    if model.sheave is not None:
+        # At rest on the loop (e0 = q4 − q5 here): each fall carries m_ts·g/2, so the loop
+        # stretches by m_ts·g/(2k) = −2·y_ts. Car and counterweight carry the same as with
+        # the sheave's weight in their side masses, so q1 … q5 are unchanged.
+        x[lumped.I_SHEAVE] = model.sheave.rest_m
     return x
 
 
@@ -998,8 +1046,10 @@ def run_model(model: AnalyticModel, settings: SolverSettings, label: str,
     energy = {k: x[:, STATE_INDEX[k]] for k in (*ENERGY_KEYS, "W_motor_gross")}
     info = {**settings.describe(), **info, **solver, "rhs_load_s": load_s}
     drive = {n: x[:, STATE_INDEX[n]] for n in CONTROLLER_STATES}
+    sheave = ({n: x[:, model.state_names.index(n)] for n in SHEAVE_STATES}
+              if model.sheave is not None else None)
     return make_result(scenario, "analytic", t, x[:, qi], x[:, vi], x[:, STATE_INDEX["M"]],
-                       energy, info, wall, drive_states=drive), x
+                       energy, info, wall, drive_states=drive, sheave=sheave), x
 
 
 def simulate_analytic(scenario: Scenario, *, progress: bool = False,

@@ -48,7 +48,13 @@ from hoisttwin.plant.core.tables import phase_table, profile_tables, ripple_tabl
 from hoisttwin.plant.events import EventPlan, validate_events
 from hoisttwin.plant.health import SimulationError, check_recorded, check_trajectory, step_cause
 from hoisttwin.plant.result import BRAKE_SLIDING_SPEED_RAD_S, ENERGY_KEYS, RunResult, make_result
-from hoisttwin.plant.ropes import NoSlipCoupling, RopeModel, SlipCoupling, make_coupling
+from hoisttwin.plant.ropes import (
+    NoSlipCoupling,
+    RopeModel,
+    SlipCoupling,
+    make_coupling,
+    tension_sheave_law,
+)
 from hoisttwin.plant.safety import safety_record
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
@@ -164,6 +170,7 @@ def build_spec(params: HoistParams, load_kg: float, *, scene: bool = False,
         place_scene(spec, params)
 
     (coupling or NoSlipCoupling.from_params(params)).install(spec)
+    _add_tension_sheave(spec, params)
     if params.buffers is not None:  # -- pit buffers (docs/events_model.md §6)
         b = params.buffers
         if buffers:  # contacts act only in runs with buffers; the pads are placed always
@@ -211,6 +218,35 @@ def set_buffer_contacts(model: mujoco.MjModel, params: HoistParams, load_kg: flo
         i = model.pair(pair).id
         model.pair_solref[i] = [-b.stiffness_N_m * d * (A + R), -b.damping_N_s_m * d * (A + R)]
         model.pair_solimp[i] = [d, d, 0.001, 0.5, 2.0]
+
+
+#: The moving tension sheave's body and slide joint (up +), added by :func:`build_spec`.
+TENSION_SHEAVE_BODY, TENSION_SHEAVE_JOINT = "tension_sheave", "tension_sheave_z"
+
+
+def _add_tension_sheave(spec: mujoco.MjSpec, params: HoistParams) -> None:
+    """The compensation's moving tension sheave (``sheave_model = "moving"``), if any: a body
+    of its mass on a vertical slide joint in the pit, centred between car and counterweight
+    ``hang_below_m`` below the bottom landing (the drawing's place; the dynamics do not
+    depend on it). Its ropes and tie-down are forces the callback applies from the laws
+    (:func:`~hoisttwin.plant.core.mujoco_step.tension_sheave_step`), not tendons: the loop
+    couples three joints, is tension-only with damping only while taut, and the stop is
+    one-sided — a tendon's spring would need the same switching per step, and a contact
+    could not be the stop's law exactly."""
+    law = tension_sheave_law(params)
+    if law is None:
+        return
+    L0, Ltot = params.rope.length_beyond_travel_m, params.rope.travel_m
+    body = spec.worldbody.add_body(
+        name=TENSION_SHEAVE_BODY,
+        pos=[0.0, 0.0, -(L0 + Ltot) - params.compensation.hang_below_m])
+    body.add_joint(name=TENSION_SHEAVE_JOINT, type=mujoco.mjtJoint.mjJNT_SLIDE,
+                   axis=[0.0, 0.0, 1.0])
+    r = params.machine.sheave_radius_m
+    body.add_geom(name="tension_sheave_disc", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                  size=[r, 0.03, 0.0], quat=[0.7071067811865476, 0.7071067811865476, 0.0, 0.0],
+                  contype=0, conaffinity=0, group=1, mass=0.0)
+    _inertial(body, law.mass_kg, 1.0)
 
 
 def _inertial(body: Any, mass_kg: float, inertia_kg_m2: float) -> None:
@@ -321,6 +357,13 @@ class MujocoTwin:
             self.slip_dadr = int(mdl.joint(SLIP_JOINT).dofadr[0])
         self.mode = SlipCoupling.STICK
         self.switches = 0
+        #: The moving tension sheave's joint addresses (None: its weight in the side masses)
+        #: and half its mass, which the static side masses hold and the dynamics' do not.
+        self.sheave_qadr = self.sheave_dadr = None
+        self._sheave_share_kg = self._analytic._sheave_share_kg()
+        if self._analytic.sheave is not None:
+            self.sheave_qadr = int(mdl.joint(TENSION_SHEAVE_JOINT).qposadr[0])
+            self.sheave_dadr = int(mdl.joint(TENSION_SHEAVE_JOINT).dofadr[0])
         # -- events (plant.events; docs/events_model.md) ----------------------------------
         #: The events as a schedule (None without events). The brake is MuJoCo's friction
         #: loss on the ``motor_gap`` tendon (q3 − q2, rotor against stator), set per step to
@@ -393,8 +436,9 @@ class MujocoTwin:
         mdl.tendon_stiffness[self.tendon_cw] = kw
         mdl.tendon_damping[self.tendon_car] = cc if elongations[0] > 0.0 else 0.0
         mdl.tendon_damping[self.tendon_cw] = cw if elongations[1] > 0.0 else 0.0
-        mdl.body_mass[self.body_car] = m2
-        mdl.body_mass[self.body_cw] = m3
+        share = self._sheave_share_kg  # 0 unless the sheave moves (AnalyticModel's record)
+        mdl.body_mass[self.body_car] = m2 - share
+        mdl.body_mass[self.body_cw] = m3 - share
         return m2, m3
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, M: float,
@@ -493,6 +537,8 @@ class MujocoTwin:
             "POSLOOP": drive.kx != 0.0 or drive.kxi != 0.0, "EVENTS": plan is not None,
             "BUFFERS": buf is not None, "MODE": self.mode, "SWITCHES": self.switches,
             "BTYPE": self.hydraulic, "TRIPPED": 0, "GEAR": 0,
+            "TS": self.sheave_qadr is not None, "ITS": self.sheave_qadr or 0,
+            "JTS": self.sheave_dadr or 0,
         }
         for name, j in zip(("J1", "J2", "J3", "J4", "J5"), self.dadr, strict=True):
             ints[name] = j
@@ -502,8 +548,10 @@ class MujocoTwin:
             "H": h, "C1": m.support_damping_N_s_per_m,
             "C2": m.support_rotational_damping_N_m_s_per_rad,
             "RHOA": ro.rho_A_kg_m, "EA": ro.EA_N, "DPS": ro.damping_per_stiffness_s,
-            "LBEYOND": ro.L0_m, "LTOT": ro.travel_m, "M2FIX": ro.car_side_fixed_kg,
-            "M3FIX": ro.cw_side_fixed_kg, "FILT": 1.0 - math.exp(-h / loop.time_constant_s),
+            "LBEYOND": ro.L0_m, "LTOT": ro.travel_m,
+            # the analytic model's (the static side masses less half a moving sheave each)
+            "M2FIX": self._analytic.P[lumped.P_M2FIX], "M3FIX": self._analytic.P[lumped.P_M3FIX],
+            "FILT": 1.0 - math.exp(-h / loop.time_constant_s),
             "IMB": imb, "TAU": drive.time_constant_s,
             "GAIN_S": self.slip.static_gain if self.slip is not None else 0.0,
             "GAIN_K": self.slip.kinetic_gain if self.slip is not None else 0.0,
@@ -528,6 +576,9 @@ class MujocoTwin:
             "GEAR_DELAY": sg.response_delay_s if sg is not None else 0.0,
             "BRAKE_DELAY": plan.delay_s if plan is not None else 0.0,
             **safety_record(sg, self.scenario),
+            # the moving tension sheave's law as the analytic model has it (one source)
+            **{k: self._analytic.P[getattr(lumped, f"P_{k}")]
+               for k in ("TSM", "TSE0", "TSK", "TSC", "TSY0", "TSSK", "TSSC")},
         }
         if drive.sheave_radius_m != loop.sheave_radius_m:  # one r for both, as in the params
             raise RuntimeError("controller and speed loop radii differ")
@@ -582,6 +633,9 @@ class MujocoTwin:
         q0, v0, M0 = x0
         mujoco.mj_resetData(self.model, self.data)
         self.set_state(q0, v0, M0, float(t0_s))
+        if self.sheave_qadr is not None:  # at rest on the loop, as the analytic start
+            self.data.qpos[self.sheave_qadr] = self._analytic.initial_state()[lumped.I_SHEAVE]
+            self.data.qvel[self.sheave_dadr] = 0.0
         self.energy[:] = 0.0
         self.xi[:] = [0.0, 0.0]
         self.switches = 0
@@ -750,8 +804,17 @@ class MujocoTwin:
                   for k, x in zip((*ENERGY_KEYS, "W_motor_gross"), self.energy, strict=True)}
         drive = {"xi_speed": np.array([self.xi[0]]), "xi_position": np.array([self.xi[1]])}
         res = make_result(self.scenario, "mujoco", t, q[None, :], v[None, :], np.array([M]),
-                          energy, {}, 0.0, drive_states=drive, reference=reference)
+                          energy, {}, 0.0, drive_states=drive, reference=reference,
+                          sheave=self.sheave_state())
         return {name: float(col[0]) for name, col in res.columns.items()}
+
+    def sheave_state(self) -> dict[str, np.ndarray] | None:
+        """The moving tension sheave's ``y_ts`` (m) and ``v_ts`` (m/s) now, as arrays of one
+        (:func:`~hoisttwin.plant.result.make_result`'s ``sheave``); None without it."""
+        if self.sheave_qadr is None:
+            return None
+        return {"y_ts": np.array([float(self.data.qpos[self.sheave_qadr])]),
+                "v_ts": np.array([float(self.data.qvel[self.sheave_dadr])])}
 
     def stop(self) -> None:
         """End the session: uninstall the callback and read back its integrated state
@@ -814,12 +877,16 @@ class MujocoTwin:
         Q, V = np.empty((n, ncol)), np.empty((n, ncol))
         Ms, E = np.empty(n), np.empty((n, self.energy.size))
         Xi = np.zeros((n, 2))  # controller integrals ξ_ω, ξ_x
+        S = np.zeros((n, 2))  # the moving tension sheave's y_ts, v_ts (zeros without it)
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
         d = self.data
         self.start(x0, float(t_samples[0]))
         try:
             qadr, dadr, aa = self._qadr_all, self._dadr_all, self.act_adr
+            its, jts = self.sheave_qadr, self.sheave_dadr
+            if its is not None:
+                S[0] = d.qpos[its], d.qvel[jts]
             limits = self._analytic.limits
             step_count = 0
             # A signal while stepping only sets a flag (a ctypes callback cannot raise);
@@ -838,6 +905,8 @@ class MujocoTwin:
                     Ms[i] = d.act[aa]
                     E[i] = self.energy
                     Xi[i] = self.xi
+                    if its is not None:
+                        S[i] = d.qpos[its], d.qvel[jts]
                     if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
                         check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
                                        cause=self._cause, limits=limits)
@@ -848,7 +917,9 @@ class MujocoTwin:
         finally:
             self.stop()
         out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
-               "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1]}
+               "xi_speed": Xi[:, 0], "xi_position": Xi[:, 1],
+               "sheave": ({"y_ts": S[:, 0], "v_ts": S[:, 1]} if self.sheave_qadr is not None
+                          else None)}
         for j, key in enumerate((*ENERGY_KEYS, "W_motor_gross")):
             out[key] = E[:, j] if self.track_energy else np.full(n, np.nan)
         return out
@@ -930,5 +1001,9 @@ def simulate_mujoco(scenario: Scenario, *, progress: bool = False,
         solver["stick_slip"] = ("per step in mjcb_control: stick cancels the slip joint's "
                                 "force (ṡ = 0 exactly), slide applies the kinetic capstan force")
     drive = {"xi_speed": out["xi_speed"], "xi_position": out["xi_position"]}
+    if twin.sheave_qadr is not None:
+        solver["tension_sheave"] = ("a body on the slide joint tension_sheave_z; the "
+                                    "compensation loop and the tie-down stop as forces "
+                                    "(qfrc_applied on it, car_z and cw_z) in mjcb_control")
     return make_result(scenario, "mujoco", t, out["q"], out["v"], out["M"], energy, solver, wall,
-                       drive_states=drive)
+                       drive_states=drive, sheave=out["sheave"])

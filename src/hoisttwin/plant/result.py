@@ -26,6 +26,8 @@ from hoisttwin.plant.core.laws import (
     hydraulic_buffer_spring,
     imbalance_force,
     ripple_torque,
+    tension_sheave_energy,
+    tension_sheave_forces,
     tie_down_tension,
 )
 from hoisttwin.plant.core.tables import ripple_table
@@ -34,6 +36,7 @@ from hoisttwin.plant.ropes import (
     RopeModel,
     make_coupling,
     rope_tension,
+    tension_sheave_law,
     tie_down_reference_m,
     tie_down_stiffness,
 )
@@ -130,8 +133,21 @@ SAFETY_COLUMNS: dict[str, tuple[str, str]] = {
     "safety_gear_force_N": ("N", "force of the safety gear on the car while it grips, up +"),
     "governor_tripped": ("-", "1 from the overspeed governor's trip on, else 0"),
 }
+#: Columns of a machine with the moving tension sheave (``[compensation] sheave_model =
+#: "moving"``, docs/hoistway.md §3a); with a tie-down, ``tie_down_force_N`` is its stop's.
+SHEAVE_COLUMNS: dict[str, tuple[str, str]] = {
+    "tension_sheave_position_m": ("m", "the compensation's tension sheave, up +, 0 where it "
+                                       "would hang on unstretched compensation ropes"),
+    "tension_sheave_speed_m_s": ("m/s", "its speed, up +"),
+    "compensation_tension_sheave_N": ("N", "tension of each compensation fall at the sheave: "
+                                           "k·e + c·de/dt of the loop while taut, else 0"),
+    "compensation_tension_car_N": ("N", "tension of the car's compensation fall at the car: "
+                                        "at the sheave + the fall's weight"),
+    "compensation_tension_cw_N": ("N", "tension of the counterweight's compensation fall at "
+                                       "the counterweight: at the sheave + the fall's weight"),
+}
 ALL_COLUMNS = {**COLUMNS, **SLIP_COLUMNS, **DRIVE_COLUMNS, **EXCITATION_COLUMNS,
-               **EVENT_COLUMNS, **HOISTWAY_COLUMNS, **SAFETY_COLUMNS}
+               **EVENT_COLUMNS, **HOISTWAY_COLUMNS, **SAFETY_COLUMNS, **SHEAVE_COLUMNS}
 
 #: Relative rotor–stator speed (rad/s) below which a sample counts as the brake holding
 #: (the analytic model holds it at exactly 0, the MuJoCo twin's friction constraint creeps
@@ -335,7 +351,8 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
                 M: np.ndarray, energy: dict[str, np.ndarray], solver: dict[str, Any],
                 wall_time_s: float,
                 drive_states: dict[str, np.ndarray] | None = None,
-                reference: dict[str, np.ndarray] | None = None) -> RunResult:
+                reference: dict[str, np.ndarray] | None = None,
+                sheave: dict[str, np.ndarray] | None = None) -> RunResult:
     """Derive every output column from the coordinates (shared by all backends).
 
     Parameters
@@ -356,6 +373,9 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         The reference the plant followed at the samples (``position_m``, ``speed_m_s``,
         ``accel_m_s2``), when it was not the scenario's (an external speed reference, the
         FMU's input); the scenario's reference by default.
+    sheave : dict, optional
+        The moving tension sheave's position ``y_ts`` (m) and speed ``v_ts`` (m/s) at the
+        samples, with ``sheave_model = "moving"`` (zeros if not given).
     """
     p = scenario.params
     r = p.machine.sheave_radius_m
@@ -426,6 +446,10 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
         e_td = np.maximum(q[:, 3] - q[:, 4] - e0, 0.0)
         e_buf = e_buf + 0.5 * td[0] * e_td**2  # its elastic energy, stored as the buffers'
         hw_cols = {"tie_down_force_N": 2.0 * Ttd}
+    sheave_cols, e_sheave, share = _sheave_columns(p, q, v, sheave, hw_cols)
+    if sheave_cols:  # the loop pulls car and counterweight down; the sheave is its own body
+        Ttd = sheave_cols["compensation_tension_sheave_N"]
+        m2, m3 = m2 - share, m3 - share
     car_accel = (i * Tc - Ttd) / m2 - g
     safety_cols: dict[str, np.ndarray] = {}
     if scenario.events or buf is not None:  # -- events, brake, buffers (events_model.md)
@@ -526,7 +550,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
                     + m.support_stiffness_N_per_m * q[:, 0] ** 2
                     + m.support_rotational_stiffness_N_m_per_rad * q[:, 1] ** 2
                     + props.stiffness_car_N_per_m * np.maximum(ec, 0.0) ** 2
-                    + props.stiffness_cw_N_per_m * np.maximum(ew, 0.0) ** 2) + e_buf
+                    + props.stiffness_cw_N_per_m * np.maximum(ew, 0.0) ** 2) + e_buf + e_sheave
     if coupling.has_slip:
         s, vs = q[:, 5], v[:, 5]
         e_mech = e_mech + 0.5 * coupling.slip_inertia_kg * vs**2
@@ -547,6 +571,7 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
     cols.update(ev_cols)
     cols.update(hw_cols)
     cols.update(safety_cols)
+    cols.update(sheave_cols)
     energy = dict(energy)
     energy["E_mech"] = e_mech
     expected = [*COLUMNS, *(SLIP_COLUMNS if coupling.has_slip else ()),
@@ -554,10 +579,45 @@ def make_result(scenario: Scenario, model: str, t: np.ndarray, q: np.ndarray, v:
                 *(EXCITATION_COLUMNS if exc_cols else ()),
                 *(EVENT_COLUMNS if ev_cols else ()),
                 *(HOISTWAY_COLUMNS if hw_cols else ()),
-                *(SAFETY_COLUMNS if safety_cols else ())]
+                *(SAFETY_COLUMNS if safety_cols else ()),
+                *(SHEAVE_COLUMNS if sheave_cols else ())]
     assert list(cols) == expected, "column list out of sync with COLUMNS"
     return RunResult(scenario=scenario, model=model, columns=cols, energy=energy, solver=solver,
                      wall_time_s=wall_time_s)
+
+
+def _sheave_columns(p: Any, q: np.ndarray, v: np.ndarray,
+                    sheave: dict[str, np.ndarray] | None, hw_cols: dict[str, np.ndarray]
+                    ) -> tuple[dict[str, np.ndarray], Any, Any, Any]:
+    """The moving tension sheave's columns (:data:`SHEAVE_COLUMNS`; ``tie_down_force_N``
+    into ``hw_cols``), its kinetic and elastic energy (J) and the mass to take from each
+    static side mass (half the sheave, kg; the loop's tension carries it), by
+    :func:`~hoisttwin.plant.core.laws.tension_sheave_forces`. Empty without it."""
+    law = tension_sheave_law(p)
+    if law is None:
+        return {}, 0.0, 0.0
+    n = len(q)
+    y = np.asarray(sheave["y_ts"], dtype=float) if sheave is not None else np.zeros(n)
+    vy = np.asarray(sheave["v_ts"], dtype=float) if sheave is not None else np.zeros(n)
+    q4, q5, v4, v5 = q[:, 3], q[:, 4], v[:, 3], v[:, 4]
+    e0 = float(q4[0] - q5[0]) if n else 0.0  # q4 − q5 of the start (AnalyticModel.sheave_e0)
+    y_stop = (float(y[0]) if n else 0.0) + law.clearance_m
+    args = [(float(a), float(b), float(c), float(d), float(e), float(f), e0,
+             law.stiffness_N_m, law.damping_N_s_m, y_stop, law.stop_stiffness_N_m,
+             law.stop_damping_N_s_m) for a, b, c, d, e, f in zip(q4, q5, v4, v5, y, vy,
+                                                                    strict=True)]
+    forces = np.array([tension_sheave_forces(*a) for a in args]).reshape(n, 2)
+    energy = np.array([tension_sheave_energy(*a)[0] for a in args]).reshape(n)
+    T = forces[:, 0]
+    if law.stop_stiffness_N_m > 0.0:
+        hw_cols["tie_down_force_N"] = forces[:, 1]
+    comp = p.compensation
+    w = comp.mass_per_length_kg_m * p.environment.gravity_m_s2
+    cols = {"tension_sheave_position_m": y, "tension_sheave_speed_m_s": vy,
+            "compensation_tension_sheave_N": T,
+            "compensation_tension_car_N": T + w * (comp.hang_below_m + p.rope.travel_m + q4 - y),
+            "compensation_tension_cw_N": T + w * (comp.hang_below_m - q5 - y)}
+    return cols, energy + 0.5 * law.mass_kg * vy**2, 0.5 * law.mass_kg
 
 
 def energy_balance(result: RunResult) -> dict[str, float]:

@@ -34,6 +34,8 @@ import numpy as np
 from hoisttwin.constants import JOINTS, SLIP_JOINT
 from hoisttwin.params import HoistParams
 from hoisttwin.plant.core.laws import (
+    TIE_DOWN_STOP_OMEGA_RAD_S,
+    TIE_DOWN_STOP_ZETA,
     capstan_low,
     capstan_mode_after,
     capstan_switching,
@@ -43,7 +45,7 @@ from hoisttwin.plant.core.laws import (
 from hoisttwin.plant.traction import Capstan
 
 __all__ = ["RopeModel", "RopeState", "RopeProperties", "rope_tension", "tie_down_stiffness",
-           "tie_down_reference_m", "Coupling",
+           "tie_down_reference_m", "TensionSheave", "tension_sheave_law", "Coupling",
            "NoSlipCoupling", "SlipCoupling", "COUPLINGS", "make_coupling"]
 
 
@@ -180,9 +182,10 @@ def tie_down_stiffness(params: HoistParams) -> tuple[float, float] | None:
     """(k, c) of the compensation loop held by the tie-down, N/m and N·s/m: its E·A over the
     loop's length 2·``hang_below_m`` + L_tot (the same at every car position: what the car
     side loses the counterweight side gains), damping c = d·k with the hoist ropes' d.
-    None without a tie-down (docs/hoistway.md §3)."""
+    None without a tie-down, and with the moving sheave, whose tie-down is a stop on the
+    sheave (:func:`tension_sheave_law`; docs/hoistway.md §3)."""
     comp = params.compensation
-    if not comp.tie_down:
+    if not comp.tie_down or comp.moving_sheave:  # a moving sheave has its own stop
         return None
     k = comp.axial_stiffness_N / (2.0 * comp.hang_below_m + params.rope.travel_m)
     return k, params.rope.damping_per_stiffness_s * k
@@ -192,6 +195,41 @@ def tie_down_reference_m(params: HoistParams, q4_start: float, q5_start: float) 
     """e0 of :func:`~hoisttwin.plant.core.laws.tie_down_tension`: the loop's q4 − q5 at the
     start (at rest: the sheave free) plus twice the tie-down's clearance, m."""
     return q4_start - q5_start + 2.0 * params.compensation.tie_down_clearance_m
+
+
+class TensionSheave(NamedTuple):
+    """The moving tension sheave's law (docs/hoistway.md §3a): the numbers of
+    :func:`~hoisttwin.plant.core.laws.tension_sheave_forces` that do not depend on the run's
+    start, and the sheave's rest position.
+
+    ``mass_kg``: the sheave with its frame and weight; ``stiffness_N_m``, ``damping_N_s_m``:
+    the loop's k = E·A/(2h + L_tot) and c = d·k (the hoist ropes' d); ``stop_stiffness_N_m``,
+    ``stop_damping_N_s_m``: the tie-down's stop (0 without a tie-down); ``clearance_m``:
+    how far the sheave rises from rest before the stop holds it; ``rest_m``: y at rest on
+    the loop, −m·g/(4k) (each fall carries m·g/2 and stretches the loop by 2·y).
+    """
+
+    mass_kg: float
+    stiffness_N_m: float
+    damping_N_s_m: float
+    stop_stiffness_N_m: float
+    stop_damping_N_s_m: float
+    clearance_m: float
+    rest_m: float
+
+
+def tension_sheave_law(params: HoistParams) -> TensionSheave | None:
+    """The :class:`TensionSheave` of a machine with ``sheave_model = "moving"``, else None."""
+    comp = params.compensation
+    if not comp.moving_sheave:
+        return None
+    m = comp.tension_sheave_mass_kg
+    k = comp.axial_stiffness_N / (2.0 * comp.hang_below_m + params.rope.travel_m)
+    w = TIE_DOWN_STOP_OMEGA_RAD_S
+    ks, cs = (m * w * w, 2.0 * TIE_DOWN_STOP_ZETA * m * w) if comp.tie_down else (0.0, 0.0)
+    return TensionSheave(m, k, params.rope.damping_per_stiffness_s * k, ks, cs,
+                         comp.tie_down_clearance_m,
+                         -m * params.environment.gravity_m_s2 / (4.0 * k))
 
 
 class Coupling(Protocol):

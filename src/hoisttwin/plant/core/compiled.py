@@ -62,9 +62,11 @@ CACHE_DIR = os.path.join(os.environ.get("HOISTTWIN_NUMBA_CACHE")
                                          "numba"), _source_hash())
 
 for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
+            lumped.tension_sheave_rates,
             lumped.rotor_accelerations, lumped.buffer_forces, lumped.rope_slip,
             lumped.write_machine_rates, chain.chain_links, lumped.lumped_rhs, chain.chain_rhs,
-            mujoco_step._brake_start, mujoco_step.safety_forces):
+            mujoco_step._brake_start, mujoco_step.safety_forces,
+            mujoco_step.tension_sheave_step):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR

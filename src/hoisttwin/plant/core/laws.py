@@ -19,7 +19,8 @@ __all__ = ["rope_state", "side_mass_slopes", "tie_down_tension", "tension", "cap
            "capstan_mode_after", "drive_block", "ripple_torque", "imbalance_force",
            "buffer_force", "brake_capacity", "phase_index", "bisect_right", "profile_speed",
            "profile_position", "hydraulic_buffer_force", "hydraulic_buffer_spring",
-           "governor_witness", "safety_gear_force", "ucm_witness"]
+           "governor_witness", "safety_gear_force", "ucm_witness",
+           "tension_sheave_forces", "tension_sheave_energy"]
 
 
 # -- ropes ----------------------------------------------------------------------------------
@@ -342,3 +343,62 @@ def ucm_witness(t: float, q4: float, x0: float, zone: float, until: float) -> fl
         return -1.0
     d = q4 - x0
     return (d if d > 0.0 else -d) - zone
+
+
+# -- the compensation's tension sheave as a body of its own (docs/hoistway.md §3a) ----------
+#: The tie-down as a stiff one-sided stop on the sheave's upward travel: its stiffness
+#: k = m_ts·ω² and damping c = 2·ζ·m_ts·ω from these. ω = 300 rad/s (48 Hz) is 10x the
+#: sheave's bounce on the compensation ropes of the 6 m/s machine (√(4k/m) = 29 rad/s,
+#: k = 4.1e7 N/158 m, m = 1200 kg: 1.1e8 N/m against 1.0e6 N/m), so the stop yields 1.4 mm
+#: under 150 kN, and keeps h·ω = 0.04 at MuJoCo's step h = 1.25e-4 s. ζ = 0.5: the device's
+#: rubber or spring buffer is well damped (restitution e^(−πζ/√(1−ζ²)) = 0.16).
+TIE_DOWN_STOP_OMEGA_RAD_S = 300.0
+TIE_DOWN_STOP_ZETA = 0.5
+
+
+def tension_sheave_forces(q4: float, q5: float, v4: float, v5: float, y: float, vy: float,
+                          e0: float, k: float, c: float, y_stop: float, k_stop: float,
+                          c_stop: float) -> tuple[float, float]:
+    """The compensation loop's tension and the tie-down's force on a moving tension sheave.
+
+    The compensation ropes run from the car's bottom (up +``q4``) down round the sheave
+    (up +``y``, m) and up to the counterweight's bottom (down +``q5``): the car fall is
+    h + L_tot + q4 − y long, the counterweight fall h − q5 − y. The sheave turns freely
+    (its rotational inertia left out), so both falls carry one tension, that of the two
+    falls in series: 1/k = L_car/(E·A) + L_cw/(E·A), whose sum of lengths is the loop's
+    2h + L_tot whatever the car position (k constant, conservative). The loop stretches by
+
+        e = (q4 − q5 − 2y) − e0,   T = k·e + c·ė  while e > 0 (tension only, :func:`tension`),
+
+    (``e0``: q4 − q5 at the start, so that y = 0 is where the sheave would hang on unstretched
+    ropes). The tie-down is a stiff one-sided stop at ``y_stop`` (its rest position plus the
+    clearance): :func:`buffer_force` of the sheave's rise beyond it, pushing it down
+    (``k_stop`` 0: none). Returns ``(T, F_stop)`` in N: T pulls the car and the counterweight
+    down and the sheave up (2·T), F_stop pushes the sheave down.
+    """
+    T = tension(k, c, q4 - q5 - 2.0 * y - e0, v4 - v5 - 2.0 * vy)
+    F = buffer_force(k_stop, c_stop, y - y_stop, vy) if k_stop > 0.0 else 0.0
+    return T, F
+
+
+def tension_sheave_energy(q4: float, q5: float, v4: float, v5: float, y: float, vy: float,
+                          e0: float, k: float, c: float, y_stop: float, k_stop: float,
+                          c_stop: float) -> tuple[float, float]:
+    """The energy terms of :func:`tension_sheave_forces`: (elastic energy J, dissipated power W).
+
+    Elastic ½·k·e² of the loop while taut and ½·k_stop·d² of the stop while pressed
+    (d = y − y_stop > 0); dissipated c·ė² of the loop while taut and (F_stop − k_stop·d)·ẏ
+    of the stop (its damping, as :func:`buffer_force` applies it: pushing only).
+    """
+    e = q4 - q5 - 2.0 * y - e0
+    ed = v4 - v5 - 2.0 * vy
+    energy = 0.0
+    power = 0.0
+    if e > 0.0:
+        energy += 0.5 * k * e * e
+        power += c * ed * ed
+    d = y - y_stop
+    if k_stop > 0.0 and d > 0.0:
+        energy += 0.5 * k_stop * d * d
+        power += (buffer_force(k_stop, c_stop, d, vy) - k_stop * d) * vy
+    return energy, power

@@ -33,11 +33,14 @@ from hoisttwin.plant.core.laws import (
     safety_gear_force,
     side_mass_slopes,
     tension,
+    tension_sheave_energy,
+    tension_sheave_forces,
     tie_down_tension,
 )
 
 __all__ = ["lumped_rhs", "drive_torque", "rotor_accelerations", "buffer_forces", "rope_slip",
-           "write_machine_rates", "P_FIELDS", "D_FIELDS"]
+           "write_machine_rates", "tension_sheave_rates", "P_FIELDS", "D_FIELDS",
+           "I_SHEAVE"]
 
 #: Slots of the parameter record ``P``.
 P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "IMB", "L0",
@@ -50,12 +53,20 @@ P_FIELDS = ("R", "G", "M1", "J1", "J2", "K1", "C1", "K2", "C2", "TAU", "ERR", "I
             # the safety gear's force, the governor's trip speeds down and up (0: none)
             "BTYPE", "CHC", "CHW", "SC", "SW", "GEAR_F", "GOV_DOWN", "GOV_UP",
             # the unintended-car-movement watch: detection distance, landing, end (s)
-            "UCM_ZONE", "UCM_X0", "UCM_UNTIL")
+            "UCM_ZONE", "UCM_X0", "UCM_UNTIL",
+            # the moving tension sheave (docs/hoistway.md §3a): on/off, its mass (kg), g·m;
+            # the loop's e0 (m), k (N/m), c (N·s/m); the tie-down stop's position (m),
+            # stiffness (N/m) and damping (N·s/m) of laws.tension_sheave_forces
+            "TS", "TSM", "TSE0", "TSK", "TSC", "TSY0", "TSSK", "TSSC")
 (P_R, P_G, P_M1, P_J1, P_J2, P_K1, P_C1, P_K2, P_C2, P_TAU, P_ERR, P_IMB, P_L0, P_LTOT, P_EA,
  P_DPS, P_RHOA, P_M2FIX, P_M3FIX, P_KP, P_KI, P_KX, P_KXI, P_TLIM, P_RDOT, P_THESIS, P_SLIP,
  P_MSLIP, P_GAIN_K, P_EVENTS, P_BUFFERS, P_KB, P_CB, P_ZC, P_ZW, P_BRAKE_KIN, P_BRAKE_T,
  P_BRAKE_RISE, P_RR, P_HC, P_HW, P_TD, P_TDE0, P_TDK, P_TDC, P_BTYPE, P_CHC, P_CHW, P_SC, P_SW,
- P_GEAR_F, P_GOV_DOWN, P_GOV_UP, P_UCM_ZONE, P_UCM_X0, P_UCM_UNTIL) = range(len(P_FIELDS))
+ P_GEAR_F, P_GOV_DOWN, P_GOV_UP, P_UCM_ZONE, P_UCM_X0, P_UCM_UNTIL, P_TS, P_TSM, P_TSE0,
+ P_TSK, P_TSC, P_TSY0, P_TSSK, P_TSSC) = range(len(P_FIELDS))
+#: Index of the sheave's position y_ts in the state (its rate follows) when ``P_TS`` is on:
+#: after the 21 states of every lumped run (hoisttwin.plant.analytic.SHEAVE_STATES).
+I_SHEAVE = 21
 # RR: roping ratio i; HC, HW: the mass per metre hanging below car and counterweight
 # (compensation, travelling cable) of rope_state; TD: a tie-down holds the compensation's
 # tension sheave, TDE0, TDK, TDC: its laws.tie_down_tension (e0 in m, k in N/m, c in N·s/m).
@@ -193,9 +204,25 @@ def write_machine_rates(out: Any, x: Any, a: Any, Mdot: float, vs: float, acc_s:
     out[20] = dxx
 
 
+def tension_sheave_rates(x: Any, P: Any, out: Any) -> tuple[float, float, float]:
+    """The moving tension sheave (``P_TS`` on): writes ẏ and ÿ = (2·T − F_stop)/m_ts − g
+    into ``out`` and returns ``(T, gravity power, dissipated power)`` — T the compensation
+    loop's tension on car and counterweight (:func:`~.laws.tension_sheave_forces`), N; W."""
+    j = I_SHEAVE
+    q4, q5, v4, v5, y, vy = x[3], x[4], x[8], x[9], x[j], x[j + 1]
+    args = (q4, q5, v4, v5, y, vy, P[P_TSE0], P[P_TSK], P[P_TSC], P[P_TSY0], P[P_TSSK],
+            P[P_TSSC])
+    T, Fs = tension_sheave_forces(*args)
+    m, g = P[P_TSM], P[P_G]
+    out[j] = vy
+    out[j + 1] = (2.0 * T - Fs) / m - g
+    return T, -m * g * vy, tension_sheave_energy(*args)[1]
+
+
 def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc: Any,
                ripple: Any, out: Any) -> None:
-    """Write dx/dt at time ``t`` (s) for state ``x`` into ``out`` (both of length 21)."""
+    """Write dx/dt at time ``t`` (s) for state ``x`` into ``out`` (both of length 21; 23
+    with the moving tension sheave, ``P_TS``)."""
     q1, q2, q3, q4, q5 = x[0], x[1], x[2], x[3], x[4]
     v1, v2, v3, v4, v5 = x[5], x[6], x[7], x[8], x[9]
     M = x[10]
@@ -222,10 +249,14 @@ def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc:
     Fc, Fw, p_buffer = buffer_forces(q4, v4, q5, v5, P, D)
     held = P[P_EVENTS] != 0.0 and D[D_HELD] != 0.0
     Ttd = 0.0
+    p_sheave = 0.0
     if P[P_TD] != 0.0:  # the tie-down holds the compensation loop: it pulls both down
         Ttd = tie_down_tension(q4, q5, v4, v5, P[P_TDE0], P[P_TDK], P[P_TDC])
         if Ttd > 0.0:
             p_buffer += P[P_TDC] * (v4 - v5) * (v4 - v5)
+    elif P[P_TS] != 0.0:  # the moving tension sheave: the loop's tension pulls both down
+        Ttd, p_sheave, p_ts = tension_sheave_rates(x, P, out)
+        p_buffer += p_ts
     a4 = 0.0 if held else (i * Tc + Fc - Ttd) / m2 - g
     a5 = g - (i * Tw + Fw - Ttd) / m3
     L_car = P[P_L0] - q4
@@ -236,7 +267,7 @@ def lumped_rhs(t: float, x: Any, P: Any, D: Any, starts: Any, speedc: Any, posc:
     F, acc_s, vs = rope_slip(P, D, Tc, Tw, vs)
     a = ((-P[P_K1] * q1 - P[P_C1] * v1 - Tc - Tw + Fi) / P[P_M1], a2, a3, a4, a5)
     write_machine_rates(out, x, a, Mdot, vs, acc_s, held, Mt, F, p_brake, dxw, dxx)
-    out[14] = g * (m3 * v5 - m2 * v4)
+    out[14] = g * (m3 * v5 - m2 * v4) + p_sheave
     # Rope dissipation (T − k·e⁺)·ė = c·ė² while taut, 0 while slack.
     out[15] = (P[P_C1] * v1 * v1 + P[P_C2] * v2 * v2 + (cc * ecd * ecd if ec > 0.0 else 0.0)
                + (cw * ewd * ewd if ew > 0.0 else 0.0) + p_buffer)

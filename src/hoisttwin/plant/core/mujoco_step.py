@@ -49,11 +49,13 @@ from hoisttwin.plant.core.laws import (
     safety_gear_force,
     side_mass_slopes,
     tension,
+    tension_sheave_energy,
+    tension_sheave_forces,
     tie_down_tension,
     ucm_witness,
 )
 
-__all__ = ["before_step", "control_step", "safety_forces"]
+__all__ = ["before_step", "control_step", "safety_forces", "tension_sheave_step"]
 
 
 def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, phf: Any
@@ -138,6 +140,21 @@ def safety_forces(R: Any, I: Any, time: float, qpos: Any, qvel: Any) -> tuple[fl
         if xb > 0.0:
             f_cw = hydraulic_buffer_force(R[rec.CHW], R[rec.SW], kb, cb, xb, qvel[I[rec.J5]])
     return f_car, f_cw
+
+
+def tension_sheave_step(R: Any, I: Any, qpos: Any, qvel: Any, applied: Any
+                        ) -> tuple[float, float, float]:
+    """The moving tension sheave per step (docs/hoistway.md §3a): the loop's tension T and
+    the tie-down stop's force by :func:`~.laws.tension_sheave_forces`, 2·T − F_stop applied
+    on the sheave's slide joint (MuJoCo adds its weight). Returns ``(T, gravity power,
+    dissipated power)`` (N, W); T is for the caller to apply on car and counterweight."""
+    its, jts = I[rec.ITS], I[rec.JTS]
+    vy = qvel[jts]
+    args = (qpos[I[rec.I4]], qpos[I[rec.I5]], qvel[I[rec.J4]], qvel[I[rec.J5]], qpos[its], vy,
+            R[rec.TSE0], R[rec.TSK], R[rec.TSC], R[rec.TSY0], R[rec.TSSK], R[rec.TSSC])
+    T, Fs = tension_sheave_forces(*args)
+    applied[jts] = 2.0 * T - Fs
+    return T, -R[rec.TSM] * R[rec.G] * vy, tension_sheave_energy(*args)[1]
 
 
 def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, act: Any,
@@ -263,7 +280,14 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
         else:
             ctrl[ab] += offset
     Ttd = 0.0
-    if I[rec.TD] != 0:  # the tie-down holds the compensation loop: it pulls both down
+    p_sheave = 0.0
+    d_sheave = 0.0
+    if I[rec.TS] != 0:  # the moving tension sheave: the loop's tension pulls both down
+        Ttd, p_sheave, d_sheave = tension_sheave_step(R, I, qpos, qvel, applied)
+        applied[I[rec.J5]] = Ttd - f_cw
+        if not held_now:
+            applied[j4] = f_car - Ttd
+    elif I[rec.TD] != 0:  # the tie-down holds the compensation loop: it pulls both down
         j5 = I[rec.J5]
         Ttd = tie_down_tension(q4, qpos[I[rec.I5]], v4, qvel[j5], R[rec.TDE0], R[rec.TDK],
                                R[rec.TDC])
@@ -287,7 +311,8 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
             p_motor = (p_motor + offset * w32) if drive_on else 0.0
         W = rec.W0
         R[W] += h * p_motor
-        R[W + 1] += h * R[rec.G] * (m3 * v5 - m2 * v4)
+        R[W + 1] += h * (R[rec.G] * (m3 * v5 - m2 * v4) + p_sheave)
+        R[W + 2] += h * d_sheave
         R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
                          + tdamp[tw] * ewd * ewd)
         R[W + 3] += h * 0.5 * v4 * (s2 * v4 * v4 + s3 * v5 * v5 + eai / L_car**2.0 * ecp * ecp

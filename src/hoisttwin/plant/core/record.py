@@ -41,6 +41,10 @@ FIELDS = (
     "BRAKE_DELAY", "TRIPPED", "T_TRIP", "V_TRIP", "GEAR", "T_GEAR_STOP",
     # the unintended-car-movement watch (TRIPPED = 2 when it tripped)
     "UCM_ZONE", "UCM_X0", "UCM_UNTIL",
+    # the moving tension sheave (docs/hoistway.md §3a): on/off (int), its joint's qpos and
+    # dof addresses (int); its mass (kg), the loop's e0 (m), k (N/m), c (N·s/m), the tie-down
+    # stop's position (m), stiffness (N/m) and damping (N·s/m) (laws.tension_sheave_forces)
+    "TS", "ITS", "JTS", "TSM", "TSE0", "TSK", "TSC", "TSY0", "TSSK", "TSSC",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
