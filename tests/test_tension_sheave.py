@@ -18,6 +18,7 @@ from hoisttwin.plant.analytic import AnalyticModel
 from hoisttwin.plant.core import lumped
 from hoisttwin.plant.core.laws import tension_sheave_energy, tension_sheave_forces
 from hoisttwin.plant.ropes import tension_sheave_law
+from hoisttwin.plant.scenario import Scenario
 
 MOVING = {"compensation.sheave_model": "moving"}
 FREE = {"compensation.tie_down": False, "compensation.tie_down_force_limit_N": 0.0}
@@ -140,3 +141,85 @@ def test_sheave_bounce_frequency():
     omega_hand = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
     assert omega_hand == pytest.approx(31.89, abs=0.05)
     assert omega == pytest.approx(omega_hand, rel=5e-3)
+
+
+@pytest.mark.slow
+def test_moving_sheave_trip_energy_balance_and_backends_agree():
+    """A 60 m trip up at 6 m/s with rated load: the energy balance, with the sheave's kinetic
+    and potential energy, the loop's elastic energy and damping, closes to 1e-7 of the gross
+    motor work analytic (measured 1.4e-8) and 1e-4 MuJoCo (1.2e-5, its rectangle rule per
+    step); MuJoCo and the analytic model agree on car, counterweight and sheave positions
+    within 5 µm (measured 2.3, 2.4, 2.1 µm), on the hoist-rope tensions within 1e-4 of their
+    peak (2e-5) and on the compensation tension within 2 % of its swing over the trip
+    (0.77 N of 229 N: 0.3 %). The sheave follows the hoist ropes' changing stretch
+    quasi-statically (−15 … −6 mm)."""
+    sc = ht.build_case(case="rated", params="highrise_6ms", overrides=MOVING,
+                       start_position_m=-100.0, trips=[(0.5, 60.0)], duration_s=16.0)
+    ra = ht.simulate(sc, "analytic")
+    rm = ht.simulate(sc, "mujoco", track_energy=True)
+    for r, tol in ((ra, 1e-7), (rm, 1e-4)):
+        eb = r.summary()["energy_balance"]
+        assert abs(eb["residual_rel_gross_motor_work"]) < tol, eb
+    assert np.array_equal(ra["time_s"], rm["time_s"])
+    for name in ("car_position_m", "counterweight_position_m", "tension_sheave_position_m"):
+        assert np.max(np.abs(ra[name] - rm[name])) < 5e-6, name
+    for name in ("rope_tension_car_N", "rope_tension_cw_N"):
+        assert np.max(np.abs(ra[name] - rm[name])) < 1e-4 * np.max(np.abs(ra[name])), name
+    T = np.asarray(ra["compensation_tension_sheave_N"])
+    assert np.max(np.abs(T - rm["compensation_tension_sheave_N"])) < 0.02 * np.ptp(T)
+
+
+def _car_strike(over: dict) -> Scenario:
+    """The car with rated load running down near the bottom loses its drive torque (no
+    brake): the heavier car side drives it on until it strikes its buffer at ~4.3 m/s."""
+    return ht.build_case(case="rated", params="highrise_6ms", overrides=over,
+                         start_position_m=-138.0, trips=[(0.5, -11.0)], duration_s=10.0,
+                         events=[(4.5, "drive_fault", None)])
+
+
+def _cw_jump(r: ht.RunResult) -> tuple[float, float]:
+    """(car speed at the strike, m/s; how far the counterweight then rises, m)."""
+    fc = np.asarray(r["car_buffer_force_N"])
+    k = int(np.nonzero(fc > 0.0)[0][0])
+    q5 = np.asarray(r["counterweight_position_m"])  # down +
+    return float(r["car_speed_m_s"][k]), float(q5[k] - np.min(q5[k:]))
+
+
+@pytest.mark.slow
+def test_counterweight_jump_after_the_car_buffer_strike():
+    """After the car strikes its (hydraulic) buffer the counterweight jumps on; the loop
+    lifts the sheave (by half the jump) until the tie-down's stop holds it, then stretches.
+    Measured (m): 1.135 with the tie-down and 1.621 without on both backends (within 1 %:
+    0.01 % and 0.002 %); the weight law of before gives 1.165 and 1.713. The moving sheave
+    jumps less although the car strikes faster (4.34 against 4.20 m/s: 1200 kg less
+    dragged along in the trip): the old law moves half the sheave with the counterweight
+    (600 kg at its speed), the moving sheave rises at half its speed (1200·(1/2)² = 300 kg
+    effective) while its weight still costs m_ts·g per 2 m of jump, so the counterweight
+    decelerates faster. The stop's peak force is the sheave's impact at ~2 m/s on a stiff
+    stop, 677 kN analytic, 688 kN MuJoCo (within 2 %), against 155 kN of the old
+    quasi-static law: it grows as √(stop stiffness), see docs/hoistway.md §3a. The energy
+    balance closes to 1e-5 of the dissipated work analytic (measured 6e-6) and 3e-3 MuJoCo
+    (1.9e-3, halving with the time step: the rectangle rule over the impact)."""
+    ra = ht.simulate(_car_strike(MOVING), "analytic")
+    rm = ht.simulate(_car_strike(MOVING), "mujoco", track_energy=True)
+    fa = ht.simulate(_car_strike({**MOVING, **FREE}), "analytic")
+    fm = ht.simulate(_car_strike({**MOVING, **FREE}), "mujoco")
+    old = ht.simulate(_car_strike({}), "analytic")
+    old_free = ht.simulate(_car_strike(FREE), "analytic")
+    v_a, jump_a = _cw_jump(ra)
+    assert v_a == pytest.approx(-4.34, abs=0.05)
+    assert _cw_jump(old)[0] == pytest.approx(-4.20, abs=0.05)
+    assert _cw_jump(rm)[1] == pytest.approx(jump_a, rel=0.01)
+    assert _cw_jump(fm)[1] == pytest.approx(_cw_jump(fa)[1], rel=0.01)
+    assert jump_a == pytest.approx(1.135, abs=0.01)
+    assert _cw_jump(fa)[1] == pytest.approx(1.621, abs=0.01)
+    assert _cw_jump(old)[1] == pytest.approx(1.165, abs=0.01)
+    assert _cw_jump(old_free)[1] == pytest.approx(1.713, abs=0.01)
+    assert "tie_down_force_N" not in fa.columns
+    peak_a, peak_m = float(np.max(ra["tie_down_force_N"])), float(np.max(rm["tie_down_force_N"]))
+    assert peak_m == pytest.approx(peak_a, rel=0.02)
+    assert peak_a > 3.0 * float(np.max(old["tie_down_force_N"]))
+    for r, tol in ((ra, 1e-5), (rm, 3e-3)):
+        eb = r.summary()["energy_balance"]
+        assert abs(eb["residual_J"]) < tol * eb["dissipated_J"], eb
+        assert any(w.startswith("tie_down_force_N") for w in r.readouts.warnings)

@@ -55,6 +55,10 @@ class ChainModel(AnalyticModel):
     """
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS) -> None:
+        if scenario.params.compensation.moving_sheave:  # N-link ropes: the weight model only
+            raise ParameterError("compensation.sheave_model = 'moving': the N-link ropes keep "
+                                 "the tension sheave's weight only (expected 'weight' with "
+                                 "rope = 'segments', or rope = 'lumped')")
         super().__init__(scenario)
         self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments)
         self.n = segments
