@@ -223,3 +223,35 @@ def test_counterweight_jump_after_the_car_buffer_strike():
         eb = r.summary()["energy_balance"]
         assert abs(eb["residual_J"]) < tol * eb["dissipated_J"], eb
         assert any(w.startswith("tie_down_force_N") for w in r.readouts.warnings)
+
+
+def test_mujoco_accelerations_match_the_analytic_equations():
+    """Derivative level: at random states (car, counterweight and sheave anywhere near rest,
+    the loop taut or slack, the sheave below or on the stop) MuJoCo's q̈ — the body on its
+    slide joint, the loop and the stop as applied forces, MuJoCo's own gravity — is the
+    analytic right-hand side's to 1e-9 relative (measured 1.6e-12)."""
+    from hoisttwin.plant.analytic import STATE_INDEX
+    from hoisttwin.plant.mujoco_twin import MujocoTwin
+
+    sc = ht.build_case(case="rated", params="highrise_6ms", overrides=MOVING,
+                       start_position_m=-60.0, trips=[(1.0, 30.0)], duration_s=20.0)
+    twin = MujocoTwin(sc, callback="python")
+    am = AnalyticModel(sc)
+    x0 = am.initial_state()
+    rng = np.random.default_rng(21)
+    worst = 0.0
+    j = lumped.I_SHEAVE
+    for _ in range(100):
+        x = x0.copy()
+        x[3] += rng.uniform(-40.0, 40.0)
+        x[4] = x[3] - x0[3] + x0[4] + rng.normal() * 0.02  # the loop: ±2 cm off its rest
+        x[5:10] = rng.normal(size=5) * np.array([1e-3, 1e-3, 30, 6, 6])
+        x[j] = x0[j] + rng.uniform(-0.03, 0.06)  # the stop is 5 cm above rest
+        x[j + 1] = rng.normal() * 2.0
+        t = rng.uniform(0.0, 20.0)
+        qacc, _Mdot = twin.accelerations(x[:5], x[5:10], float(x[STATE_INDEX["M"]]), t,
+                                         sheave=(float(x[j]), float(x[j + 1])))
+        f = am.rhs(t, x)
+        ref = np.array([*f[5:10], f[j + 1]])
+        worst = max(worst, float(np.max(np.abs(qacc - ref) / (np.abs(ref) + 1e-9))))
+    assert worst < 1e-9

@@ -348,8 +348,9 @@ class AnalyticModel:
         return BASE_ATOL * scale
 
     def car_mass(self, x: np.ndarray) -> float:
-        """Mass of the car body in the equations at state ``x``, kg (m2 with lumped ropes)."""
-        return self.ropes.at(float(x[3]))[4]
+        """Mass of the car body in the equations at state ``x``, kg (m2 with lumped ropes,
+        less half a moving tension sheave: :meth:`_sheave_share_kg`)."""
+        return self.ropes.at(float(x[3]))[4] - self._sheave_share_kg()
 
     def rotor_inertia(self, x: np.ndarray) -> float:
         """Rotor inertia in the equations at state ``x``, kg·m² (J2 with lumped ropes)."""

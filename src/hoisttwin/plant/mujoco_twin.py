@@ -442,15 +442,23 @@ class MujocoTwin:
         return m2, m3
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, M: float,
-                      time_s: float = 0.0, mode: int | None = None) -> tuple[np.ndarray, float]:
+                      time_s: float = 0.0, mode: int | None = None,
+                      sheave: tuple[float, float] | None = None) -> tuple[np.ndarray, float]:
         """MuJoCo's q̈ (thesis coordinates) and dM/dt at a state — the derivative-level check.
 
         With slip, ``q`` and ``v`` carry s and ṡ as a sixth entry, q̈ has s̈ as its sixth, and
         the friction on the slip joint is the one the callback applies in ``mode``
         (:attr:`SlipCoupling.STICK <hoisttwin.plant.ropes.SlipCoupling.STICK>` by default:
-        whatever holds the rope, so s̈ = 0).
+        whatever holds the rope, so s̈ = 0). With the moving tension sheave, ``sheave`` is
+        its (y_ts in m, v_ts in m/s) (at rest on the loop if not given), the loop's and the
+        stop's forces are applied as the callback applies them, and q̈ ends with ÿ_ts.
         """
         self.set_state(q, v, M, time_s)
+        if self.sheave_qadr is not None:
+            y, vy = sheave if sheave is not None else (
+                float(self._analytic.initial_state()[lumped.I_SHEAVE]), 0.0)
+            self.data.qpos[self.sheave_qadr] = y
+            self.data.qvel[self.sheave_dadr] = vy
         m2, m3 = self.ropes.side_masses(float(q[3]))
         d = self.data
         d.ctrl[self.act_motor] = self.loop.speed_command(
@@ -464,6 +472,13 @@ class MujocoTwin:
         self.model.actuator_actearly[self.act_motor] = 0
         try:
             d.qfrc_applied[:] = 0.0
+            if self.sheave_qadr is not None:  # the callback's law (mujoco_step), as Python
+                R = d.userdata
+                self.write_record()
+                T = mujoco_step.tension_sheave_step(R, R.view(np.int64), d.qpos, d.qvel,
+                                                    d.qfrc_applied)[0]
+                d.qfrc_applied[self.dadr[3]] = -T
+                d.qfrc_applied[self.dadr[4]] = T
             mujoco.mj_forward(self.model, d)
             if self.slip is not None:
                 # The friction of ``mode`` from the tendon forces of this evaluation, as the
@@ -474,6 +489,8 @@ class MujocoTwin:
         finally:
             self.model.actuator_actearly[self.act_motor] = early
         dadr = self.dadr if self.slip is None else [*self.dadr, self.slip_dadr]
+        if self.sheave_qadr is not None:
+            dadr = [*dadr, self.sheave_dadr]
         return d.qacc[dadr].copy(), float(d.act_dot[self.act_adr])
 
     def rope_tensions(self) -> tuple[float, float]:
