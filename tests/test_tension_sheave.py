@@ -255,3 +255,29 @@ def test_mujoco_accelerations_match_the_analytic_equations():
         ref = np.array([*f[5:10], f[j + 1]])
         worst = max(worst, float(np.max(np.abs(qacc - ref) / (np.abs(ref) + 1e-9))))
     assert worst < 1e-9
+
+
+def test_python_and_compiled_callbacks_agree_and_n_link_ropes_refuse():
+    """The MuJoCo step's sheave block is one source: the Python and the compiled callback
+    give the same bits over a car buffer strike: the car with rated load at the bottom
+    landing loses its drive and sinks onto its buffer, the counterweight rises and the loop
+    lifts the sheave onto its stop (no clearance). The N-link ropes keep the weight law and
+    refuse "moving" with one line."""
+    from hoisttwin.plant.analytic_chain import ChainModel
+    from hoisttwin.plant.mujoco_twin import simulate_mujoco
+
+    sc = ht.build_case(case="rated", params="highrise_6ms",
+                       overrides={**MOVING, "compensation.tie_down_clearance_m": 0.0},
+                       start_position_m=-150.0, trips=[(5.0, 10.0)], duration_s=1.5,
+                       events=[(0.05, "drive_fault", None)])
+    rp = simulate_mujoco(sc, callback="python", track_energy=True)
+    rc = simulate_mujoco(sc, callback="compiled", track_energy=True)
+    for name in ("car_position_m", "tension_sheave_position_m",
+                 "compensation_tension_sheave_N", "tie_down_force_N"):
+        assert np.array_equal(np.asarray(rp[name]), np.asarray(rc[name])), name
+    assert np.array_equal(rp.energy["W_dissipated"], rc.energy["W_dissipated"])
+    assert float(np.max(rc["tie_down_force_N"])) > 0.0
+    assert float(np.max(rc["car_buffer_force_N"])) > 0.0
+    with pytest.raises(ParameterError, match=r"compensation.sheave_model = 'moving': the "
+                                             r"N-link ropes keep the tension sheave's weight"):
+        ChainModel(sc, 4)
