@@ -58,12 +58,16 @@ class ChainModel(AnalyticModel):
     """
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS) -> None:
+        if scenario.params.compensation.moving_sheave:  # N-link ropes: the weight model only
+            raise ParameterError("compensation.sheave_model = 'moving': the N-link ropes keep "
+                                 "the tension sheave's weight only (expected 'weight' with "
+                                 "rope = 'segments', or rope = 'lumped')")
         # Before the lumped constructor: its parameter record takes the tie-down's reference
         # from this model's initial state.
         self.chain = SegmentedRopes(scenario.params, scenario.load_kg, segments, hoistway=True)
         self.n = segments
-        self.state_names = (*STATE_NAMES, *node_state_names(segments))
         super().__init__(scenario)
+        self.state_names = (*STATE_NAMES, *node_state_names(segments))
         self._work = np.zeros((4, segments))
         from hoisttwin.plant.core import compiled
 
@@ -133,7 +137,7 @@ class ChainModel(AnalyticModel):
         m = self.n - 1
         i = self.chain.ratio
         if self.scenario.start == "zero":
-            x = np.zeros(len(self.state_names))
+            x = np.zeros(len(STATE_NAMES) + 4 * (self.n - 1))
             x[STATE_INDEX["q3"]] = i * p / self.r
             x[STATE_INDEX["q4"]] = x[STATE_INDEX["q5"]] = p
             x[21:21 + 2 * m] = i * p  # the nodes in rope coordinates
@@ -153,7 +157,7 @@ class ChainModel(AnalyticModel):
         rope stretch, or is ``rotor_angle_rad`` (the car, counterweight and nodes then
         shifted rigidly, the rope numbers still those at ``q4`` — only if the rhs were given
         them apart; used with the angle the stretch gives)."""
-        x = np.zeros(len(self.state_names))
+        x = np.zeros(len(STATE_NAMES) + 4 * (self.n - 1))
         m = self.n - 1
         ro, g, r, i = self.chain, self.g, self.r, self.chain.ratio
         m2, m3 = (float(v) for v in ro.lumped.side_masses(q4))
