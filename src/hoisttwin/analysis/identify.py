@@ -45,7 +45,7 @@ from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["IdentifyKey", "Identification", "identify", "check_free_keys", "machine_file_text",
            "SCENARIO_KEYS", "SEPARATION_CORRELATION", "MAX_CONDITION", "DIFF_STEP",
-           "NOISE_FLOOR", "OFFSET_CHANNELS", "JITTER_STEP"]
+           "NOISE_FLOOR", "OFFSET_CHANNELS", "JITTER_STEP", "MAX_RELATIVE_SIGMA"]
 
 FloatArray = NDArray[np.float64]
 
@@ -67,6 +67,10 @@ SEPARATION_CORRELATION = 0.95
 #: Condition number of the column-normalised Jacobian above which the fit is ill-conditioned
 #: (the data then fix only combinations of the keys).
 MAX_CONDITION = 1e6
+#: Largest relative σ (σ / |estimate|) of an estimate the log determines: beyond it the key
+#: is flagged ``reliable: false`` (the 95 % interval then spans more than ±98 % of the value,
+#: sign included).
+MAX_RELATIVE_SIGMA = 0.5
 #: Relative step of the central differences over the simulation (of the dimensionless
 #: unknown ≈ 1): the analytic model's integration error (rtol 1e-8, position atol 1e-8 m) is
 #: ~1e-7 m while a 1e-3 change of the rope modulus moves the car by ~3e-6 m at the bottom.
@@ -223,6 +227,11 @@ class Identification:
     logs: list[MeasuredLog]
     fit: dict[str, Any]
     residual_series: dict[str, dict[str, FloatArray]] = field(default_factory=dict)
+    #: The scaled residuals at the optimum, their log times (s) and the Jacobian columns of
+    #: the keys (d r / d x, x the dimensionless unknown: value = initial · x, or initial +
+    #: scale · x for a zero start), row by row — for a linearised refit on a part of the
+    #: log (the monitor's change-point scan of the rope modulus).
+    rows: dict[str, FloatArray] = field(default_factory=dict)
 
     @property
     def synthetic(self) -> bool:
@@ -247,9 +256,46 @@ class Identification:
         return [k.key for k, v, s in zip(self.keys, self.estimates, self.sigmas, strict=True)
                 if not np.isfinite(s) or (v != 0 and s > abs(v))]
 
+    def reliability(self) -> dict[str, tuple[bool, str | None]]:
+        """Per key: (reliable, reason when not).
+
+        Not reliable: no finite σ (the log does not see the key); a relative σ above
+        :data:`MAX_RELATIVE_SIGMA` (for a key whose unknown is additive, from a zero
+        start, the σ against its plausible range's scale is used where the estimate is 0);
+        or a fit whose column-normalised condition number exceeds :data:`MAX_CONDITION`,
+        for the keys in a pair whose |correlation| exceeds :data:`SEPARATION_CORRELATION`
+        (the log fixes only their combination), or every key when no pair explains it.
+        """
+        out: dict[str, tuple[bool, str | None]] = {}
+        pairs = self.not_separable()
+        ill = bool(self.condition_number > MAX_CONDITION)
+        in_pair = {k for p in pairs for k in p["keys"]}
+        for k, v, s in zip(self.keys, self.estimates, self.sigmas, strict=True):
+            if not np.isfinite(s):
+                out[k.key] = (False, "no finite σ: the logs do not move the residuals with "
+                                     "this key")
+                continue
+            rel = s / abs(v) if v != 0 else math.inf
+            if rel > MAX_RELATIVE_SIGMA:
+                out[k.key] = (False, f"relative σ {rel:.3g} > {MAX_RELATIVE_SIGMA:g}: the "
+                                     "logs do not determine it")
+                continue
+            if ill and (k.key in in_pair or not pairs):
+                partners = sorted({q for p in pairs if k.key in p["keys"] for q in p["keys"]}
+                                  - {k.key})
+                with_ = f" (with {', '.join(partners)})" if partners else ""
+                out[k.key] = (False, f"ill-conditioned fit: condition number "
+                                     f"{self.condition_number:.3g} > {MAX_CONDITION:g}; the "
+                                     f"logs fix only a combination{with_}")
+                continue
+            out[k.key] = (True, None)
+        return out
+
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary: each estimate under its key (value, sigma, ci95, unit)."""
+        """JSON-ready summary: each estimate under its key (value, sigma, ci95, unit,
+        reliable and, when not, why)."""
         est: dict[str, Any] = {}
+        reliable = self.reliability()
         for k, v, s in zip(self.keys, self.estimates, self.sigmas, strict=True):
             fin = bool(np.isfinite(s))
             est[k.key] = {
@@ -260,7 +306,10 @@ class Identification:
                 "change_from_initial": (float(v / k.initial - 1.0) if k.initial != 0
                                         else float(v - k.initial)),
                 "in_machine_file": k.machine_file,
-                "written_to_machine_file": bool(k.machine_file and fin)}
+                "written_to_machine_file": bool(k.machine_file and fin
+                                                and reliable[k.key][0]),
+                "reliable": reliable[k.key][0],
+                "unreliable_reason": reliable[k.key][1]}
         separable = self.not_separable()
         return {
             "command": "identify", "synthetic": self.synthetic,
@@ -273,6 +322,11 @@ class Identification:
             "ill_conditioned": bool(self.condition_number > MAX_CONDITION),
             "separation_rule": (f"|correlation| > {SEPARATION_CORRELATION} between two keys, "
                                 f"or column-normalised condition number > {MAX_CONDITION:g}"),
+            "unreliable": [k for k, (ok, _) in reliable.items() if not ok],
+            "reliability_rule": (f"reliable: false where σ is not finite, σ/|value| > "
+                                 f"{MAX_RELATIVE_SIGMA:g}, or the condition number exceeds "
+                                 f"{MAX_CONDITION:g} (the keys of a pair with |correlation| "
+                                 f"> {SEPARATION_CORRELATION}, or all keys if no pair)"),
             "reduced_chi_square": float(self.reduced_chi_square),
             "covariance": "(J^T J)^-1 · reduced chi-square, J at the optimum; ci95 = ±1.96 σ",
             "time_offsets_s": {log.path: {"value": float(t), "sigma": float(s)}
@@ -526,6 +580,14 @@ def identify(paths: Sequence[str | Path], free: Sequence[str], *,
     corr[:, ~np.isfinite(sig)] = np.nan
     np.fill_diagonal(corr, 1.0)
 
+    row_times = np.concatenate([log.time_s[m] for log, m in zip(logs, masks, strict=True)
+                                for _ in signals])
+    # Each row's (log, channel) block, and whether that block's mean was projected out.
+    row_block = np.concatenate([np.full(int(m.sum()), li * len(signals) + si)
+                                for li, m in enumerate(masks) for si in range(len(signals))])
+    rows = {"time_s": row_times, "residual": r.copy(), "jacobian": J[:, :len(keys)].copy(),
+            "x": sol.x[:len(keys)].copy(), "block": row_block,
+            "block_offset": np.array([s_ in OFFSET_CHANNELS for _ in logs for s_ in signals])}
     # Per-channel residuals at the optimum, in the channel's unit and scaled.
     stats: dict[str, dict[str, Any]] = {}
     series: dict[str, dict[str, FloatArray]] = {}
@@ -557,13 +619,20 @@ def identify(paths: Sequence[str | Path], free: Sequence[str], *,
            "method": "scipy.optimize.least_squares trf, bounded",
            "offsets": f"constant offsets of {', '.join(OFFSET_CHANNELS)} eliminated "
                       "(variable projection); clock offsets fitted per log"}
-    return Identification(keys=keys, estimates=estimates, sigmas=sig, correlation=corr,
-                          condition_number=cond, reduced_chi_square=s2,
-                          time_offsets_s=[float(v) for v in sol.x[n_k:]],
-                          time_offset_sigmas_s=[float(v) for v in d[n_k:]],
-                          channel_stats=stats, params=params_fit,
-                          scenario=scenario_for(list(estimates)), logs=logs, fit=fit,
-                          residual_series=series)
+    ident = Identification(keys=keys, estimates=estimates, sigmas=sig, correlation=corr,
+                           condition_number=cond, reduced_chi_square=s2,
+                           time_offsets_s=[float(v) for v in sol.x[n_k:]],
+                           time_offset_sigmas_s=[float(v) for v in d[n_k:]],
+                           channel_stats=stats, params=params_fit,
+                           scenario=scenario_for(list(estimates)), logs=logs, fit=fit,
+                           residual_series=series, rows=rows)
+    # Nor does it get an estimate flagged unreliable (a σ of 250 % is no machine value).
+    reliable = ident.reliability()
+    if not all(ok for ok, _ in reliable.values()):
+        kept = np.where([reliable[k.key][0] for k in keys], written,
+                        [k.initial for k in keys])
+        ident.params, _ = _set_values(base, keys, kept)
+    return ident
 
 
 def _toml_value(value: Any) -> str:

@@ -131,7 +131,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     for key, e in s["estimates"].items():
         ci = ("not determined" if e["ci95"] is None
               else f"95 % {e['ci95'][0]:.6g} … {e['ci95'][1]:.6g}")
-        lines.append(f"  {key} = {e['value']:.6g} {e['unit']} ({ci})")
+        lines.append(f"  {key} = {e['value']:.6g} {e['unit']} ({ci})"
+                     + ("" if e["reliable"] else f" — NOT RELIABLE: {e['unreliable_reason']}"))
     for pair in s["not_separable"]:
         lines.append(f"  not separable: {pair['keys'][0]} and {pair['keys'][1]} "
                      f"(correlation {pair['correlation']:+.3f})")

@@ -87,8 +87,23 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help=f"log clock offset t_log = t_model + S (default {d.clock_offset_s:g})")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:...",
                    help="inject a fault: " + ", ".join(v[0] for v in FAULT_KINDS.values())
-                        + " (slip: kinematic; load: in the MuJoCo twin, +KG added at T_S; "
-                          "stiffness and brake are refused with the reason)")
+                        + " (slip: kinematic, MM of slip from START_S to END_S; load: in "
+                          "the MuJoCo twin, +KG added at T_S; stiffness: in the MuJoCo twin, "
+                          "the ropes' modulus × FACTOR from T_S, e.g. stiffness:21:0.9; brake: "
+                          "the brake drags with NM N·m from START_S to END_S while the drive "
+                          "runs, in the plant's brake events)")
+    p.add_argument("--brake-test", action="store_true",
+                   help="instead of the trips: a service brake test at the top landing "
+                        "(the car at rest with --load, up to 125 %% of rated; the brake "
+                        "closed; the drive's torque ramped at 1000 N·m/s in the load's "
+                        "direction up to --brake-test-torque; a brake_command column), for "
+                        "'hoisttwin monitor''s brake_torque detector (docs/monitor.md); a weak "
+                        "brake: --set brake.torque_N_m=…")
+    p.add_argument("--brake-test-torque", type=number("--brake-test-torque", "N·m"),
+                   default=None, metavar="NM",
+                   help="largest torque against the closed brake, N·m (default 1.5 × the "
+                        "machine's required holding torque, EN 81-20 5.9.2.2.2 as in "
+                        "docs/safety_chain.md §4)")
     p.add_argument("--effects", choices=("sensors", "compare"), default="sensors",
                    help="sensors (default): the sensor model above, torque and accelerometer "
                         "columns, the truth beside each log; compare: the example logs of "
@@ -96,8 +111,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "rope creep, speed spikes; four columns, no truth)")
     p.add_argument("--start", choices=("equilibrium", "zero"), default="equilibrium",
                    help="initial state of the simulated run (default equilibrium)")
-    p.add_argument("--duration", type=number("--duration", "s"), default=50.0, metavar="S",
-                   help="simulated time, s (default 50: the thesis' two trips)")
+    p.add_argument("--duration", type=number("--duration", "s"), default=None, metavar="S",
+                   help="simulated time, s (default 50: the thesis' two trips; a brake test "
+                        "sets its own)")
     p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter, e.g. --set rope.youngs_modulus_Pa=1.9e11")
@@ -116,9 +132,11 @@ def cmd_synth(args: argparse.Namespace) -> int:
         SYNTH_SAMPLE_S,
         SensorModel,
         SyntheticEffects,
+        brake_drag_case,
         load_change_changes,
         measured_logs,
         parse_fault,
+        stiffness_changes,
         synthetic_logs,
         write_logs,
     )
@@ -133,6 +151,12 @@ def cmd_synth(args: argparse.Namespace) -> int:
         if given:
             raise ParameterError(f"{given[0]}: applies to --effects sensors only (the compare "
                                  "example has its own effects, docs/measured_data.md §6)")
+    if args.brake_test:
+        return _brake_test(args)
+    if args.brake_test_torque is not None:
+        raise ParameterError("--brake-test-torque: applies to --brake-test only")
+    if args.duration is None:
+        args.duration = 50.0
     faults = tuple(parse_fault(f) for f in args.fault)
     noise: dict[str, float] = {}
     for key, value in args.noise:
@@ -146,21 +170,31 @@ def cmd_synth(args: argparse.Namespace) -> int:
         raise ParameterError(f"--noise: {exc}") from None
     # The compare example is made from 5 ms samples, as tools/make_synthetic_logs.py always
     # made it (the numbers of docs/measured_data.md §6).
+    dt = SYNTH_SAMPLE_S if args.effects == "sensors" else DEFAULT_SAMPLE_INTERVAL_S
     scenario = build_case(load_kg=args.load, case=args.case, params=args.params,
                           overrides=dict(args.set), duration_s=args.duration,
-                          start=args.start,
-                          sample_interval_s=SYNTH_SAMPLE_S if args.effects == "sensors"
-                          else DEFAULT_SAMPLE_INTERVAL_S)
+                          start=args.start, sample_interval_s=dt)
+    events, brake_overrides = brake_drag_case(scenario.params, faults)
+    if events:
+        if "brake.torque_N_m" in dict(args.set):
+            raise ParameterError("--set brake.torque_N_m=…: with --fault brake:… the drag sets "
+                                 "the run's brake torque: expected one of the two")
+        scenario = build_case(load_kg=args.load, case=args.case, params=args.params,
+                              overrides={**dict(args.set), **brake_overrides},
+                              duration_s=args.duration, start=args.start,
+                              sample_interval_s=dt, events=events)
     for f in faults:
         kind = f.describe()["kind"]
         if f.end_s > scenario.duration_s:
             raise ParameterError(f"--fault {kind}:{f.start_s:g}:…: ends after the "
                                  f"run ({scenario.duration_s:g} s): expected END_S ≤ --duration")
-    changes = load_change_changes(scenario, faults)
-    if changes and args.model != "mujoco":
-        raise ParameterError("--fault load:…: needs --model mujoco (the load changes in the "
-                             "MuJoCo twin's stepping session)")
-    if changes and args.effects != "sensors":
+    changes = load_change_changes(scenario, faults) + stiffness_changes(scenario, faults)
+    for f in faults:
+        kind = f.describe()["kind"]
+        if kind in ("load", "stiffness", "brake") and args.model != "mujoco":
+            raise ParameterError(f"--fault {kind}:…: needs --model mujoco (the plant changes "
+                                 "in the MuJoCo twin's stepping session)")
+    if (changes or events) and args.effects != "sensors":
         raise ParameterError("--fault: applies to --effects sensors only")
     total = scenario.load_kg
     for f in sorted((f for f in faults if f.describe()["kind"] == "load"),
@@ -197,4 +231,90 @@ def cmd_synth(args: argparse.Namespace) -> int:
     print(f"synth: {len(paths)} SYNTHETIC log(s) (not measured data), {args.model} model, "
           f"load {scenario.load_kg:g} kg, seed {args.seed}, {args.effects} effects, clock "
           f"offsets {offsets} s -> {args.out}")
+    return 0
+
+
+def _brake_test(args: argparse.Namespace) -> int:
+    """``synth --brake-test``: the log of a service brake test (io.synthetic.brake_test_case)."""
+    from hoisttwin.analysis.monitor import required_brake_torque
+    from hoisttwin.io.synthetic import (
+        SYNTH_SAMPLE_S,
+        SensorModel,
+        brake_test_case,
+        measured_logs,
+        write_logs,
+    )
+    from hoisttwin.params import ParameterError, load_params, thesis_params
+    from hoisttwin.plant.scenario import build_case
+    from hoisttwin.plant.simulate import simulate
+
+    for option, given in (("--fault", args.fault), ("--duration", args.duration is not None),
+                          ("--effects compare", args.effects != "sensors"),
+                          ("--start zero", args.start != "equilibrium")):
+        if given:
+            raise ParameterError(f"{option}: not with --brake-test (the test sets the car at "
+                                 "rest at the top landing, its own duration and no faults)")
+    if args.model != "mujoco":
+        raise ParameterError("--brake-test: needs --model mujoco (the test's torque ramp is "
+                             "run on the MuJoCo twin's brake and drive events)")
+    noise: dict[str, float] = {}
+    from hoisttwin.io.synthetic import NOISE_KEYS
+    for key, value in args.noise:
+        noise[NOISE_KEYS[key]] = int(value) if key == "rotor_counts" else value
+    try:
+        sensors = SensorModel(torque_offset_Nm=args.torque_offset,
+                              clock_offset_s=args.clock_offset, **noise)
+    except ValueError as exc:
+        raise ParameterError(f"--noise: {exc}") from None
+    base = load_params(args.params) if args.params else thesis_params()
+    tested = base.replace(dict(args.set))
+    if tested.brake is None:
+        raise ParameterError("--brake-test: the machine file has no [brake] section "
+                             "(torque_N_m, delay_s, rise_time_s): expected one")
+    # The requirement is the machine file's (before --set: a weak brake is made with --set
+    # brake.torque_N_m and must be tested against what the machine needs).
+    required = required_brake_torque(base if base.brake is not None else tested)
+    test_torque = (1.5 * required["required_N_m"] if args.brake_test_torque is None
+                   else args.brake_test_torque)
+    if not 0.0 < test_torque <= 1e5:
+        raise ParameterError(f"--brake-test-torque {test_torque:g}: expected 0 < NM ≤ 1e5 N·m")
+    load = args.load if args.case is None else base.case_load(args.case)
+    probe = build_case(load_kg=load, params=tested, profile="static", duration_s=1.0,
+                       max_load_fraction=1.25)
+    case = brake_test_case(tested, probe.load_kg, test_torque)
+    scenario = build_case(load_kg=probe.load_kg, params=tested, profile="static",
+                          duration_s=case["duration_s"], sample_interval_s=SYNTH_SAMPLE_S,
+                          events=case["events"], max_load_fraction=1.25)
+    info = {"brake_test": {
+        "kind": "static torque test against the closed brake, car at rest at the top "
+                "landing, drive ramping in the load's direction",
+        "brake_torque_N_m": float(tested.brake.torque_N_m),
+        "brake_kinetic_ratio": float(tested.brake.kinetic_ratio),
+        "required": required,
+        "test_torque_N_m": float(test_torque),
+        "ramp_N_m_s": case["ramp_N_m_s"], "ramp_step_s": case["ramp_step_s"],
+        "ramp_start_s": case["ramp_start_s"], "ramp_end_s": case["ramp_end_s"],
+        "ramp_sign": case["ramp_sign"],
+        "brake_command_s": list(case["brake_command_s"]),
+        "holds": bool(tested.brake.torque_N_m >= test_torque),
+        "time": "model time"}}
+    with staged_out(args, inputs=[args.params]) as folder:
+        result = simulate(scenario, "mujoco", progress=not args.quiet)
+        logs = measured_logs(result, runs=args.runs, seed=args.seed, sensors=sensors,
+                             brake_command_s=case["brake_command_s"], extra=info)
+        paths = write_logs(logs, folder)
+        summary = {"synthetic": True, "command": "hoisttwin synth --brake-test",
+                   "model": "mujoco", "load_kg": float(scenario.load_kg), "seed": args.seed,
+                   "runs": args.runs, "logs": [p.name for p in paths],
+                   "truth": [f"{log.name}_truth.csv" for log in logs],
+                   "sensors": logs[0].injected.get("sensors"), **info,
+                   "scenario": {k: v for k, v in scenario.describe().items()
+                                if k != "events"},
+                   "events": f"{len(case['events'])} (brake, a drive_fault staircase, "
+                             "release_brake)"}
+        (Path(folder) / "summary.json").write_text(json.dumps(summary, indent=2), "utf-8")
+    print(f"synth: {len(paths)} SYNTHETIC brake test log(s) (not measured data), load "
+          f"{scenario.load_kg:g} kg, brake {tested.brake.torque_N_m:g} N·m, test torque "
+          f"{test_torque:.0f} N·m (required {required['required_N_m']:.0f} N·m), seed "
+          f"{args.seed} -> {args.out}")
     return 0

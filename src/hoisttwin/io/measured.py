@@ -36,7 +36,8 @@ from hoisttwin.files import open_input
 from hoisttwin.params import ParameterError
 
 __all__ = [
-    "TIME_COLUMN", "LOG_SIGNALS", "AUX_SIGNALS", "KNOWN_COLUMNS", "SYNTHETIC_MARKER", "DROP",
+    "TIME_COLUMN", "LOG_SIGNALS", "AUX_SIGNALS", "COMMAND_SIGNALS", "KNOWN_COLUMNS",
+    "SYNTHETIC_MARKER", "DROP",
     "GRID_S", "GAP_FACTOR", "MAX_LOG_STEP_S", "MIN_ROWS", "ALTERNATIVE_UNITS", "MeasuredLog",
     "check_column_map", "check_scales", "read_log", "read_logs",
 ]
@@ -59,8 +60,14 @@ AUX_SIGNALS: dict[str, tuple[str, str]] = {
     "car_accel_m_s2": ("m/s^2", "car acceleration (accelerometer on the car), up positive"),
     "motor_torque_Nm": ("N·m", "drive torque on the rotor, M + M_bal as in run's columns"),
 }
+#: Commands the controller logged (not measurements: no noise, never fitted or filtered):
+#: name -> (unit, description). The brake command marks a brake test log
+#: (``hoisttwin monitor``'s brake_torque detector, docs/monitor.md).
+COMMAND_SIGNALS: dict[str, tuple[str, str]] = {
+    "brake_command": ("-", "machine brake command: 0 released (lifted), 1 applied (dropped)"),
+}
 #: Every column name a log may use (after ``--map``).
-KNOWN_COLUMNS: tuple[str, ...] = (TIME_COLUMN, *LOG_SIGNALS, *AUX_SIGNALS)
+KNOWN_COLUMNS: tuple[str, ...] = (TIME_COLUMN, *LOG_SIGNALS, *AUX_SIGNALS, *COMMAND_SIGNALS)
 #: A comment line containing this word marks a file as synthetic (see hoisttwin.io.synthetic).
 SYNTHETIC_MARKER = "SYNTHETIC"
 #: ``--map NAME=-`` drops a column.
@@ -154,7 +161,8 @@ class MeasuredLog:
 
 
 def _unit(name: str) -> str:
-    return "s" if name == TIME_COLUMN else {**LOG_SIGNALS, **AUX_SIGNALS}[name][0]
+    return "s" if name == TIME_COLUMN else {**LOG_SIGNALS, **AUX_SIGNALS,
+                                            **COMMAND_SIGNALS}[name][0]
 
 
 def _suggest(name: str, candidates: Sequence[str]) -> str | None:
@@ -338,6 +346,13 @@ def read_log(path: str | Path, column_map: dict[str, str] | None = None,
             data[col] *= factor
     t = data.pop(TIME_COLUMN)
     _check_time(name, t, lines)
+    for col in COMMAND_SIGNALS:
+        if col in data:
+            bad = np.flatnonzero((data[col] != 0.0) & (data[col] != 1.0))
+            if bad.size:
+                raise ParameterError(f"{name}: line {int(lines[bad[0]])}: {col} = "
+                                     f"{data[col][bad[0]]:g}: expected 0 (released) or 1 "
+                                     "(applied)")
     return MeasuredLog(path=name, time_s=t, columns=data, lines=lines, comments=tuple(comments),
                        sha256=_file_sha256(path),
                        renamed={h: column_map[h] for h in header

@@ -9,8 +9,9 @@ from typing import Any
 
 from hoisttwin.constants import DEFAULT_SAMPLE_INTERVAL_S
 
-__all__ = ["SensorModel", "SlipEpisode", "LoadChange", "Fault", "FAULT_KINDS", "NOISE_KEYS",
-           "parse_fault"]
+__all__ = ["SensorModel", "SlipEpisode", "LoadChange", "StiffnessDrop", "BrakeDrag", "Fault",
+           "FAULT_KINDS", "NOISE_KEYS", "parse_fault", "STIFFNESS_FACTOR_RANGE",
+           "BRAKE_DRAG_MAX_N_M"]
 
 
 #: ``--noise KEY=VALUE`` keys -> SensorModel field.
@@ -135,24 +136,90 @@ class LoadChange:
                          "session (record M2FIX); balance torque that of the start load"}
 
 
+@dataclass(frozen=True)
+class StiffnessDrop:
+    """The ropes' modulus becomes ``factor`` × its value at ``time_s`` (model time), in the
+    plant.
+
+    The MuJoCo twin's stepping session changes the case record's ``EA`` (E·A of the rope,
+    N, which the callback turns into the rope tendons' stiffness and damping every step)
+    from the first sample at or after ``time_s`` — a strand breaking, or the rope's modulus
+    lost in one go, mid-trip. Both ropes (car and counterweight side) share the record's
+    E·A. The rope damping is the modulus times the damping per stiffness, so it falls with
+    it.
+    """
+
+    time_s: float
+    factor: float
+
+    @property
+    def start_s(self) -> float:
+        """When the fault begins, s (model time)."""
+        return self.time_s
+
+    @property
+    def end_s(self) -> float:
+        """When the change is complete, s (a step: the same time)."""
+        return self.time_s
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description."""
+        return {"kind": "stiffness", "start_s": self.time_s, "end_s": self.time_s,
+                "factor": self.factor, "relative_change": self.factor - 1.0,
+                "time": "model time",
+                "model": "in the plant: the MuJoCo twin's rope E·A changed in its stepping "
+                         "session (record EA), both ropes; the truth's rope tensions scaled "
+                         "by the factor from then on"}
+
+
+@dataclass(frozen=True)
+class BrakeDrag:
+    """The machine brake drags with ``torque_N_m`` from ``start_s`` to ``end_s`` (model
+    time) while the drive keeps running.
+
+    Made with the events of :mod:`hoisttwin.plant.events`: a ``brake`` event
+    ``brake.delay_s`` before ``start_s`` (so that the torque starts to rise at ``start_s``,
+    over ``brake.rise_time_s``) and a ``release_brake`` at ``end_s``, with the run's brake
+    torque set to ``torque_N_m / brake.kinetic_ratio`` so that the sliding brake drags with
+    ``torque_N_m`` (against the sheave's motion; at rest it holds up to the static value).
+    The speed loop takes the drag up: the drive's torque rises by it.
+    """
+
+    start_s: float
+    end_s: float
+    torque_N_m: float
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description."""
+        return {"kind": "brake", "start_s": self.start_s, "end_s": self.end_s,
+                "torque_N_m": self.torque_N_m, "time": "model time",
+                "model": "in the plant: brake event (engaging at start_s, rising over "
+                         "brake.rise_time_s) and release_brake at end_s; brake.torque_N_m "
+                         "of the run = drag / brake.kinetic_ratio; the truth's "
+                         "brake_torque_N_m column is the torque that acted"}
+
+
 #: A fault ``synth`` injects.
-Fault = SlipEpisode | LoadChange
+Fault = SlipEpisode | LoadChange | StiffnessDrop | BrakeDrag
+#: Factors a stiffness drop may have (E after / E before): a rope at 30 % of its modulus is
+#: far beyond any discard criterion; above 1 is a stiffening (allowed, up to 1.5).
+STIFFNESS_FACTOR_RANGE = (0.3, 1.5)
+#: Largest brake drag, N·m: the thesis machine's whole brake torque is of the order of
+#: 4e3 N·m; a drag above 2e4 N·m would stop any of the machine files' cars at once.
+BRAKE_DRAG_MAX_N_M = 2e4
 
 #: ``--fault`` kinds: syntax, and None where implemented or why not (one line).
 FAULT_KINDS: dict[str, tuple[str, str | None]] = {
     "slip": ("slip:START_S:END_S:MM", None),
-    "stiffness": ("stiffness:T_S:FACTOR",
-                  "the plant has no rope stiffness that changes during a run (E·A is fixed "
-                  "per run): simulate the changed rope with --set rope.youngs_modulus_Pa=…"),
+    "stiffness": ("stiffness:T_S:FACTOR", None),
     "load": ("load:T_S:KG", None),
-    "brake": ("brake:NM", "the plant has no dragging brake (its brake holds or slides only "
-                          "after a stop event)"),
+    "brake": ("brake:START_S:END_S:NM", None),
 }
 
 
 def parse_fault(text: str) -> Fault:
-    """A ``--fault`` value as a :class:`SlipEpisode` or :class:`LoadChange`; one-line
-    ParameterError otherwise.
+    """A ``--fault`` value as a :class:`SlipEpisode`, :class:`LoadChange`,
+    :class:`StiffnessDrop` or :class:`BrakeDrag`; one-line ParameterError otherwise.
 
     Raises
     ------
@@ -179,6 +246,28 @@ def parse_fault(text: str) -> Fault:
             raise ParameterError(f"--fault {text!r}: expected T_S > 0 (s) and a finite, "
                                  "non-zero change in kg")
         return LoadChange(t0, kg)
+    if kind == "stiffness":
+        lo, hi = STIFFNESS_FACTOR_RANGE
+        try:
+            t0, factor = (float(f) for f in fields)
+        except ValueError:
+            raise ParameterError(f"--fault {text!r}: expected {syntax} (time in s of model "
+                                 "time, E after / E before, e.g. 0.9 for −10 %)") from None
+        if not (math.isfinite(t0) and t0 > 0 and lo <= factor <= hi and factor != 1.0):
+            raise ParameterError(f"--fault {text!r}: expected T_S > 0 (s) and FACTOR = E "
+                                 f"after / E before in {lo:g} … {hi:g}, not 1")
+        return StiffnessDrop(t0, factor)
+    if kind == "brake":
+        try:
+            t0, t1, nm = (float(f) for f in fields)
+        except ValueError:
+            raise ParameterError(f"--fault {text!r}: expected {syntax} (times in s of model "
+                                 "time, drag torque in N·m)") from None
+        if not (math.isfinite(t0) and math.isfinite(t1) and 0 < t0 < t1
+                and 0 < nm <= BRAKE_DRAG_MAX_N_M):
+            raise ParameterError(f"--fault {text!r}: expected 0 < START_S < END_S (s) and a "
+                                 f"drag torque 0 < NM ≤ {BRAKE_DRAG_MAX_N_M:g} N·m")
+        return BrakeDrag(t0, t1, nm)
     if len(fields) != 3:
         raise ParameterError(f"--fault {text!r}: expected {syntax} (times in s of model "
                              "time, slip in mm)")

@@ -38,10 +38,12 @@ from hoisttwin.io.measured import LOG_SIGNALS, SYNTHETIC_MARKER
 from hoisttwin.io.sensor_model import (
     FAULT_KINDS,
     NOISE_KEYS,
+    BrakeDrag,
     Fault,
     LoadChange,
     SensorModel,
     SlipEpisode,
+    StiffnessDrop,
     parse_fault,
 )
 from hoisttwin.plant.result import RunResult
@@ -50,6 +52,8 @@ from hoisttwin.version import __version__
 __all__ = ["SyntheticEffects", "SyntheticLog", "synthetic_logs", "make_synthetic_logs",
            "write_logs", "SIGNALS", "SensorModel", "SlipEpisode", "FAULT_KINDS", "parse_fault",
            "measured_logs", "load_change_changes", "MEASURED_SIGNALS", "TRUTH_COLUMNS",
+           "stiffness_changes", "brake_drag_case", "StiffnessDrop", "BrakeDrag",
+           "brake_test_case", "BRAKE_TEST_RAMP_N_M_S",
            "NOISE_KEYS",
            "SYNTH_SAMPLE_S", "read_truth"]
 
@@ -365,10 +369,15 @@ TRUTH_COLUMNS: dict[str, str] = {
     "stator_vertical_m": "m", "stator_angle_rad": "rad", "counterweight_position_m": "m",
     "counterweight_speed_m_s": "m/s", "rope_tension_car_N": "N", "rope_tension_cw_N": "N",
     "rope_elongation_car_m": "m", "rope_elongation_cw_m": "m", "rope_slip_m": "m",
-    "traction_ratio": "-", "load_kg": "kg", "torque_offset_Nm": "N·m"}
+    "traction_ratio": "-", "load_kg": "kg", "torque_offset_Nm": "N·m",
+    "brake_torque_N_m": "N·m", "rope_youngs_modulus_Pa": "Pa"}
+
+
 def measured_logs(result: RunResult, runs: int = 1, seed: int = 0,
                   sensors: SensorModel | None = None,
-                  faults: tuple[Fault, ...] = ()) -> list[SyntheticLog]:
+                  faults: tuple[Fault, ...] = (),
+                  brake_command_s: tuple[float, float] | None = None,
+                  extra: dict[str, Any] | None = None) -> list[SyntheticLog]:
     """Logs in the measured format (docs/measured_data.md) with the truth beside them.
 
     Parameters
@@ -381,10 +390,19 @@ def measured_logs(result: RunResult, runs: int = 1, seed: int = 0,
         Seed of every random draw.
     sensors : SensorModel, optional
         The sensor model (defaults: :class:`SensorModel`).
-    faults : tuple of SlipEpisode or LoadChange
-        Faults injected. A slip episode is applied here (kinematic); a load change must be
-        in ``result`` already (simulated with :func:`load_change_changes`), here it only
-        sets the truth's ``load_kg``.
+    faults : tuple of SlipEpisode, LoadChange, StiffnessDrop or BrakeDrag
+        Faults injected. A slip episode is applied here (kinematic); the others must be in
+        ``result`` already (simulated with :func:`load_change_changes`,
+        :func:`stiffness_changes`, :func:`brake_drag_case`): here a load change only sets
+        the truth's ``load_kg``, a stiffness drop its ``rope_youngs_modulus_Pa`` and rope
+        tensions (the run derives them with the machine file's modulus).
+
+    brake_command_s : (float, float), optional
+        Model times at which the brake was commanded on and off: the log then has a
+        ``brake_command`` column (1 from the first, 0 again from the second; a brake test,
+        :func:`brake_test_case`).
+    extra : dict, optional
+        Further JSON-ready entries for each log's sidecar (the brake test's description).
 
     Returns
     -------
@@ -430,14 +448,26 @@ def measured_logs(result: RunResult, runs: int = 1, seed: int = 0,
         truth["counterweight_position_m"] = truth["counterweight_position_m"] - s
         truth["counterweight_speed_m_s"] = truth["counterweight_speed_m_s"] - sd
     truth["rope_slip_m"] = slip + (truth["rope_slip_m"] if "rope_slip_m" in truth else 0.0)
-    tc, tw = truth["rope_tension_car_N"], truth["rope_tension_cw_N"]
-    hi_t, lo_t = np.maximum(tc, tw), np.minimum(tc, tw)
-    truth["traction_ratio"] = np.where(lo_t > 0, hi_t / np.where(lo_t > 0, lo_t, 1.0), np.inf)
     truth["load_kg"] = np.full(n, float(result.scenario.load_kg))
     for f in faults:
         if isinstance(f, LoadChange):
             truth["load_kg"] = truth["load_kg"] + np.where(t_model >= f.time_s, f.delta_kg, 0.0)
     truth["torque_offset_Nm"] = np.full(n, sen.torque_offset_Nm)
+    if "brake_torque_N_m" not in truth:  # a run without events has no brake column
+        truth["brake_torque_N_m"] = np.zeros(n)
+    e_file = float(result.scenario.params.rope.youngs_modulus_Pa)
+    factor = np.ones(n)
+    for f in sorted((f for f in faults if isinstance(f, StiffnessDrop)),
+                    key=lambda f: f.time_s):
+        factor = np.where(t_model >= f.time_s, f.factor, factor)
+    # The run derives the tensions k·e + c·ė with the file's E·A; both k and c scale with
+    # E·A in the plant (record EA), so the plant's tensions are the factor times them.
+    truth["rope_tension_car_N"] = truth["rope_tension_car_N"] * factor
+    truth["rope_tension_cw_N"] = truth["rope_tension_cw_N"] * factor
+    truth["rope_youngs_modulus_Pa"] = e_file * factor
+    tc, tw = truth["rope_tension_car_N"], truth["rope_tension_cw_N"]
+    hi_t, lo_t = np.maximum(tc, tw), np.minimum(tc, tw)
+    truth["traction_ratio"] = np.where(lo_t > 0, hi_t / np.where(lo_t > 0, lo_t, 1.0), np.inf)
     truth = {k: truth[k] for k in ("time_s", "model_time_s", *TRUTH_COLUMNS)}
     q = 2.0 * math.pi / sen.rotor_counts_per_rev
     streams = np.random.SeedSequence(seed).spawn(int(runs))
@@ -456,6 +486,9 @@ def measured_logs(result: RunResult, runs: int = 1, seed: int = 0,
                 + sen.car_accel_noise_m_s2 * rng.standard_normal(n),
                 "motor_torque_Nm": truth["motor_torque_Nm"] + sen.torque_offset_Nm
                 + sen.torque_noise_Nm * rng.standard_normal(n)}
+        if brake_command_s is not None:
+            on, off = brake_command_s
+            cols["brake_command"] = ((t_model >= on) & (t_model < off)).astype(float)
         injected = {
             "synthetic": True,
             "note": "SYNTHETIC data made from a simulation; not a measurement of any machine",
@@ -466,12 +499,15 @@ def measured_logs(result: RunResult, runs: int = 1, seed: int = 0,
             # The rope as simulated (a worn rope is made with --set): what a monitor's
             # stiffness detector is scored against.
             "rope_youngs_modulus_Pa": float(result.scenario.params.rope.youngs_modulus_Pa),
+            "rope_youngs_modulus_end_Pa": float(truth["rope_youngs_modulus_Pa"][-1]),
             "sensors": asdict(sen),
             "rotor_quantisation_rad": q,
             "torque_sample": "mean over the sample interval that ends at the time stamp",
             "time_convention": "t_log = t_model + clock_offset_s",
             "faults": [f.describe() for f in faults],
-            "columns": {"time_s": "s", **MEASURED_SIGNALS},
+            "columns": {"time_s": "s", **MEASURED_SIGNALS,
+                        **({"brake_command": "-"} if brake_command_s is not None else {})},
+            **(extra or {}),
             "truth_file": f"synthetic_run_{i}_truth.csv",
             "truth_columns": {"time_s": "s", "model_time_s": "s", **TRUTH_COLUMNS},
         }
@@ -499,13 +535,76 @@ def load_change_changes(result_scenario: Any, faults: tuple[Fault, ...]
     return changes
 
 
+def stiffness_changes(result_scenario: Any, faults: tuple[Fault, ...]
+                      ) -> list[tuple[float, str, float]]:
+    """The MuJoCo twin's record changes that make the stiffness drops of ``faults``: the
+    record's ``EA`` (E·A of the ropes, N) set to the machine file's times each drop's factor
+    (the factors of successive drops multiply)."""
+    from hoisttwin.plant.ropes import RopeModel
+
+    sc = result_scenario
+    base = float(RopeModel(sc.params, sc.load_kg).EA_N)
+    changes, factor = [], 1.0
+    for f in sorted((f for f in faults if isinstance(f, StiffnessDrop)),
+                    key=lambda f: f.time_s):
+        factor *= f.factor
+        changes.append((f.time_s, "EA", base * factor))
+    return changes
+
+
+def brake_drag_case(params: Any, faults: tuple[Fault, ...]
+                    ) -> tuple[list[tuple[float, str]], dict[str, float]]:
+    """Events and parameter overrides that make the brake drags of ``faults``.
+
+    Returns ``(events, overrides)`` for :func:`hoisttwin.plant.scenario.build_case`: a
+    ``brake`` event ``brake.delay_s`` before each drag's start and a ``release_brake`` at its
+    end; ``brake.torque_N_m`` = drag / ``brake.kinetic_ratio`` (one drag torque per run: the
+    plant's brake has one torque).
+
+    Raises
+    ------
+    ParameterError
+        Without a ``[brake]`` section, for drags of different torques, overlapping drags,
+        or a drag that starts before the brake's delay.
+    """
+    from hoisttwin.params import ParameterError
+
+    drags = sorted((f for f in faults if isinstance(f, BrakeDrag)), key=lambda f: f.start_s)
+    if not drags:
+        return [], {}
+    b = params.brake
+    if b is None:
+        raise ParameterError("--fault brake:…: the machine file has no [brake] section "
+                             "(torque_N_m, delay_s, rise_time_s): expected one")
+    if len({f.torque_N_m for f in drags}) > 1:
+        raise ParameterError("--fault brake:…: drags of different torques: expected one drag "
+                             "torque per run (the plant's brake has one torque)")
+    events: list[tuple[float, str]] = []
+    for prev, f in zip([None, *drags[:-1]], drags, strict=True):
+        if f.start_s - b.delay_s < 0:
+            raise ParameterError(f"--fault brake:{f.start_s:g}:…: starts before the brake's "
+                                 f"delay ({b.delay_s:g} s): expected START_S ≥ {b.delay_s:g}")
+        if prev is not None and f.start_s - b.delay_s <= prev.end_s:
+            raise ParameterError(f"--fault brake:{f.start_s:g}:…: overlaps the drag ending at "
+                                 f"{prev.end_s:g} s (with the brake's delay {b.delay_s:g} s)")
+        events += [(f.start_s - b.delay_s, "brake"), (f.end_s, "release_brake")]
+    return events, {"brake.torque_N_m": drags[0].torque_N_m / b.kinetic_ratio}
+
+
+def _fault_text(f: dict[str, Any]) -> str:
+    if f["kind"] == "slip":
+        return f"slip {f['slip_m'] * 1e3:g} mm {f['start_s']:g}–{f['end_s']:g} s"
+    if f["kind"] == "load":
+        return f"load {f['delta_kg']:+g} kg at {f['start_s']:g} s"
+    if f["kind"] == "stiffness":
+        return f"rope modulus ×{f['factor']:g} at {f['start_s']:g} s"
+    return f"brake drag {f['torque_N_m']:g} N·m {f['start_s']:g}–{f['end_s']:g} s"
+
+
 def _measured_header(log: SyntheticLog) -> list[str]:
     inj = log.injected
     sen = inj["sensors"]
-    faults = "; ".join(f"slip {f['slip_m'] * 1e3:g} mm {f['start_s']:g}–{f['end_s']:g} s"
-                       if f["kind"] == "slip" else
-                       f"load {f['delta_kg']:+g} kg at {f['start_s']:g} s"
-                       for f in inj["faults"]) or "none"
+    faults = "; ".join(_fault_text(f) for f in inj["faults"]) or "none"
     return [
         f"{SYNTHETIC_MARKER} DATA - NOT MEASURED. Generated by hoisttwin {__version__} "
         "(hoisttwin synth) from a simulated run plus a sensor model.",
@@ -546,3 +645,82 @@ def read_truth(path: str | Path) -> dict[str, NDArray[np.float64]]:
         raise ParameterError(f"{path}: expected a truth file of hoisttwin synth (a header "
                              "with time_s, one value per column)")
     return {n: data[:, i].copy() for i, n in enumerate(names)}
+
+
+# -- a service brake test ----------------------------------------------------------------
+#: Timeline of :func:`brake_test_case`, s of model time: the car rests held by the drive
+#: (brake lifted) until the brake command; the ramp starts this long after the brake's torque
+#: has fully risen; the reached torque is held, then taken off, then the brake is lifted.
+BRAKE_TEST_REST_S = 1.5
+BRAKE_TEST_SETTLE_S = 0.5
+BRAKE_TEST_HOLD_S = 0.5
+#: Ramp rate of the drive's torque against the closed brake, N·m/s: at the log's 5 ms one
+#: sample is 5 N·m of ramp, far below the torque channel's 25 N·m noise, and the thesis
+#: machine's 1.5 × 3179 N·m test torque is reached in 4.8 s.
+BRAKE_TEST_RAMP_N_M_S = 1000.0
+#: Step of the drive's torque staircase, s (the plant's drive_fault events; a drive sets its
+#: torque reference once per control period).
+BRAKE_TEST_STEP_S = 0.005
+
+
+def brake_test_case(params: Any, load_kg: float, test_torque_N_m: float, *,
+                    ramp_N_m_s: float = BRAKE_TEST_RAMP_N_M_S,
+                    start_position_m: float = 0.0) -> dict[str, Any]:
+    """The events of a service brake test (static torque test against the closed brake).
+
+    The car rests at a landing with ``load_kg``, held by the drive with the brake lifted;
+    the brake is commanded at :data:`BRAKE_TEST_REST_S`; once its torque has risen the drive
+    ramps its torque at ``ramp_N_m_s`` *in the direction the load pulls* — through the point
+    where the drive no longer holds the load at all (the brake alone holds it: the "drive
+    off, brake holding" check) — on to ``test_torque_N_m`` beyond the torque that held the
+    car, holds it, takes it off and lifts the brake. A brake weaker than the test torque
+    slips: the sheave turns (the drive's speed loop, still running, then fights the slide).
+
+    Parameters
+    ----------
+    params : HoistParams
+        The machine (with ``[brake]``: its ``torque_N_m`` is the brake as tested).
+    load_kg : float
+        Load in the car, kg (the sign of the imbalance picks the ramp's direction).
+    test_torque_N_m : float
+        Largest torque against the brake, N·m (beyond the holding torque of the start).
+    ramp_N_m_s : float
+        Ramp rate, N·m/s.
+    start_position_m : float
+        Car position, m (a landing).
+
+    Returns
+    -------
+    dict
+        ``events`` (for :func:`~hoisttwin.plant.scenario.build_case`), ``duration_s``,
+        ``brake_command_s`` (command on, off: model time), ``ramp_start_s``,
+        ``ramp_end_s``, ``ramp_sign`` (+1: the ramp raises the drive's torque) and
+        ``test_torque_N_m``.
+    """
+    from hoisttwin.params import ParameterError
+    from hoisttwin.plant.ropes import RopeModel
+
+    b = params.brake
+    if b is None:
+        raise ParameterError("--brake-test: the machine file has no [brake] section "
+                             "(torque_N_m, delay_s, rise_time_s): expected one")
+    if not (math.isfinite(test_torque_N_m) and test_torque_N_m > 0):
+        raise ParameterError(f"--brake-test-torque {test_torque_N_m!r}: expected > 0 N·m")
+    m2, m3 = RopeModel(params, load_kg).side_masses(np.array([start_position_m]))
+    # The drive holds +imbalance (positive torque lifts the car); the load pulls the car
+    # down when the car side is heavier: the ramp lowers the drive's torque then.
+    sign = -1.0 if float(m2[0]) >= float(m3[0]) else 1.0
+    t_cmd = BRAKE_TEST_REST_S
+    t_ramp = t_cmd + b.delay_s + b.rise_time_s + BRAKE_TEST_SETTLE_S
+    n = int(math.ceil(test_torque_N_m / (ramp_N_m_s * BRAKE_TEST_STEP_S)))
+    step = test_torque_N_m / n
+    events: list[tuple[float, str, float | None]] = [(t_cmd, "brake", None)]
+    events += [(t_ramp + k * BRAKE_TEST_STEP_S, "drive_fault", sign * step) for k in range(n)]
+    t_end_ramp = t_ramp + (n - 1) * BRAKE_TEST_STEP_S
+    t_off = t_end_ramp + BRAKE_TEST_HOLD_S
+    t_lift = t_off + BRAKE_TEST_HOLD_S
+    events += [(t_off, "drive_fault", -sign * step * n), (t_lift, "release_brake", None)]
+    return {"events": events, "duration_s": t_lift + BRAKE_TEST_HOLD_S,
+            "brake_command_s": (t_cmd, t_lift), "ramp_start_s": t_ramp,
+            "ramp_end_s": t_end_ramp, "ramp_sign": sign, "test_torque_N_m": test_torque_N_m,
+            "ramp_N_m_s": ramp_N_m_s, "ramp_step_s": BRAKE_TEST_STEP_S}

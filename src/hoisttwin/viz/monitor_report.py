@@ -22,7 +22,10 @@ ALARM_COLUMNS = ("log", "time_s", "detector", "value", "threshold", "unit")
 #: Detectors drawn as series: (name, scale, unit shown, label).
 _SERIES = (("rope_slip", 1e3, "mm", "slip change over the window"),
            ("load_change", 1.0, "kg", "load change over the window (car at constant speed)"),
-           ("load_innovation", 1.0, "-", "mean accelerometer innovation (car travelling)"))
+           ("load_innovation", 1.0, "-", "mean accelerometer innovation (car travelling)"),
+           ("brake_drag", 1.0, "N·m", "torque offset change, signed by travel (car "
+                                      "travelling)"),
+           ("brake_torque", 1.0, "N·m", "drive torque against the closed brake (brake test)"))
 
 
 def alarms_csv_text(results: Sequence[tuple[str, MonitorResult]]) -> str:
@@ -52,8 +55,11 @@ def detectors_figure(result: MonitorResult, title: str = "",
     w, h = FIGURE_SIZE_PX
     fig = Figure(figsize=(w / DPI, h / DPI), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(len(_SERIES), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, (name, scale, unit, label) in zip(axes, _SERIES, strict=True):
+    # The panels of the detectors asked for (a brake test log: its one panel).
+    series = [s for s in _SERIES if s[0] in result.detectors and (
+        result.detectors[s[0]].ran or result.observer is not None)] or list(_SERIES[:1])
+    axes = fig.subplots(len(series), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (name, scale, unit, label) in zip(axes, series, strict=True):
         ax.grid(True, alpha=0.35)
         ax.set_ylabel(f"{name.replace('_', ' ')}, {unit}")
         det = result.detectors.get(name)
@@ -65,8 +71,11 @@ def detectors_figure(result: MonitorResult, title: str = "",
         t = det.time_s
         ax.plot(t, det.statistic * scale, lw=0.8, color="#1f5fa8", label=label)
         thr = det.threshold_series * scale
-        ax.plot(t, thr, lw=0.8, color="#c0392b", ls="--", label="± threshold")
-        ax.plot(t, -thr, lw=0.8, color="#c0392b", ls="--")
+        if name == "brake_torque":  # one-sided: the required holding torque
+            ax.plot(t, thr, lw=0.8, color="#c0392b", ls="--", label="required torque")
+        else:
+            ax.plot(t, thr, lw=0.8, color="#c0392b", ls="--", label="± threshold")
+            ax.plot(t, -thr, lw=0.8, color="#c0392b", ls="--")
         for a in det.alarms:
             ax.axvline(a["time_s"], color="#e67e22", lw=1.2)
         for f in faults:
