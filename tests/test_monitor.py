@@ -277,3 +277,225 @@ def test_short_trips_slip_and_no_false_alarm(tmp_path):
     s = slip[2.0]
     assert s["detected"] == s["episodes"] == 6 and max(s["delays_s"]) < 0.5
     assert s["false_alarms"] == 0
+
+
+# -- issue 22 item 3: stiffness drop, brake drag, brake test --------------------------------
+@pytest.mark.parametrize("text,words", [
+    ("stiffness:9", ["stiffness:T_S:FACTOR"]),
+    ("stiffness:9:1.0", ["FACTOR", "not 1"]),
+    ("stiffness:9:0.1", ["0.3 … 1.5"]),
+    ("stiffness:-1:0.9", ["T_S > 0"]),
+    ("brake:8:12", ["brake:START_S:END_S:NM"]),
+    ("brake:12:8:300", ["START_S < END_S"]),
+    ("brake:8:12:-5", ["0 < NM"]),
+    ("brake:8:12:nan", ["0 < NM"]),
+])
+def test_new_fault_values_refused_in_one_line(text, words):
+    from hoisttwin.params import ParameterError
+
+    with pytest.raises(ParameterError) as exc:
+        parse_fault(text)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith(f"--fault {text!r}")
+    for w in words:
+        assert w in msg, msg
+
+
+def test_stiffness_drop_is_in_the_plant():
+    """synth's stiffness fault changes the MuJoCo ropes' E·A mid-run (record EA). The car
+    rests at the top landing (static profile): its rope's elongation is e = T·L/(E·A) with
+    the tension T set by the weight it carries, so after the drop (and its ringing) e is
+    1/0.8 of what it was, within 1 %, while the truth's tension — scaled by the factor from
+    the run's k·e + c·ė, which the result derives with the file's E·A — stays the weight's,
+    within 0.5 %."""
+    from hoisttwin.io.synthetic import stiffness_changes
+
+    sc = build_case(load_kg=320, duration_s=3.0, sample_interval_s=0.005, profile="static")
+    f = parse_fault("stiffness:0.5:0.8")
+    changes = stiffness_changes(sc, (f,))
+    assert changes[0][1] == "EA"
+    run = simulate(sc, "mujoco", record_changes=changes)
+    t = run.time_s
+    before, after = t < 0.5, t > 2.5
+    e = run["rope_elongation_car_m"]
+    assert e[after].mean() / e[before].mean() == pytest.approx(1 / 0.8, rel=0.01)
+    log = measured_logs(run, faults=(f,), sensors=SensorModel(clock_offset_s=0.0))[0]
+    tc = log.truth["rope_tension_car_N"]
+    assert tc[log.truth["model_time_s"] > 2.5].mean() == pytest.approx(
+        tc[log.truth["model_time_s"] < 0.5].mean(), rel=0.005)
+    e0 = thesis_params().rope.youngs_modulus_Pa
+    assert log.truth["rope_youngs_modulus_Pa"][0] == e0
+    assert log.truth["rope_youngs_modulus_Pa"][-1] == pytest.approx(0.8 * e0)
+    assert log.injected["rope_youngs_modulus_end_Pa"] == pytest.approx(0.8 * e0)
+
+
+def test_brake_drag_is_in_the_plant():
+    """synth's brake fault: the brake (plant.events) drags with 400 N·m from 8.8 to 10.2 s
+    while the car travels at 6 m/s (the thesis trip cruises 8.5–10.3 s): the truth's brake torque
+    is the drag, and the drive's torque — the speed loop takes the drag up — is the clean
+    run's plus the drag within 5 % once the brake's rise and the loop's transient are over
+    (9.4–10.2 s). Travelling down (q̇ < 0), the drag pushes up: +400 N·m at the brake,
+    −400 N·m more from the drive."""
+    from hoisttwin.io.synthetic import brake_drag_case
+
+    params = thesis_params()
+    f = parse_fault("brake:8.8:10.2:400")
+    events, over = brake_drag_case(params, (f,))
+    assert events == [(8.8 - params.brake.delay_s, "brake"), (10.2, "release_brake")]
+    kw = {"load_kg": 320, "duration_s": 12.0, "sample_interval_s": 0.005}
+    drag = simulate(build_case(**kw, overrides=over, events=events), "mujoco")
+    clean = simulate(build_case(**kw), "mujoco")
+    t = drag.time_s
+    w = (t > 9.4) & (t < 10.2)
+    assert np.abs(drag["brake_torque_N_m"][w] - 400.0).max() < 1.0
+    assert (drag["car_speed_m_s"][w] < -5.9).all()
+    extra = drag["motor_torque_Nm"][w] - clean["motor_torque_Nm"][w]
+    assert extra.mean() == pytest.approx(-400.0, rel=0.05)
+    log = measured_logs(drag, faults=(f,), sensors=SensorModel(clock_offset_s=0.0))[0]
+    assert np.abs(log.truth["brake_torque_N_m"][w] - 400.0).max() < 1.0
+    assert log.injected["faults"][0] == {**f.describe()}
+
+
+def test_required_brake_torque_is_the_one_set_rule():
+    """The brake test's criterion against plant.safety's hand formula: the thesis machine
+    (one set, k = 1): max(1 × 2499.5, 3178.8) N·m; split in two sets sliding at 0.8: each set
+    needs imbalance / 0.8, the two together twice that."""
+    from hoisttwin.analysis.monitor import required_brake_torque
+    from hoisttwin.plant.safety import brake_set_check
+
+    p = thesis_params()
+    r = required_brake_torque(p)
+    chk = brake_set_check(p)
+    assert r["required_N_m"] == pytest.approx(
+        max(chk["one_set_rated_load"]["imbalance_torque_N_m"],
+            chk["all_sets_125_percent"]["imbalance_torque_N_m"]))
+    assert r["required_N_m"] == pytest.approx(3178.8, abs=0.5)
+    p2 = p.replace({"brake.sets": 2, "brake.kinetic_ratio": 0.8})
+    r2 = required_brake_torque(p2)
+    imb = brake_set_check(p2)["one_set_rated_load"]["imbalance_torque_N_m"]
+    assert r2["per_set_N_m"] == pytest.approx(imb / 0.8)
+    assert r2["required_N_m"] == pytest.approx(max(2 * imb / 0.8, 3178.8 / 0.8), rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def brake_test_logs(tmp_path_factory):
+    """synth --brake-test logs (rated load, top landing): a weak brake of 2800 N·m and a
+    sound one of 4000 N·m (the machine needs 3179 N·m), two noise seeds each."""
+    folder = tmp_path_factory.mktemp("brake_tests")
+    out = {}
+    for torque in (2800, 4000):
+        for seed in (1, 2):
+            d = folder / f"b{torque}_{seed}"
+            assert cli.main(["synth", "--brake-test", "--load", "1385", "--set",
+                             f"brake.torque_N_m={torque}", "--seed", str(seed), "--out",
+                             str(d), "--quiet"]) == 0
+            out[(torque, seed)] = d / "synthetic_run_1.csv"
+    return out
+
+
+def test_brake_test_log_has_the_brake_command(brake_test_logs):
+    path = brake_test_logs[(2800, 1)]
+    log = read_logs([path])[0]
+    cmd = log.columns["brake_command"]
+    assert set(np.unique(cmd)) == {0.0, 1.0}
+    inj = read_injected(path)
+    on, off = inj["brake_test"]["brake_command_s"]
+    t_model = log.time_s - 0.35
+    assert (cmd[(t_model > on + 0.01) & (t_model < off - 0.01)] == 1).all()
+    assert (cmd[t_model < on - 0.01] == 0).all()
+    assert inj["columns"]["brake_command"] == "-"
+
+
+def test_brake_torque_estimated_against_the_truth(brake_test_logs):
+    """The weak brake: alarm, its holding torque within 40 N·m of the plant's 2800 N·m
+    (the detector never saw it; measured +21 N·m: the largest of the 0.1 s averages over
+    the slide's plateau lies above it) and within 6 σ; the sound brake: no alarm, a
+    lower bound near its 4000 N·m (the sheave moved less than two encoder steps)."""
+    params = thesis_params()
+    for (torque, _seed), path in brake_test_logs.items():
+        res = monitor_log(read_logs([path])[0], params)
+        det = res.detectors["brake_torque"]
+        assert det.ran, det.reason
+        assert not res.detectors["rope_slip"].ran  # a brake test: only the brake detector
+        est, sig = det.extra["holding_torque_N_m"], det.extra["holding_torque_sigma_N_m"]
+        if torque == 2800:
+            assert len(det.alarms) == 1 and det.extra["sheave_moved"]
+            assert abs(est - torque) < 40.0 and abs(est - torque) < 6 * sig + 25.0
+            assert 2 < sig < 20  # 25 N·m noise over 20 and 200 samples
+        else:
+            assert det.alarms == [] and est - 3 * sig > det.threshold
+            assert est > 0.97 * torque
+
+
+def test_brake_command_bad_value_refused(tmp_path, capsys):
+    t = np.arange(400) * 0.005
+    f = tmp_path / "log.csv"
+    rows = np.column_stack([t, 0 * t, 0 * t - 1990, np.where(t > 1, 0.5, 0.0)])
+    f.write_text("time_s,rotor_angle_rad,motor_torque_Nm,brake_command\n"
+                 + "\n".join(",".join(f"{v:g}" for v in r) for r in rows) + "\n")
+    out = tmp_path / "out"
+    _one_line_exit2(capsys, ["monitor", str(f), "--out", str(out)],
+                    ["brake_command = 0.5", "expected 0 (released) or 1 (applied)"], out)
+
+
+def test_synth_brake_faults_bad_input(tmp_path, capsys):
+    out = tmp_path / "out"
+    _one_line_exit2(capsys, ["synth", "--load", "320", "--model", "analytic", "--fault",
+                             "stiffness:10:0.9", "--out", str(out), "--quiet"],
+                    ["--fault stiffness", "--model mujoco"], out)
+    _one_line_exit2(capsys, ["synth", "--load", "320", "--fault", "brake:0.1:2:300",
+                             "--out", str(out), "--quiet"], ["brake's delay", "0.2"], out)
+    _one_line_exit2(capsys, ["synth", "--load", "320", "--fault", "brake:3:5:300",
+                             "--fault", "brake:8:9:200", "--out", str(out), "--quiet"],
+                    ["one drag torque per run"], out)
+    _one_line_exit2(capsys, ["synth", "--load", "320", "--brake-test", "--duration", "20",
+                             "--out", str(out), "--quiet"], ["--duration", "--brake-test"],
+                    out)
+    _one_line_exit2(capsys, ["synth", "--load", "320", "--brake-test-torque", "3000",
+                             "--out", str(out), "--quiet"], ["--brake-test only"], out)
+
+
+@pytest.mark.slow
+def test_brake_drag_detected_and_clean_log_quiet(tmp_path):
+    """A 300 N·m drag for 2 s in the first trip's constant-speed phase (8–10 s), 320 kg:
+    the brake-drag detector alarms within 0.5 s of its start and nowhere else; the same
+    trip without the drag: no alarm. About 40 s (two 20 s MuJoCo runs, four observers)."""
+    from hoisttwin.io.synthetic import brake_drag_case
+
+    params = thesis_params()
+    f = parse_fault("brake:8:10:300")
+    events, over = brake_drag_case(params, (f,))
+    for faults, expect in (((f,), 1), ((), 0)):
+        kw = dict(overrides=over, events=events) if faults else {}
+        sc = build_case(load_kg=320, duration_s=20.0, sample_interval_s=SYNTH_SAMPLE_S, **kw)
+        (path,) = write_logs(measured_logs(simulate(sc, "mujoco"), seed=41, faults=faults),
+                             tmp_path / str(expect))
+        mon = monitor_log(read_logs([path])[0], params, detectors=("brake_drag",))
+        sco = score(mon, read_injected(path), read_truth(path.with_name(
+            path.stem + "_truth.csv")), params)["brake_drag"]
+        assert sco["false_alarms"] == 0, sco
+        if expect:
+            assert sco["faults"][0]["detected"] and sco["faults"][0]["delay_s"] < 0.5, sco
+
+
+@pytest.mark.slow
+def test_stiffness_drop_between_trips_detected_with_its_time(tmp_path):
+    """The rope modulus × 0.85 at 21 s, between the thesis' two trips (320 kg): the
+    stiffness detector alarms and places the change after the drop and no later than the
+    second trip's acceleration (23.75–26 s model time; the speeds carry the modulus only
+    while the car accelerates or brakes), and the modulus after it within 4 points of
+    the truth (linearised about the whole log's fit). About 30 s."""
+    from hoisttwin.io.synthetic import stiffness_changes
+
+    params = thesis_params()
+    sc = build_case(load_kg=320, duration_s=50.0, sample_interval_s=SYNTH_SAMPLE_S)
+    f = parse_fault("stiffness:21:0.85")
+    res = simulate(sc, "mujoco", record_changes=stiffness_changes(sc, (f,)))
+    (path,) = write_logs(measured_logs(res, seed=51, faults=(f,)), tmp_path)
+    mon = monitor_log(read_logs([path])[0], params, load_kg=320.0,
+                      detectors=("rope_stiffness",))
+    det = mon.detectors["rope_stiffness"]
+    assert det.ran and len(det.alarms) == 1, det.extra
+    t_log = det.alarms[0]["time_s"] - 0.35
+    assert 21.0 <= t_log <= 26.0, det.extra["change_point"]
+    assert abs(det.extra["change_point"]["relative_change_after"] + 0.15) < 0.04

@@ -12,6 +12,18 @@ twin, the issue's sensor model), the detectors run as ``hoisttwin monitor`` runs
   or anywhere in 6–11 s of a trip (``--load-when trip``);
 * stiffness: the thesis' first trip (20 s), rope modulus −10 % and nominal, noise seeds.
 
+With ``--brake-and-drops`` (docs/monitor.md §5) instead:
+
+* brake drag: the thesis' two trips (50 s) at random loads, the brake dragging with each
+  torque for 2 s from a random time inside a trip; its detector's delay and false alarms;
+* clean short trips at several loads: the brake-drag detector's false alarms;
+* stiffness drop mid-trip: the rope modulus × 0.9 and × 0.8 at a random time of a trip's
+  constant-speed phase, and clean logs (the change-point's time error, false alarms);
+* brake test: ``synth --brake-test`` logs of brakes of several torques against the thesis
+  machine's required 3179 N·m, noise seeds (alarm right or wrong, estimate error).
+
+    python tools/monitor_study.py --brake-and-drops --runs 4
+
     python tools/monitor_study.py --loads 0,320,700,1000,1385 --runs 5      # 100 clean trips
     python tools/monitor_study.py --quick                                   # a small version
 """
@@ -161,6 +173,124 @@ def stiffness(runs, seed, folder, params):
     return out
 
 
+#: The thesis' two trips, model time s: inside them the car travels (down, then up).
+TRIPS_S = ((1.75, 16.58), (23.75, 38.58))
+
+
+def brake_drags(torques, runs, seed, folder, params, rng):
+    """Brake drags of 2 s from a random time inside a trip, random loads."""
+    from hoisttwin.io.synthetic import brake_drag_case
+
+    out = {}
+    for tq in torques:
+        o = out.setdefault(f"{tq:g} N·m", {"drags": 0, "detected": 0, "delays_s": [],
+                                          "false_alarms": 0, "thresholds": [],
+                                          "other_detectors_alarmed": {}})
+        for r in range(runs):
+            lo, hi = TRIPS_S[int(rng.integers(2))]
+            t0 = float(rng.uniform(lo + 1.0, hi - 3.0))
+            load = float(rng.uniform(0.0, params.car.max_load_kg))
+            f = parse_fault(f"brake:{t0:.3f}:{t0 + 2.0:.3f}:{tq:g}")
+            events, over = brake_drag_case(params, (f,))
+            sc0 = build_case(load_kg=load, duration_s=50.0, sample_interval_s=SYNTH_SAMPLE_S,
+                             params=params, overrides=over, events=events)
+            log = measured_logs(simulate(sc0, "mujoco"), runs=1, seed=seed + 5000 + r,
+                                faults=(f,))
+            ((res, sc),) = _monitor(log, folder / f"drag_{tq:g}_{r}",
+                                    ("brake_drag", "load_change", "load_innovation",
+                                     "rope_slip"), params)
+            row = sc["brake_drag"]["faults"][0]
+            o["drags"] += 1
+            o["detected"] += row["detected"]
+            if row["detected"]:
+                o["delays_s"].append(row["delay_s"])
+            o["false_alarms"] += sc["brake_drag"]["false_alarms"]
+            o["thresholds"].append(res.detectors["brake_drag"].threshold)
+            for k in ("load_change", "load_innovation", "rope_slip"):
+                if res.detectors[k].alarms:
+                    o["other_detectors_alarmed"][k] = o["other_detectors_alarmed"].get(k, 0) + 1
+        print(f"  drag {tq:g} N·m done", file=sys.stderr)
+    return out
+
+
+def drag_clean(loads, runs, seed, folder, params):
+    out = {"trips": 0, "false_alarms": 0, "thresholds": []}
+    for li, load in enumerate(loads):
+        result = simulate(_short_case(load), "mujoco")
+        logs = measured_logs(result, runs=runs, seed=seed + 6000 + li)
+        for res, sc in _monitor(logs, folder / f"dclean_{li}", ("brake_drag",), params):
+            out["trips"] += len(SHORT_TRIPS)
+            out["false_alarms"] += sc["brake_drag"]["false_alarms"]
+            out["thresholds"].append(res.detectors["brake_drag"].threshold)
+    return out
+
+
+#: Constant-speed phases of the thesis' trips, model time s (as CRUISE_S, whole phases).
+CRUISE_PHASES_S = ((5.0, 13.3), (27.0, 35.3))
+
+
+def stiffness_drops(factors, runs, seed, folder, params, rng):
+    from hoisttwin.io.synthetic import stiffness_changes
+
+    out = {}
+    for factor in (*factors, 1.0):
+        rows = []
+        for r in range(runs):
+            sc0 = build_case(load_kg=float(rng.uniform(0.0, 1000.0)), duration_s=50.0,
+                             sample_interval_s=SYNTH_SAMPLE_S)
+            faults = ()
+            if factor != 1.0:
+                lo, hi = CRUISE_PHASES_S[int(rng.integers(2))]
+                faults = (parse_fault(f"stiffness:{rng.uniform(lo, hi):.3f}:{factor:g}"),)
+            result = simulate(sc0, "mujoco", record_changes=stiffness_changes(sc0, faults))
+            log = measured_logs(result, runs=1, seed=seed + 7000 + r, faults=faults)
+            ((res, sc),) = _monitor(log, folder / f"drop_{factor:g}_{r}", ("rope_stiffness",),
+                                    params)
+            det = res.detectors["rope_stiffness"]
+            row = {"load_kg": sc0.load_kg, "ran": det.ran, "reason": det.reason,
+                   "alarm": bool(det.alarms),
+                   "relative_change_whole_log": det.extra.get("relative_change"),
+                   "change_point": det.extra.get("change_point"),
+                   "alarm_time_s": det.alarms[0]["time_s"] if det.alarms else None}
+            if faults:
+                row["true_change_log_s"] = faults[0].time_s + 0.35
+            if "rope_stiffness" in sc:
+                row.update({k: sc["rope_stiffness"].get(k) for k in
+                            ("change_time_error_s", "estimate_error_after")})
+            rows.append(row)
+        out["nominal" if factor == 1.0 else f"x{factor:g}"] = rows
+        print(f"  stiffness ×{factor:g} done", file=sys.stderr)
+    return out
+
+
+def brake_tests(torques, runs, seed, folder, params):
+    from hoisttwin.analysis.monitor import required_brake_torque
+    from hoisttwin.io.synthetic import brake_test_case
+
+    need = required_brake_torque(params)["required_N_m"]
+    out = {"required_N_m": need}
+    for tq in torques:
+        tested = params.replace({"brake.torque_N_m": tq})
+        case = brake_test_case(tested, params.car.max_load_kg, 1.5 * need)
+        sc0 = build_case(load_kg=params.car.max_load_kg, params=tested, profile="static",
+                         duration_s=case["duration_s"], sample_interval_s=SYNTH_SAMPLE_S,
+                         events=case["events"])
+        result = simulate(sc0, "mujoco")
+        logs = measured_logs(result, runs=runs, seed=seed + 8000 + int(tq),
+                             brake_command_s=case["brake_command_s"],
+                             extra={"brake_test": {"brake_torque_N_m": tq}})
+        rows = []
+        for res, sc in _monitor(logs, folder / f"bt_{tq:g}", ("brake_torque",), params):
+            det = res.detectors["brake_torque"]
+            rows.append({"alarm": bool(det.alarms), "correct": sc["brake_torque"]["correct"],
+                         "estimate_N_m": det.extra["holding_torque_N_m"],
+                         "sigma_N_m": det.extra["holding_torque_sigma_N_m"],
+                         "lower_bound_only": det.extra["lower_bound_only"],
+                         "error_N_m": sc["brake_torque"]["estimate_error_N_m"]})
+        out[f"{tq:g} N·m"] = rows
+    return out
+
+
 def _stats(x):
     return {"median": float(np.median(x)), "max": float(np.max(x))} if x else None
 
@@ -179,7 +309,14 @@ def main(argv=None) -> int:
                          "a trip")
     ap.add_argument("--only-load", action="store_true", help="the load changes only")
     ap.add_argument("--out", help="write the results as JSON here")
+    ap.add_argument("--brake-and-drops", action="store_true",
+                    help="the brake drag, stiffness drop and brake test study instead")
+    ap.add_argument("--drag-torques", default="150,300,600")
+    ap.add_argument("--drop-factors", default="0.9,0.8")
+    ap.add_argument("--brake-torques", default="2000,2800,3100,3300,4000")
     a = ap.parse_args(argv)
+    if a.brake_and_drops:
+        return _brake_and_drops(a)
     loads = [float(x) for x in a.loads.split(",")]
     runs, srun = a.runs, a.stiffness_runs
     if a.quick:
@@ -219,6 +356,39 @@ def main(argv=None) -> int:
         "load_when": a.load_when, "stiffness": stiff, "wall_time_s": time.perf_counter() - wall,
     }
     text = json.dumps(report, indent=2)
+    print(text)
+    if a.out:
+        Path(a.out).write_text(text, "utf-8")
+    return 0
+
+
+def _brake_and_drops(a: argparse.Namespace) -> int:
+    params = thesis_params()
+    rng = np.random.default_rng(a.seed)
+    runs = 2 if a.quick else a.runs
+    loads = [float(x) for x in a.loads.split(",")][:2 if a.quick else None]
+    wall = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        bt = brake_tests([float(x) for x in a.brake_torques.split(",")], runs, a.seed,
+                         folder, params)
+        print("  brake tests done", file=sys.stderr)
+        clean = drag_clean(loads, max(1, runs // 2), a.seed, folder, params)
+        print("  clean drag logs done", file=sys.stderr)
+        drags = brake_drags([float(x) for x in a.drag_torques.split(",")], runs, a.seed,
+                            folder, params, rng)
+        drops = stiffness_drops([float(x) for x in a.drop_factors.split(",")], runs, a.seed,
+                                folder, params, rng)
+    report = {
+        "settings": MonitorSettings().__dict__, "runs": runs,
+        "brake_test": bt,
+        "brake_drag_clean": {**clean, "thresholds": [min(clean["thresholds"]),
+                                                     max(clean["thresholds"])]},
+        "brake_drag": {k: {**v, "delay_s": _stats(v.pop("delays_s")),
+                           "thresholds": [min(v["thresholds"]), max(v["thresholds"])]}
+                       for k, v in drags.items()},
+        "stiffness_drop": drops, "wall_time_s": time.perf_counter() - wall}
+    text = json.dumps(report, indent=2, default=float)
     print(text)
     if a.out:
         Path(a.out).write_text(text, "utf-8")
