@@ -196,3 +196,77 @@ def test_identify_log_without_a_trip(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert len(err) == 1, err
     assert "covering at least one trip" in err[0] or "spans" in err[0], err
     assert not out.exists()
+
+
+def test_reliability_rule_on_a_made_up_fit() -> None:
+    """reliable: false with the reason for a σ beyond 50 % of the value, a σ that is not
+    finite, and — in an ill-conditioned fit — the keys of the pair the log cannot
+    separate; the others stay reliable and only reliable keys go to identified.toml."""
+    from hoisttwin.analysis.identify import MAX_RELATIVE_SIGMA, Identification
+
+    p = ht.thesis_params()
+    keys = check_free_keys(["rope.youngs_modulus_Pa", "machine.support_stiffness_N_per_m",
+                            "machine.stator_mass_kg", "rope.damping_per_stiffness_s",
+                            "machine.rotor_inertia_kg_m2"], p, load_kg=LOAD_KG)
+    corr = np.eye(5)
+    corr[0, 2] = corr[2, 0] = -0.99
+    sc = ht.build_case(load_kg=LOAD_KG)
+    values = np.array([1.9e11, 1e11, 1750.0, 1e-4, 10.0])
+    sig = np.array([1e8, 0.51e11, 5.0, np.inf, 0.49 * 10.0])
+    ident = Identification(keys=keys, estimates=values, sigmas=sig, correlation=corr,
+                           condition_number=1e7, reduced_chi_square=1.0, time_offsets_s=[],
+                           time_offset_sigmas_s=[], channel_stats={}, params=p, scenario=sc,
+                           logs=[], fit={})
+    e = ident.summary()["estimates"]
+    assert MAX_RELATIVE_SIGMA == 0.5
+    assert e["machine.support_stiffness_N_per_m"]["reliable"] is False
+    assert "relative σ 0.51 > 0.5" in e["machine.support_stiffness_N_per_m"][
+        "unreliable_reason"]
+    assert e["rope.damping_per_stiffness_s"]["reliable"] is False
+    assert "no finite σ" in e["rope.damping_per_stiffness_s"]["unreliable_reason"]
+    for k in ("rope.youngs_modulus_Pa", "machine.stator_mass_kg"):
+        assert e[k]["reliable"] is False and "ill-conditioned" in e[k]["unreliable_reason"]
+    assert "machine.stator_mass_kg" in e["rope.youngs_modulus_Pa"]["unreliable_reason"]
+    # σ at 49 % of the value, in no inseparable pair: reliable.
+    assert e["machine.rotor_inertia_kg_m2"]["reliable"] is True
+    assert e["machine.rotor_inertia_kg_m2"]["unreliable_reason"] is None
+    assert e["machine.rotor_inertia_kg_m2"]["written_to_machine_file"] is True
+    assert e["machine.support_stiffness_N_per_m"]["written_to_machine_file"] is False
+    # Well conditioned, the same pair is only reported as correlated, not unreliable.
+    ident.condition_number = 10.0
+    assert ident.summary()["estimates"]["machine.stator_mass_kg"]["reliable"] is True
+
+
+@pytest.mark.slow
+def test_identify_flags_keys_a_log_cannot_determine(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture) -> None:
+    """The rotor speed alone (the speed loop makes it follow the reference whatever the
+    rope) cannot determine the rope modulus nor the rope radius: both come out with σ of
+    more than 50 % (measured ~250 %), reliable: false in summary.json and NOT RELIABLE on
+    stdout, and identified.toml keeps the machine file's values. With the encoder channels
+    the same log determines the modulus (reliable). About 35 s."""
+    folder = tmp_path / "synth"
+    assert _run(["synth", "--load", str(LOAD_KG), "--duration", "18", "--seed", "2",
+                 "--out", str(folder), "--quiet"]) == 0
+    log = folder / "synthetic_run_1.csv"
+    out = tmp_path / "ident"
+    capsys.readouterr()
+    assert _run(["identify", str(log), "--free", "rope.youngs_modulus_Pa,rope.radius_m",
+                 "--channels", "rotor_speed_rad_s", "--load", str(LOAD_KG), "--out",
+                 str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    s = json.loads((out / "summary.json").read_text())
+    assert sorted(s["unreliable"]) == ["rope.radius_m", "rope.youngs_modulus_Pa"]
+    for k in s["unreliable"]:
+        e = s["estimates"][k]
+        assert e["reliable"] is False and e["relative_sigma"] > 0.5
+        assert "relative σ" in e["unreliable_reason"]
+        assert f"{k} = " in printed and "NOT RELIABLE" in printed
+    p = load_params(out / "identified.toml")
+    assert p.rope.youngs_modulus_Pa == E_THESIS_PA
+    assert p.rope.radius_m == ht.thesis_params().rope.radius_m
+    out2 = tmp_path / "ident2"
+    assert _run(["identify", str(log), "--free", "rope.youngs_modulus_Pa", "--load",
+                 str(LOAD_KG), "--out", str(out2), "--quiet"]) == 0
+    e = json.loads((out2 / "summary.json").read_text())["estimates"]["rope.youngs_modulus_Pa"]
+    assert e["reliable"] is True and abs(e["value"] / E_THESIS_PA - 1) < 0.02
