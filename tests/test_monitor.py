@@ -291,14 +291,17 @@ def test_short_trips_slip_and_no_false_alarm(tmp_path):
     ("brake:8:12:nan", ["0 < NM"]),
 ])
 def test_new_fault_values_refused_in_one_line(text, words):
+    """synth's syntax checks; a caller that does not inject plant faults refuses them."""
     from hoisttwin.params import ParameterError
 
     with pytest.raises(ParameterError) as exc:
-        parse_fault(text)
+        parse_fault(text, plant_faults=True)
     msg = str(exc.value)
     assert "\n" not in msg and msg.startswith(f"--fault {text!r}")
     for w in words:
         assert w in msg, msg
+    with pytest.raises(ParameterError, match="not available: made in the MuJoCo twin"):
+        parse_fault(text)
 
 
 def test_stiffness_drop_is_in_the_plant():
@@ -311,7 +314,7 @@ def test_stiffness_drop_is_in_the_plant():
     from hoisttwin.io.synthetic import stiffness_changes
 
     sc = build_case(load_kg=320, duration_s=3.0, sample_interval_s=0.005, profile="static")
-    f = parse_fault("stiffness:0.5:0.8")
+    f = parse_fault("stiffness:0.5:0.8", plant_faults=True)
     changes = stiffness_changes(sc, (f,))
     assert changes[0][1] == "EA"
     run = simulate(sc, "mujoco", record_changes=changes)
@@ -339,7 +342,7 @@ def test_brake_drag_is_in_the_plant():
     from hoisttwin.io.synthetic import brake_drag_case
 
     params = thesis_params()
-    f = parse_fault("brake:8.8:10.2:400")
+    f = parse_fault("brake:8.8:10.2:400", plant_faults=True)
     events, over = brake_drag_case(params, (f,))
     assert events == [(8.8 - params.brake.delay_s, "brake"), (10.2, "release_brake")]
     kw = {"load_kg": 320, "duration_s": 12.0, "sample_interval_s": 0.005}
@@ -463,7 +466,7 @@ def test_brake_drag_detected_and_clean_log_quiet(tmp_path):
     from hoisttwin.io.synthetic import brake_drag_case
 
     params = thesis_params()
-    f = parse_fault("brake:8:10:300")
+    f = parse_fault("brake:8:10:300", plant_faults=True)
     events, over = brake_drag_case(params, (f,))
     for faults, expect in (((f,), 1), ((), 0)):
         kw = dict(overrides=over, events=events) if faults else {}
@@ -489,7 +492,7 @@ def test_stiffness_drop_between_trips_detected_with_its_time(tmp_path):
 
     params = thesis_params()
     sc = build_case(load_kg=320, duration_s=50.0, sample_interval_s=SYNTH_SAMPLE_S)
-    f = parse_fault("stiffness:21:0.85")
+    f = parse_fault("stiffness:21:0.85", plant_faults=True)
     res = simulate(sc, "mujoco", record_changes=stiffness_changes(sc, (f,)))
     (path,) = write_logs(measured_logs(res, seed=51, faults=(f,)), tmp_path)
     mon = monitor_log(read_logs([path])[0], params, load_kg=320.0,

@@ -115,9 +115,12 @@ def test_fault_parsing():
     assert sd[1] == pytest.approx(2e-3 * math.pi / 2 / 0.5 / 2 * 2)  # peak of a cosine ramp
     load = parse_fault("load:5:100")
     assert (load.time_s, load.delta_kg) == (5.0, 100.0)
-    for text, words in (("stiffness:10:0.9", "E·A is fixed"), ("load:5", "load:T_S:KG"),
+    # stiffness and brake are synth's (plant_faults=True, tests/test_monitor.py); any other
+    # caller refuses them.
+    for text, words in (("stiffness:10:0.9", "made in the MuJoCo twin"),
+                        ("load:5", "load:T_S:KG"),
                         ("load:5:0", "non-zero"), ("load:0:50", "T_S > 0"),
-                        ("brake:50", "dragging brake"), ("wobble:1", "unknown kind"),
+                        ("brake:50", "not available"), ("wobble:1", "unknown kind"),
                         ("slip:3:2:1", "START_S < END_S")):
         with pytest.raises(ParameterError, match=words):
             parse_fault(text)
@@ -136,7 +139,7 @@ def _one_line_exit2(capsys, argv, words, out):
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--load", "320", "--fault", "stiffness:10:0.9"], ["not available", "E·A"]),
+    (["--load", "320", "--fault", "stiffness:10:2"], ["FACTOR", "0.3 … 1.5"]),
     (["--load", "320", "--fault", "slip:1:2"], ["expected slip:START_S:END_S:MM"]),
     (["--load", "320", "--noise", "torque=-1"], ["--noise", "≥ 0"]),
     (["--load", "320", "--noise", "wind=1"], ["KEY one of"]),

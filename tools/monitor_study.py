@@ -190,7 +190,7 @@ def brake_drags(torques, runs, seed, folder, params, rng):
             lo, hi = TRIPS_S[int(rng.integers(2))]
             t0 = float(rng.uniform(lo + 1.0, hi - 3.0))
             load = float(rng.uniform(0.0, params.car.max_load_kg))
-            f = parse_fault(f"brake:{t0:.3f}:{t0 + 2.0:.3f}:{tq:g}")
+            f = parse_fault(f"brake:{t0:.3f}:{t0 + 2.0:.3f}:{tq:g}", plant_faults=True)
             events, over = brake_drag_case(params, (f,))
             sc0 = build_case(load_kg=load, duration_s=50.0, sample_interval_s=SYNTH_SAMPLE_S,
                              params=params, overrides=over, events=events)
@@ -241,7 +241,8 @@ def stiffness_drops(factors, runs, seed, folder, params, rng):
             faults = ()
             if factor != 1.0:
                 lo, hi = CRUISE_PHASES_S[int(rng.integers(2))]
-                faults = (parse_fault(f"stiffness:{rng.uniform(lo, hi):.3f}:{factor:g}"),)
+                text = f"stiffness:{rng.uniform(lo, hi):.3f}:{factor:g}"
+                faults = (parse_fault(text, plant_faults=True),)
             result = simulate(sc0, "mujoco", record_changes=stiffness_changes(sc0, faults))
             log = measured_logs(result, runs=1, seed=seed + 7000 + r, faults=faults)
             ((res, sc),) = _monitor(log, folder / f"drop_{factor:g}_{r}", ("rope_stiffness",),

@@ -157,7 +157,7 @@ def cmd_synth(args: argparse.Namespace) -> int:
         raise ParameterError("--brake-test-torque: applies to --brake-test only")
     if args.duration is None:
         args.duration = 50.0
-    faults = tuple(parse_fault(f) for f in args.fault)
+    faults = tuple(parse_fault(f, plant_faults=True) for f in args.fault)
     noise: dict[str, float] = {}
     for key, value in args.noise:
         if NOISE_KEYS[key] in noise:

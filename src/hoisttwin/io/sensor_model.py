@@ -11,7 +11,7 @@ from hoisttwin.constants import DEFAULT_SAMPLE_INTERVAL_S
 
 __all__ = ["SensorModel", "SlipEpisode", "LoadChange", "StiffnessDrop", "BrakeDrag", "Fault",
            "FAULT_KINDS", "NOISE_KEYS", "parse_fault", "STIFFNESS_FACTOR_RANGE",
-           "BRAKE_DRAG_MAX_N_M"]
+           "BRAKE_DRAG_MAX_N_M", "PLANT_FAULTS", "PLANT_FAULT_REFUSAL"]
 
 
 #: ``--noise KEY=VALUE`` keys -> SensorModel field.
@@ -208,6 +208,13 @@ STIFFNESS_FACTOR_RANGE = (0.3, 1.5)
 #: 4e3 N·m; a drag above 2e4 N·m would stop any of the machine files' cars at once.
 BRAKE_DRAG_MAX_N_M = 2e4
 
+#: Kinds made in the plant's own stepping session (``hoisttwin synth`` only): a command that
+#: plays the twin otherwise (``hoisttwin machine``) refuses them rather than ignore them.
+PLANT_FAULTS = ("stiffness", "brake")
+#: Why a command other than synth refuses a :data:`PLANT_FAULTS` kind.
+PLANT_FAULT_REFUSAL = ("made in the MuJoCo twin's stepping session by 'hoisttwin synth' "
+                       "(the rope's E·A changed mid-run, or the brake's events); this command "
+                       "does not inject it")
 #: ``--fault`` kinds: syntax, and None where implemented or why not (one line).
 FAULT_KINDS: dict[str, tuple[str, str | None]] = {
     "slip": ("slip:START_S:END_S:MM", None),
@@ -217,9 +224,13 @@ FAULT_KINDS: dict[str, tuple[str, str | None]] = {
 }
 
 
-def parse_fault(text: str) -> Fault:
+def parse_fault(text: str, *, plant_faults: bool = False) -> Fault:
     """A ``--fault`` value as a :class:`SlipEpisode`, :class:`LoadChange`,
     :class:`StiffnessDrop` or :class:`BrakeDrag`; one-line ParameterError otherwise.
+
+    ``plant_faults``: accept the kinds of :data:`PLANT_FAULTS` (``hoisttwin synth``, which
+    makes them in its MuJoCo run); other callers get the refusal
+    :data:`PLANT_FAULT_REFUSAL`.
 
     Raises
     ------
@@ -233,6 +244,8 @@ def parse_fault(text: str) -> Fault:
         raise ParameterError(f"--fault {text!r}: unknown kind {kind!r}: expected one of "
                              + ", ".join(v[0] for v in FAULT_KINDS.values()))
     syntax, refusal = FAULT_KINDS[kind]
+    if kind in PLANT_FAULTS and not plant_faults:
+        refusal = PLANT_FAULT_REFUSAL
     if refusal is not None:
         raise ParameterError(f"--fault {text!r}: not available: {refusal}")
     fields = rest.split(":") if rest else []
