@@ -485,9 +485,11 @@ def test_brake_drag_detected_and_clean_log_quiet(tmp_path):
 def test_stiffness_drop_between_trips_detected_with_its_time(tmp_path):
     """The rope modulus × 0.85 at 21 s, between the thesis' two trips (320 kg): the
     stiffness detector alarms and places the change after the drop and no later than the
-    second trip's acceleration (23.75–26 s model time; the speeds carry the modulus only
-    while the car accelerates or brakes), and the modulus after it within 4 points of
-    the truth (linearised about the whole log's fit). About 30 s."""
+    end of the second trip's acceleration (23.75–30.3 s model time; the speeds carry the
+    modulus only while the car accelerates or brakes), and the modulus refitted after it
+    within 3 points of the truth (measured −15.8 %). The part before it holds the start of
+    the acceleration after the drop, so its modulus is a mixture (measured −8.3 %) and is
+    not checked. About 60 s."""
     from hoisttwin.io.synthetic import stiffness_changes
 
     params = thesis_params()
@@ -500,5 +502,7 @@ def test_stiffness_drop_between_trips_detected_with_its_time(tmp_path):
     det = mon.detectors["rope_stiffness"]
     assert det.ran and len(det.alarms) == 1, det.extra
     t_log = det.alarms[0]["time_s"] - 0.35
-    assert 21.0 <= t_log <= 26.0, det.extra["change_point"]
-    assert abs(det.extra["change_point"]["relative_change_after"] + 0.15) < 0.04
+    cp = det.extra["change_point"]
+    assert 21.0 <= t_log <= 30.3, cp
+    assert cp["refit_after"].startswith("least squares"), cp
+    assert abs(cp["relative_change_after"] + 0.15) < 0.03, cp

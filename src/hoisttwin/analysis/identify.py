@@ -365,7 +365,8 @@ def identify(paths: Sequence[str | Path], free: Sequence[str], *,
              scales: dict[str, float] | None = None, align: str | float = "auto",
              duration_s: float | None = None, case_options: dict[str, Any] | None = None,
              channels: Sequence[str] | None = None,
-             max_nfev: int = 60, progress: Any = None) -> Identification:
+             max_nfev: int = 60, progress: Any = None,
+             time_window_s: tuple[float, float] | None = None) -> Identification:
     """Fit the ``free`` keys to the logs (module docstring).
 
     Parameters
@@ -397,6 +398,10 @@ def identify(paths: Sequence[str | Path], free: Sequence[str], *,
         Most evaluations of the residual by the optimiser.
     progress : callable, optional
         Called with one line per evaluation.
+    time_window_s : (float, float), optional
+        Fit only the samples of this span of log time, s (the twin still runs from the
+        start; the offsets are eliminated over the span). The monitor's stiffness detector
+        fits the modulus per half trip with it.
 
     Raises
     ------
@@ -454,6 +459,8 @@ def identify(paths: Sequence[str | Path], free: Sequence[str], *,
     for log, tau in zip(logs, taus, strict=True):
         tm = log.time_s - tau
         m = (tm >= 0.0) & (tm <= duration)
+        if time_window_s is not None:
+            m &= (log.time_s >= time_window_s[0]) & (log.time_s <= time_window_s[1])
         moving = np.abs(ref.speed_m_s(tm[m])) > 0.1 * base.profile.speed_max_m_s \
             if m.any() else np.zeros(0, bool)
         if m.sum() < MIN_ROWS or not moving.any():

@@ -452,6 +452,25 @@ def detect_stiffness(path: str, params: HoistParams, load_kg: float,
     cp = stiffness_change_point(ident, e_file, st)
     # A change within the log: the modulus after the split, against its own σ.
     split = (cp is not None and cp["chi_square_explained"] >= st.stiffness_k ** 2)
+    if split:
+        # The linearised moduli of the split are poor far from the whole-log fit (the rope
+        # mode's phase is not linear in E): refit each part by least squares on the twin
+        # (the twin runs from the start with the part's modulus; offsets eliminated over
+        # the part).
+        t0_log, t1_log = float(ident.logs[0].time_s[0]), float(ident.logs[0].time_s[-1])
+        tau = float(ident.time_offsets_s[0])
+        for side, span in (("before", (t0_log, cp["change_time_s"])),
+                           ("after", (cp["change_time_s"], t1_log))):
+            try:
+                part = identify([path], [key], params=params, load_kg=load_kg,
+                                column_map=dict(column_map or {}),
+                                scales=dict(scales or {}), align=tau, time_window_s=span)
+            except ParameterError as exc:
+                cp[f"refit_{side}"] = f"not refitted: {exc}"
+                continue
+            cp[f"relative_change_{side}"] = float(part.estimates[0]) / e_file - 1.0
+            cp[f"relative_sigma_{side}"] = float(part.sigmas[0]) / e_file
+            cp[f"refit_{side}"] = "least squares on the part (twin from the start)"
     after_low = bool(split and cp["relative_change_after"] < -(
         st.stiffness_k * cp["relative_sigma_after"] + st.stiffness_gap))
     alarms = []
