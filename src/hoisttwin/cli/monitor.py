@@ -21,7 +21,8 @@ from hoisttwin.logs import progress_logger
 
 __all__ = ["register", "cmd_monitor"]
 
-HELP = "condition monitoring: rope slip, load change, rope stiffness loss alarms from logs"
+HELP = ("condition monitoring: rope slip, load change, rope stiffness loss, brake drag and "
+        "brake test alarms from logs")
 
 
 def _detectors(text: str) -> tuple[str, ...]:
@@ -37,7 +38,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description="Run the observer (as 'hoisttwin observe') over each log and watch its "
                     "estimates: rope slip on the sheave, a load change while the car "
                     "travels, rope stiffness loss (a fit of the rope modulus, as 'hoisttwin "
-                    "identify'); the brake detector needs a brake test log and says so. "
+                    "identify', with the time of a change), a dragging brake while the "
+                    "car travels (the torque offset of a second observer); the brake "
+                    "torque detector needs a brake test log (a brake_command column, "
+                    "'hoisttwin synth --brake-test') and says so otherwise. "
                     "Every threshold is derived from the log's own noise. Writes alarms.csv, "
                     "summary.json (thresholds and how derived, alarms; detection delay and "
                     "false alarms where a synthetic log has its truth beside it) and a "
@@ -48,7 +52,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="the car's load, kg, if known (fixed: no load-change detector)")
     p.add_argument("--detectors", type=_detectors, metavar="NAME[,NAME...]",
                    help="detectors to run (default all: rope_slip, load_change, "
-                        "load_innovation, rope_stiffness, brake_torque)")
+                        "load_innovation, rope_stiffness, brake_drag, brake_torque)")
     p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one machine parameter, e.g. --set roping.ratio=2")
@@ -122,7 +126,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
                                settings=settings)
                 entry["truth_check"] = scored
                 off = scored["clock_offset_s"]
-                kinds = {"slip": ("rope_slip",), "load": ("load_change", "load_innovation")}
+                kinds = {"slip": ("rope_slip",), "load": ("load_change", "load_innovation"),
+                         "brake": ("brake_drag",)}
                 shaded = [{"detector": d, "start_log_s": f["start_s"] + off,
                            "end_log_s": f["end_s"] + off}
                           for f in injected.get("faults", []) if f.get("kind") in kinds
