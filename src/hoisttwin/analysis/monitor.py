@@ -31,7 +31,8 @@ channels' measured noise — times a stated factor. The detectors:
   The fit is also scanned for *when* the modulus changed (:func:`stiffness_change_point`):
   the residuals at the one-modulus optimum are split at every sample time into a modulus
   before and one after, each by the linearised fit on the Jacobian of the modulus (no
-  further simulation); the split that explains most of the residuals is the change's time.
+  further simulation); the split that explains most of the residuals is the change's time,
+  and the moduli before and after it are refitted by least squares on each part.
 * **brake drag** while the car travels: the change over a window of the torque offset
   estimated by a second observer whose offset walks fast (:data:`BRAKE_DRAG_OFFSET_WALK_NM`)
   and whose load walks at the observer's default (so that a dragging brake, which changes
