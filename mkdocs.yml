@@ -61,6 +61,7 @@ nav:
       - Ropes beyond lumped masses: ropes.md
       - "Segmented MuJoCo twin: the core's per-step body": segmented_twin.md
       - "Hoistway: roping, compensation ropes": hoistway.md
+      - "Hoistway on N-link ropes": hoistway_chain.md
       - Events and traction tests: events.md
       - "Safety chain: governor, safety gear, buffers, brake sets": safety_chain.md
       - Events (developer note): events_model.md

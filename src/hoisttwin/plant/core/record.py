@@ -41,6 +41,10 @@ FIELDS = (
     "BRAKE_DELAY", "TRIPPED", "T_TRIP", "V_TRIP", "GEAR", "T_GEAR_STOP",
     # the unintended-car-movement watch (TRIPPED = 2 when it tripped)
     "UCM_ZONE", "UCM_X0", "UCM_UNTIL",
+    # the moving tension sheave (docs/hoistway.md §3a): on/off (int), its joint's qpos and
+    # dof addresses (int); its mass (kg), the loop's e0 (m), k (N/m), c (N·s/m), the tie-down
+    # stop's position (m), stiffness (N/m) and damping (N·s/m) (laws.tension_sheave_forces)
+    "TS", "ITS", "JTS", "TSM", "TSE0", "TSK", "TSC", "TSY0", "TSSK", "TSSC",
     # -- N-link ropes (the segmented twin, hoisttwin.plant.segmented; SEG = 0 elsewhere) --
     # switch, links per rope N; TC/TW above are then the top links (ids TC … TC + N − 1,
     # TW … TW + N − 1); node bodies of each rope (ids NBC … NBC + N − 2, NBW …) and their
@@ -66,7 +70,7 @@ for _i, _name in enumerate(FIELDS):
 del _i, _name
 
 #: Doubles of ``mjData.userdata`` the record needs (the twin's models reserve them).
-RECORD_SIZE = 160
+RECORD_SIZE = 192
 assert len(FIELDS) <= RECORD_SIZE
 #: Energy slots, in the order of ``ENERGY_KEYS`` + gross motor work.
 N_ENERGY = 6
