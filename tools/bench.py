@@ -70,6 +70,10 @@ SLIP_MU = 0.145
 SLIP_ANALYTIC = "hoisttwin analytic — rope slip on (capstan stick/slip), case1 at μ = 0.145"
 
 
+#: The analytic N-link row (the reference of the segmented MuJoCo rows).
+SEGMENTED_ANALYTIC = "hoisttwin analytic — 20-link ropes (plant.core.chain), same case"
+
+
 def ours(case: ht.Scenario, model: str, **opts: object) -> Callable[[], dict]:
     def go() -> dict:
         r = ht.simulate(case, model, **opts)
@@ -278,6 +282,11 @@ def main() -> int:
          ours(slip, "mujoco", callback="python"), args.repeats),
         ("hoisttwin MuJoCo twin — rope slip on, same case, compiled callback",
          ours(slip, "mujoco", callback="compiled"), args.repeats),
+        (SEGMENTED_ANALYTIC, ours(case, "analytic", rope="segments", rope_segments=20), 1),
+        ("hoisttwin segmented MuJoCo twin — 20-link ropes, same case, Python callback",
+         ours(case, "mujoco", rope="segments", rope_segments=20, callback="python"), 1),
+        ("hoisttwin segmented MuJoCo twin — 20-link ropes, same case, compiled callback",
+         ours(case, "mujoco", rope="segments", rope_segments=20, callback="compiled"), 1),
         ("naive: solve_ivp RK45 (ode45), default tolerances", naive(case, "RK45", 1e-3, 1e-6),
          1),
         ("naive: solve_ivp RK45 (ode45), rtol 1e-6 atol 1e-9", naive(case, "RK45", 1e-6, 1e-9),
@@ -291,6 +300,7 @@ def main() -> int:
     ]
     table = []
     slip_ref: dict = {}
+    seg_ref: dict = {}
     for name, fn, reps in rows:
         walls, out = [], None
         for k in range(reps):
@@ -306,7 +316,17 @@ def main() -> int:
             table.append((name, wall, reps, float("nan"), float("nan"), out["error"]))
             continue
         note = ""
-        if "rope slip" in name:
+        if "20-link ropes" in name:
+            # N-link ropes against the analytic chain model (the lumped reference differs by
+            # the ropes' self-weight stretch, docs/ropes.md §6).
+            if name == SEGMENTED_ANALYTIC:
+                seg_ref = out
+                table.append((name, wall, reps, float("nan"), float("nan"),
+                              "the reference of the next two rows"))
+                continue
+            against = (seg_ref["car"], seg_ref["rotor"])
+            note = "error against the analytic chain run"
+        elif "rope slip" in name:
             # A slip run against the analytic slip run (a tight slip reference is costly).
             if name == SLIP_ANALYTIC:
                 slip_ref = out
