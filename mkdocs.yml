@@ -59,6 +59,7 @@ nav:
       - Drive control: control.md
       - Rope slip: slip.md
       - Ropes beyond lumped masses: ropes.md
+      - "Segmented MuJoCo twin: the core's per-step body": segmented_twin.md
       - "Hoistway: roping, compensation ropes": hoistway.md
       - "Hoistway on N-link ropes": hoistway_chain.md
       - Events and traction tests: events.md

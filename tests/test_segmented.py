@@ -132,9 +132,7 @@ def test_twin_refuses_bad_settings(kwargs, words):
         sg.SegmentedTwin(ht.build_case(case="case1"), **kwargs)
 
 
-def test_twin_refuses_slip_and_zero_start():
-    with pytest.raises(ht.ParameterError, match="no-slip"):
-        sg.SegmentedTwin(ht.build_case(case="case1", coupling="slip"), 5)
+def test_twin_refuses_zero_start():
     with pytest.raises(ht.ParameterError, match="equilibrium only"):
         sg.simulate_segmented(ht.build_case(case="case1", start="zero", duration_s=0.1))
 
@@ -167,8 +165,15 @@ def test_run_command_with_segments(tmp_path, capsys):
                  "--rope-segments", "5", "--quiet", "--out", str(out3)]) == 0
     s3 = json.loads((out3 / "summary.json").read_text())
     assert s3["solver"]["rope"] == "segments" and s3["model"] == "analytic"
+    assert s["solver"]["callback"] == "compiled (numba)"  # auto: compiled where it can
+    # The Python callback on request (the same per-step body, core/mujoco_step.py).
+    out4 = tmp_path / "p"
+    assert main(["run", "--case", "case2", "--duration", "0.5", "--model", "mujoco",
+                 "--rope", "segments", "--rope-segments", "5", "--callback", "python",
+                 "--quiet", "--out", str(out4)]) == 0
+    assert json.loads((out4 / "summary.json").read_text())["solver"]["callback"] == "Python"
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--case", "case2", "--rope", "segments", "--model", "mujoco",
+        main(["run", "--case", "case2", "--rope", "segments", "--model", "analytic",
               "--callback", "compiled", "--quiet", "--out", str(tmp_path / "x")])
     assert exc.value.code == 2
     assert "--callback" in capsys.readouterr().err
@@ -205,3 +210,189 @@ def test_thesis_trip_energy_balance_and_lumping_error():
     # The car acceleration column is the car's (the bottom link on the car body).
     dv = np.gradient(seg["car_speed_m_s"], t)
     assert np.max(np.abs(dv - seg["car_accel_m_s2"])[5:-5]) < 0.05
+
+
+# -- every feature on the segmented twin, against the analytic chain model (N = 20) ----------
+# The reference is plant/analytic_chain.py with the same 20 links; tolerances: car position
+# within 50 µm in closed loop (measured ≤ 0.6 µm), docs/ropes.md §4.
+RIPPLE = {"drive.torque_ripple_orders": [6.0, 12.0],
+          "drive.torque_ripple_amplitudes_N_m": [40.0, 20.0]}
+CLOSED_LOOP = {
+    "pi": dict(controller="pi", duration_s=6.0),
+    "cascade": dict(controller="cascade", duration_s=6.0),
+    "imbalance_ripple": dict(controller="pi", duration_s=3.0, overrides={
+        **RIPPLE, "machine.imbalance_mass_kg": 600.0, "machine.imbalance_eccentricity_m": 0.1}),
+    "start_position": dict(start_position_m=-20.0, trips=[(0.5, 10.0)], duration_s=6.0),
+}
+
+
+def _both(segments=20, **kw):
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    sc = ht.build_case(case="case1", **kw)
+    return sc, simulate_analytic_chain(sc, segments=segments), sg.simulate_segmented(
+        sc, segments=segments)
+
+
+@pytest.mark.parametrize("name", sorted(CLOSED_LOOP))
+def test_features_in_closed_loop_match_the_analytic_chain(name):
+    sc, a, m = _both(**CLOSED_LOOP[name])
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 50e-6
+    # motor torque within 2 % of its peak (measured 0.2 % PI, 1.1 % cascade)
+    assert np.max(np.abs(a["motor_torque_Nm"] - m["motor_torque_Nm"])) < 0.02 * np.max(
+        np.abs(a["motor_torque_Nm"]))
+    if name == "imbalance_ripple":  # the excitations act: the ripple column, the stator
+        assert np.max(np.abs(m["torque_ripple_Nm"])) > 50.0
+        assert np.max(np.abs(m["torque_ripple_Nm"] - a["torque_ripple_Nm"])) < 0.5
+        # the stator within 2 % of its swing (measured 1.2 %, 3e-10 m)
+        assert np.max(np.abs(a["stator_vertical_m"] - m["stator_vertical_m"])) < 0.02 * \
+            np.ptp(a["stator_vertical_m"])
+    if name == "start_position":
+        assert m["car_position_m"][0] == pytest.approx(a["car_position_m"][0], abs=1e-9)
+        assert m["car_position_m"][0] == pytest.approx(-20.0, abs=5e-3)
+
+
+def test_torque_limit_open_loop_needs_the_top_link_coupling():
+    """At the torque limit the car accelerates open loop, where an inertia error shows: the
+    coupling MuJoCo's implicit step drops between the top links' trees acts as an extra
+    mass c·h at both link ends (0.6 % of the machine's inertia, 4.5 mm after 4 s, ∝ h).
+    Restored per step (core.mujoco_step._top_coupling): within 50 µm of the analytic chain
+    model (measured 1.0 µm); MuJoCo's step as it is: off by more than 1 mm."""
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+    from hoisttwin.plant.sampling import sample_times
+
+    sc = ht.build_case(case="case1", duration_s=4.0, controller="pi",
+                       overrides={"drive.torque_limit_N_m": 3000.0})
+    a = simulate_analytic_chain(sc, segments=20)
+    assert np.mean(a["torque_at_limit"]) > 0.5
+    m = sg.simulate_segmented(sc, segments=20)
+    assert np.max(np.abs(a["car_position_m"] - m["car_position_m"])) < 50e-6
+    twin = sg.SegmentedTwin(sc, 20)
+    twin.restore_coupling = False
+    out = twin.run(sample_times(sc), twin.initial_state())
+    assert np.max(np.abs(a["car_position_m"] - out["q"][:, 3])) > 1e-3
+
+
+# -- events and the safety chain on N-link ropes (stopping distances within 1 %) -------------
+def _shipped(name, **kw):
+    from hoisttwin.io.scenario_file import build_scenario, load_scenario_file
+
+    return build_scenario(load_scenario_file(name), **kw)
+
+
+def _safety(sc, track_energy=False):
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=track_energy)
+    return a, m, a.summary()["safety"], m.summary()["safety"]
+
+
+def test_ucm_on_segments_matches_the_analytic_chain():
+    """The unintended-car-movement watch on 20-link ropes: detection, trip and the stop
+    from the landing within 1 % of the analytic chain model (measured 0.005 %)."""
+    a, m, sa, sm = _safety(_shipped("ucm_top_landing", coupling="noslip"))
+    ga, gm = sa["governor"], sm["governor"]
+    assert gm["kind"] == ga["kind"] == "ucm" and gm["stopped"]
+    assert gm["trip_s"] == pytest.approx(ga["trip_s"], abs=2e-3)
+    assert gm["stop_distance_from_landing_m"] == pytest.approx(
+        ga["stop_distance_from_landing_m"], rel=0.01)
+    assert m.solver["safety_chain"]["kind"] == "ucm"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["overspeed_safety_gear_down", "ascending_overspeed_up"])
+def test_governor_and_gear_on_segments_match_the_analytic_chain(name):
+    """The shipped overspeed scenarios on 20-link ropes: the governor trips at the same
+    speed and time (within 1 ms), the stop from the trip within 1 % (measured 0.004 %);
+    the gear's hold (the car at rest) keeps the car within 0.1 mm of the analytic chain's,
+    and the energy balance closes within 2e-3 of the gross motor work (measured 7e-4, 1e-4)."""
+    a, m, sa, sm = _safety(_shipped(name, coupling="noslip"), track_energy=True)
+    ga, gm = sa["governor"], sm["governor"]
+    assert gm["kind"] == ga["kind"] == "overspeed" and gm["stopped"]
+    assert gm["trip_speed_m_s"] == pytest.approx(ga["trip_speed_m_s"], rel=1e-3)
+    assert gm["trip_s"] == pytest.approx(ga["trip_s"], abs=1e-3)
+    assert gm["stop_distance_from_trip_m"] == pytest.approx(ga["stop_distance_from_trip_m"],
+                                                            rel=0.01)
+    if ga.get("gear_stop_s") is not None:
+        assert gm["gear_stop_s"] == pytest.approx(ga["gear_stop_s"], abs=5e-3)
+        held = m.time_s > ga["gear_stop_s"] + 0.05
+        assert np.ptp(m["car_position_m"][held]) < 1e-4
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 2e-3
+
+
+@pytest.mark.slow
+def test_hydraulic_buffer_on_segments_matches_the_analytic_chain():
+    """The loaded car onto its hydraulic buffer (tests/test_safety_chain.py's case) on 20-link
+    ropes: stop compression within 1 % (measured 1e-5), mean and peak deceleration within
+    2 % (measured 0.05 %, 0.2 %) of the analytic chain model."""
+    import dataclasses
+
+    hyd = {"buffers.type": "hydraulic", "buffers.terminal_slowdown": True,
+           "buffers.car_orifice_N_s2_m2": 3400.0,
+           "buffers.counterweight_orifice_N_s2_m2": 2600.0, "buffers.stiffness_N_m": 2e3,
+           "buffers.damping_N_s_m": 0.0}
+    p = dataclasses.replace(ht.thesis_params(), safety_gear=None).replace(hyd)
+    sc = ht.build_case(load_kg=1385.0, trips=[(0.5, -49.7)], duration_s=16.0, params=p,
+                       events=[(12.5, "drive_fault", None)])
+    a, m, sa, sm = _safety(sc)
+    ca, cm = sa["buffer_strikes"]["car"], sm["buffer_strikes"]["car"]
+    assert cm["stop_compression_m"] == pytest.approx(ca["stop_compression_m"], rel=0.01)
+    assert cm["mean_decel_g"] == pytest.approx(ca["mean_decel_g"], rel=0.02)
+    assert cm["peak_decel_g"] == pytest.approx(ca["peak_decel_g"], rel=0.02)
+    assert "hydraulic" in m.solver["buffers"]
+
+
+@pytest.mark.slow
+def test_emergency_stop_energy_balance_on_segments():
+    """The shipped emergency stop with energy tracking (brake, drive off): the stop within
+    1 % of the analytic chain (measured 7e-6) and the energy balance within 1e-3 of the
+    gross motor work (measured 5e-5)."""
+    sc = _shipped("emergency_stop_down", coupling="noslip")
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=True)
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3
+
+
+@pytest.mark.slow
+def test_emergency_stop_with_slip_on_segments():
+    """The shipped emergency stop on the slip coupling (the ropes slide on the sheave) on
+    20-link ropes: the stopping distance within 1 % and the slip within 2 % of the analytic
+    chain model (measured 6e-6 and 3e-6), the same stick/slip switches, and the energy
+    balance within 1e-3 (measured 5e-5)."""
+    sc = _shipped("emergency_stop_down", coupling="slip")
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20, track_energy=True)
+    assert m.solver["switches"] == a.solver["switches"] > 0
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)
+    sa, sm = np.max(np.abs(a["rope_slip_m"])), np.max(np.abs(m["rope_slip_m"]))
+    assert sa > 1.0
+    assert sm == pytest.approx(sa, rel=0.02)
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3
+
+
+@pytest.mark.slow
+def test_slip_on_segments_sticks_exactly():
+    """The shipped power loss on the slip coupling, where the ropes hold: on the segmented
+    twin (implicitfast) ṡ stays exactly 0 (the slip joint is a tree of its own, its force
+    cancelled while sticking), and the stop is within 1 % of the analytic chain model
+    (measured 3e-5)."""
+    from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+    sc = _shipped("power_loss_up_slip", coupling="slip")
+    a = simulate_analytic_chain(sc, segments=20)
+    m = sg.simulate_segmented(sc, segments=20)
+    assert m.solver["switches"] == a.solver["switches"] == 0 and "stick_slip" in m.solver
+    assert np.all(m["rope_slip_m"] == 0.0)
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert dm == pytest.approx(da, rel=0.01)

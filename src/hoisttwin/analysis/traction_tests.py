@@ -566,7 +566,8 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         distributed ropes when a body comes to rest on its buffer before their verdict is
         decided (lumped ropes cannot judge that, :func:`judge`). Tests on
         distributed ropes run on the analytic model whatever ``model`` says (the segmented
-        MuJoCo twin has no rope slip); the row's ``model`` names the one that ran.
+        MuJoCo twin refuses the held car of the car-stalled test, docs/segmented_twin.md);
+        the row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.simulate import simulate
@@ -604,8 +605,8 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         # tie-down, deflector): the car-stalled test runs on them on every machine.
         test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
-        # The segmented MuJoCo twin has no rope slip: distributed ropes with slip are the
-        # analytic model's (the row's model column says which ran).
+        # The segmented MuJoCo twin refuses stall_car (a moving car stopped at once): the
+        # distributed-rope rows are the analytic model's (the row's model column says which).
         test_model = "analytic" if test_rope == "segments" else model
         try:
             result = simulate(scenario, test_model, rope=test_rope, rope_segments=segments)

@@ -55,7 +55,8 @@ from hoisttwin.plant.core.laws import (
     ucm_witness,
 )
 
-__all__ = ["before_step", "control_step", "safety_forces", "tension_sheave_step"]
+__all__ = ["before_step", "control_step", "safety_forces", "tension_sheave_step",
+           "segment_energy", "segment_ropes"]
 
 
 def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, phf: Any
@@ -80,6 +81,10 @@ def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, ph
             j4 = I[rec.J4]
             if I[rec.TRACK] != 0:  # its kinetic energy: dissipated in the impact
                 R[rec.W0 + 2] += 0.5 * bmass[I[rec.BC]] * qvel[j4] * qvel[j4]
+            if I[rec.SEG] != 0 and I[rec.NSEG] > 1:
+                # The rope nodes hang from the car (nested): the bottom link's rate takes up
+                # q̇4, so that every node keeps its speed (only the car stops).
+                qvel[I[rec.DNC]] += qvel[j4]
             qvel[j4] = 0.0
             again = True
     return again
@@ -211,9 +216,13 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
         w = qvel[j3] - qvel[j2]
         ws = R[rec.W_STICK]
         tfric[I[rec.TG]] = cap if -ws < w < ws else R[rec.BRAKE_KIN] * cap
-        if phf[k, 4] != 0.0 or I[rec.GEAR] == 2:
+        held_phase = phf[k, 4] != 0.0 or I[rec.GEAR] == 2
+        if I[rec.SEG] != 0:  # N-link ropes: held through the heavy car (segment_ropes)
+            I[rec.SEG_HOLD] = 1 if held_phase else 0
+            held_phase = held_phase or I[rec.SEG_HEAVY] != 0
+        if held_phase:
             held_now = True
-            applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly
+            applied[j4] = bias[j4] - passive[j4]  # q̈4 = 0 exactly (lumped ropes)
         else:
             if I[rec.HELD] != 0:
                 I[rec.HELD] = 0
@@ -227,6 +236,8 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
     q4 = qpos[I[rec.I4]]
     v4 = qvel[j4]
     m2, m3 = bmass[bc], bmass[bw]  # in force during this evaluation (set at the previous)
+    if I[rec.SEG] != 0:  # N-link ropes: the end bodies carry half a node; the lumped totals
+        m2, m3 = R[rec.SEG_M2], R[rec.SEG_M3]
     r = R[rec.RADIUS]
     filt = R[rec.FILT]
     M = act[aa]
@@ -311,12 +322,16 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
             p_motor = (p_motor + offset * w32) if drive_on else 0.0
         W = rec.W0
         R[W] += h * p_motor
-        R[W + 1] += h * (R[rec.G] * (m3 * v5 - m2 * v4) + p_sheave)
-        R[W + 2] += h * d_sheave
-        R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
-                         + tdamp[tw] * ewd * ewd)
-        R[W + 3] += h * 0.5 * v4 * (s2 * v4 * v4 + s3 * v5 * v5 + eai / L_car**2.0 * ecp * ecp
-                                    - eai / L_cw**2.0 * ewp * ewp)
+        if I[rec.SEG] != 0:  # gravity, damping and parametric power of the links and nodes
+            segment_energy(R, I, qvel, tlen, tvel, tdamp, bmass, q4, v4)
+        else:
+            R[W + 1] += h * (R[rec.G] * (m3 * v5 - m2 * v4) + p_sheave)
+            R[W + 2] += h * d_sheave
+            R[W + 2] += h * (R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2 + tdamp[tc] * ecd * ecd
+                             + tdamp[tw] * ewd * ewd)
+            R[W + 3] += h * 0.5 * v4 * (s2 * v4 * v4 + s3 * v5 * v5
+                                        + eai / L_car**2.0 * ecp * ecp
+                                        - eai / L_cw**2.0 * ewp * ewp)
         if Ttd > 0.0:  # the tie-down's damping, c·ė² while it holds
             R[W + 2] += h * R[rec.TDC] * (v4 - v5) * (v4 - v5)
         R[W + 4] -= h * F * vs  # rope friction work: 0 without slip and while sticking
@@ -344,6 +359,8 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
         if I[rec.GEAR] == -1:  # the gear's friction work, F·|q̇4|
             R[W + 2] -= h * safety_gear_force(I[rec.GEAR], R[rec.GEAR_F]) * v4
     # -- rope properties for the next evaluation, at the predicted car position --------------
+    if I[rec.SEG] != 0:  # N links per rope: segment_ropes (the callbacks call it next)
+        return
     kc, kw, cc, cw, m2n, m3n = rope_state(q4 + h * v4, L0, Ltot, ea, R[rec.DPS], rhoA,
                                           R[rec.M2FIX], R[rec.M3FIX], R[rec.RR], R[rec.HC],
                                           R[rec.HW])
@@ -355,3 +372,188 @@ def control_step(R: Any, I: Any, time: float, qpos: Any, qvel: Any, ctrl: Any, a
     tdamp[tw] = cw if ew > 0.0 else 0.0
     bmass[bc] = m2n
     bmass[bw] = m3n
+
+
+# -- N-link ropes (the segmented twin, hoisttwin.plant.segmented) ---------------------------
+def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, bmass: Any,
+                   q4: float, v4: float) -> None:
+    """The energy flows of N-link ropes over one step (rectangle rule), into the record.
+
+    Gravity on the end bodies, every node and the rim half-nodes (their forces in force,
+    ``SEG_F1``/``SEG_F3``); damping of the machine and every link; the parametric power
+    ½·ṁ·v² + ½·k̇·e² of every node and link (L̇_car = −q̇4, L̇_cw = +q̇4; node masses ρA·L/N,
+    the end bodies and the rim half of that; link stiffness N·E·A/L). Node speeds are the
+    end body's ± the link rates below each node (nested chain). The work of the top links'
+    coupling terms is booked by :func:`segment_ropes` (``SEG_WINT``).
+    """
+    n = I[rec.NSEG]
+    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    v1, v2, v3, v5 = qvel[I[rec.J1]], qvel[I[rec.J2]], qvel[I[rec.J3]], qvel[I[rec.J5]]
+    mc = bmass[I[rec.NBC]] if n > 1 else 0.0
+    mw = bmass[I[rec.NBW]] if n > 1 else 0.0
+    wc, ww = v4, v5  # node speeds from the bottom node up (car up +, counterweight down +)
+    sum_c = sum_w = sq_c = sq_w = 0.0
+    dnc, dnw = I[rec.DNC], I[rec.DNW]
+    for k in range(n - 1):
+        wc += qvel[dnc + k]
+        ww -= qvel[dnw + k]
+        sum_c += wc
+        sum_w += ww
+        sq_c += wc * wc
+        sq_w += ww * ww
+    tc, tw = I[rec.TC], I[rec.TW]
+    m_car = bmass[I[rec.BC]]
+    if I[rec.SEG_HEAVY] != 0:  # the held car's mass is a device: its own (it stands still)
+        m_car = R[rec.M2FIX] + 0.5 * R[rec.RHOA] * (R[rec.LBEYOND] - q4) / n
+    p_grav = (-g * (m_car * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5 + mw * sum_w)
+              + R[rec.SEG_F1] * v1 + R[rec.SEG_F3] * v3)
+    p_diss = R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2
+    ela_c = ela_w = 0.0
+    for i in range(n):
+        p_diss += tdamp[tc + i] * tvel[tc + i] * tvel[tc + i]
+        p_diss += tdamp[tw + i] * tvel[tw + i] * tvel[tw + i]
+        ec, ew = tlen[tc + i], tlen[tw + i]
+        if ec > 0.0:
+            ela_c += ec * ec
+        if ew > 0.0:
+            ela_w += ew * ew
+    L0, Ltot, rhoA = R[rec.LBEYOND], R[rec.LTOT], R[rec.RHOA]
+    L_c, L_w = L0 - q4, L0 + Ltot + q4
+    dm_c, dm_w = -rhoA * v4 / n, rhoA * v4 / n
+    kin = (dm_c * (sq_c + 0.5 * v4 * v4) + dm_w * (sq_w + 0.5 * v5 * v5)
+           + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
+    ela = n * R[rec.EA] * v4 * (ela_c / L_c**2.0 - ela_w / L_w**2.0)
+    W = rec.W0
+    R[W + 1] += h * p_grav
+    R[W + 2] += h * p_diss
+    R[W + 3] += h * 0.5 * (kin + ela)
+
+
+def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any) -> None:
+    """The top links' damping coupling that MuJoCo's implicit step drops, restored.
+
+    ``implicitfast`` keeps the damping derivative only within a kinematic tree; each top
+    link couples the machine's tree (rim velocity a·v: q̇1 ± r·q̇3) with its rope's (b·v: the
+    top node's speed, − for the car side). Its implicit step solves
+    (M − h·D_tree)·Δv = h·f, and the dropped part D_x = −c·(a·bᵀ + b·aᵀ) acts as a spurious
+    force −c·(a·(a·Δv) + b·(b·Δv)): in a steady acceleration (a·Δv = −b·Δv) an extra mass
+    c·h at both ends of the link, 0.6 % of the machine's inertia for N = 20 at h = 1.25e-4 s
+    (docs/ropes.md §2). The force h·D_x·Δv/h = −c·(a·(b·Δv) + b·(a·Δv)) with the last
+    step's Δv is applied here (on q1, q3 and the top node's body), which cancels it to
+    O(h·Δ(Δv)). With ``SEG_FIX`` = 0 only its work is booked (``SEG_WINT``), as before.
+    With rope slip the top links have a third part, the slip joint (its own tree; ∓ṡ):
+    the coupling to it is restored on q1, q3 and the top nodes, and on the slip joint only
+    while the rope slides (sticking, control_step's cancellation holds ṡ = 0 exactly).
+    """
+    n = I[rec.NSEG]
+    h, r = R[rec.H], R[rec.RADIUS]
+    v1, v3 = qvel[I[rec.J1]], qvel[I[rec.J3]]
+    wc, ww = qvel[I[rec.J4]], qvel[I[rec.J5]]
+    dnc, dnw = I[rec.DNC], I[rec.DNW]
+    for k in range(n - 1):  # the top nodes' speeds (car up +, counterweight down +)
+        wc += qvel[dnc + k]
+        ww -= qvel[dnw + k]
+    a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
+    slip = I[rec.SLIP] != 0
+    vs = qvel[I[rec.JS]] if slip else 0.0  # the slip parts: −ṡ (car), +ṡ (counterweight)
+    c_c, c_w = tdamp[I[rec.TC]], tdamp[I[rec.TW]]
+    fix = I[rec.SEG_FIX] != 0
+    if I[rec.SEG_PREV] != 0:
+        ac0, bc0, aw0, bw0 = R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW]
+        vs0 = R[rec.SEG_VS]
+        dac, dbc, daw, dbw, dvs = a_c - ac0, b_c - bc0, a_w - aw0, b_w - bw0, vs - vs0
+        if I[rec.TRACK] != 0:  # the dropped coupling's work over the last step
+            R[rec.SEG_WINT] += h * (
+                R[rec.SEG_CC] * (ac0 * dbc + bc0 * dac - (ac0 + bc0) * dvs - vs0 * (dac + dbc))
+                + R[rec.SEG_CW] * (aw0 * dbw + bw0 * daw + (aw0 + bw0) * dvs
+                                   + vs0 * (daw + dbw)))
+        if fix:
+            fa_c, fb_c = -c_c * (dbc - dvs), -c_c * (dac - dvs)  # along a_c and along b_c
+            fa_w, fb_w = -c_w * (dbw + dvs), -c_w * (daw + dvs)
+            applied[I[rec.J1]] += fa_c + fa_w
+            applied[I[rec.J3]] += r * (fa_c - fa_w)
+            # b = −(the top node's z Jacobian) on both sides (car up +; counterweight nodes:
+            # z = −(down + speed)): a force φ along b is −φ in z on the top node's body.
+            xfrc[6 * I[rec.TOPC] + 2] = -fb_c
+            xfrc[6 * I[rec.TOPW] + 2] = -fb_w
+            fs = 0.0
+            if slip and I[rec.MODE] != 0:  # along the slip parts (−1 car, +1 counterweight)
+                fs = c_c * (dac + dbc) - c_w * (daw + dbw)
+                applied[I[rec.JS]] += fs
+            if I[rec.TRACK] != 0:  # its work over this step, at this step's velocities
+                R[rec.SEG_WINT] += h * (fa_c * a_c + fb_c * b_c + fa_w * a_w + fb_w * b_w
+                                        + fs * vs)
+    I[rec.SEG_PREV] = 1
+    R[rec.SEG_AC], R[rec.SEG_BC], R[rec.SEG_AW], R[rec.SEG_BW] = a_c, b_c, a_w, b_w
+    R[rec.SEG_VS] = vs
+    R[rec.SEG_CC], R[rec.SEG_CW] = c_c, c_w
+
+
+def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, tstiff: Any,
+                  tdamp: Any, applied: Any, bmass: Any, binertia: Any, xfrc: Any) -> None:
+    """N-link ropes: the rope numbers for the next evaluation, after :func:`control_step`.
+
+    At the predicted car position q4 + h·q̇4 (as the lumped ropes): link stiffness N·E·A/L
+    and damping d·N·E·A/L (off while a link is slack: tension-only), node masses ρA·L/N, the
+    end bodies + ½ node, the rim half-nodes on the sheave (mass, r²·m inertia, their weight
+    on q1 and q3 through ``qfrc_applied``, with the rotor imbalance when it is on), and the
+    lumped side masses for the balance torque. ``binertia`` is ``body_inertia`` flat;
+    ``xfrc`` is ``xfrc_applied`` flat (:func:`_top_coupling`, which runs last: MuJoCo's implicit
+    step of this step takes the damping derivative from the damping written here).
+    """
+    n = I[rec.NSEG]
+    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    j1 = I[rec.J1]
+    q4 = qpos[I[rec.I4]]
+    qn = q4 + h * qvel[I[rec.J4]]
+    L0, Ltot, ea, rhoA, dps = R[rec.LBEYOND], R[rec.LTOT], R[rec.EA], R[rec.RHOA], R[rec.DPS]
+    m2fix, m3fix = R[rec.M2FIX], R[rec.M3FIX]
+    kc, kw, _cc, _cw, m2n, m3n = rope_state(qn, L0, Ltot, ea, dps, rhoA, m2fix, m3fix,
+                                            R[rec.RR], R[rec.HC], R[rec.HW])
+    k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
+    mc, mw = rhoA * (L0 - qn) / n, rhoA * (L0 + Ltot + qn) / n
+    tc, tw = I[rec.TC], I[rec.TW]
+    # Tension-only links: the damping acts while the link is taut (the dead-band spring is
+    # MuJoCo's). A link's spring is explicit: alone it is stable only below h·ω = 2 (2.6 for
+    # 0.25 m links at 1.25e-4 s); taut, its implicit damping keeps it stable (module
+    # docstring of plant.segmented). A rope going slack in a wave (a moving car stopped at
+    # once) switches links faster than that and diverges: the twin refuses stall_car.
+    for i in range(n):
+        tstiff[tc + i] = k_c
+        tstiff[tw + i] = k_w
+        tdamp[tc + i] = dps * k_c if tlen[tc + i] > 0.0 else 0.0
+        tdamp[tw + i] = dps * k_w if tlen[tw + i] > 0.0 else 0.0
+    nbc, nbw = I[rec.NBC], I[rec.NBW]
+    for j in range(n - 1):
+        bmass[nbc + j] = mc
+        bmass[nbw + j] = mw
+    bmass[I[rec.BC]] = m2fix + 0.5 * mc
+    bmass[I[rec.BW]] = m3fix + 0.5 * mw
+    m_top = 0.5 * (mc + mw)
+    bsh = I[rec.BSH]
+    bmass[bsh] = R[rec.M_ROTOR] + m_top
+    J = R[rec.J_ROTOR] + r * r * m_top
+    binertia[3 * bsh] = J
+    binertia[3 * bsh + 1] = J
+    binertia[3 * bsh + 2] = J
+    f1 = -g * m_top
+    f3 = -R[rec.RG] * 0.5 * (mc - mw)
+    R[rec.SEG_F1] = f1
+    R[rec.SEG_F3] = f3
+    if I[rec.EXCITE] != 0:  # control_step wrote the imbalance alone: add the rim's weight
+        f1 += imbalance_force(R[rec.IMB], qvel[I[rec.J3]], qpos[I[rec.I3]])
+    applied[j1] = f1
+    applied[I[rec.J3]] = f3
+    _top_coupling(R, I, qvel, tdamp, applied, xfrc)
+    R[rec.SEG_M2] = m2n
+    R[rec.SEG_M3] = m3n
+    # The held car: the nodes hang from it (one tree), where a force cancelling the car
+    # joint's own forces leaves q̈4 ≠ 0 through the tree's mass coupling, and an equality
+    # constraint fights the implicit link damping (measured: unstable in 30 steps). A car of
+    # SEG_MHOLD kg (1e6 × its own) with its joint's forces cancelled (control_step) is held
+    # to ~1e-6 of an acceleration while every node moves as before; it is released one step
+    # after the hold ends, when its own mass is in force again.
+    heavy = I[rec.SEG_HOLD] != 0
+    if heavy:
+        bmass[I[rec.BC]] = R[rec.SEG_MHOLD]
+    I[rec.SEG_HEAVY] = 1 if heavy else 0
