@@ -143,5 +143,16 @@ def test_timestep_above_stability_limit_is_refused_and_divergence_is_caught():
         ht.simulate(sc, "mujoco", timestep_s=2.5e-4, check_timestep=False)
 
 
+@pytest.mark.parametrize("callback", ["python", "compiled"])
+def test_divergence_is_named_with_either_callback(callback):
+    """The Python callback's float arithmetic raises (ZeroDivisionError in the rope law once
+    the state blows up) where the compiled one yields inf and MuJoCo warns: both must end
+    as the same named divergence, never as an internal error."""
+    sc = ht.build_case(case="case1", overrides={"machine.support_stiffness_N_per_m": 1e13},
+                       duration_s=0.05)
+    with pytest.raises(MujocoDivergenceError, match="support is too stiff for the time step"):
+        ht.simulate(sc, "mujoco", callback=callback)
+
+
 def test_state_read_by_name(twin):
     assert twin.qadr == [int(twin.model.joint(j).qposadr[0]) for j in JOINTS]

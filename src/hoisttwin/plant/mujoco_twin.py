@@ -763,6 +763,13 @@ class MujocoTwin:
             self._install()
         try:
             mujoco.mj_step(mdl, d, nstep=k)
+        except ArithmeticError as exc:
+            # The Python callback's float arithmetic raises (a rope length through zero)
+            # where the compiled one yields inf/NaN and MuJoCo warns: the same divergence.
+            raise MujocoDivergenceError(self._divergence_message(
+                t_last, [], recorded, self._cause,
+                what=f"non-finite value in the Python callback: {type(exc).__name__}")
+            ) from None
         finally:
             if not self._hold:
                 self._uninstall()
@@ -979,10 +986,13 @@ class MujocoTwin:
         return out
 
     def _divergence_message(self, t_last_ok: float, warned: list[str],
-                            recorded: tuple | None = None, cause: str | None = None) -> str:
-        """One line: when, what MuJoCo said, and the likely cause (plant.health): a time step
-        too large for a subsystem, else the quantity nearest its bound before the blow-up."""
-        what = f"MuJoCo warning {', '.join(warned)}" if warned else "non-finite state"
+                            recorded: tuple | None = None, cause: str | None = None,
+                            what: str | None = None) -> str:
+        """One line: when, what MuJoCo said (or ``what`` went wrong), and the likely cause
+        (plant.health): a time step too large for a subsystem, else the quantity nearest its
+        bound before the blow-up."""
+        if what is None:
+            what = f"MuJoCo warning {', '.join(warned)}" if warned else "non-finite state"
         log = getattr(self, "_mj_log", [])
         if log:
             what += f": {' '.join(log[-1].split())}"
