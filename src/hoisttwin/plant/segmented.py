@@ -78,6 +78,7 @@ from hoisttwin.plant.chain_ropes import (
     chain_link_columns,
     chain_mechanical_energy,
     link_elongations,
+    stored_energy_beyond_ropes,
 )
 from hoisttwin.plant.core import record as rec
 from hoisttwin.plant.health import check_recorded
@@ -93,7 +94,12 @@ from hoisttwin.plant.result import (
     energy_balance,
     make_result,
 )
-from hoisttwin.plant.ropes import SLIP_BODY, SlipCoupling
+from hoisttwin.plant.ropes import (
+    SLIP_BODY,
+    SlipCoupling,
+    tie_down_reference_m,
+    tie_down_stiffness,
+)
 from hoisttwin.plant.sampling import sample_times, stderr_progress
 from hoisttwin.plant.scenario import Scenario
 
@@ -191,14 +197,17 @@ def segment_step_limit(params: HoistParams, segments: int) -> float:
 
 # -- MJCF ------------------------------------------------------------------------------------
 def _add_chain(spec: Any, side: str, n: int, top: list[tuple[str, float]], end_body: str,
-               end_joint: str, end_sign: float, length_m: float) -> None:
+               end_joint: str, end_sign: float, length_m: float, ratio: float = 1.0) -> None:
     """Add the N − 1 nested node bodies and the N link tendons of one rope.
 
     Node N−1 is a child of ``end_body``, node j a child of node j+1; node j's slide joint
     (axis +z) is the elongation of link j+1 (module docstring). ``top``: joints and
     coefficients of the rope's displacement at the sheave rim, and ``end_sign`` that of the
     end body's joint, in the sense of the top link's elongation (car side: e_1 = q1 + r·q3 −
-    q4 − Σu, so top = [(q1, 1), (q3, r)] and end_sign = −1).
+    q4 − Σu, so top = [(q1, 1), (q3, r)] and end_sign = −1). With roping ratio ``ratio`` = i
+    the node joints stay vertical displacements and the links are along the chain of the i
+    falls (u = i·w, docs/hoistway_chain.md §5): every coefficient of the end joint and of
+    the node joints is i times its 1:1 value.
     """
     parent = spec.body(end_body)
     for j in range(n - 1, 0, -1):
@@ -215,11 +224,11 @@ def _add_chain(spec: Any, side: str, n: int, top: list[tuple[str, float]], end_b
         if i == 1:
             for joint, coef in top:
                 tendon.wrap_joint(joint, coef)
-            tendon.wrap_joint(end_joint, end_sign)
+            tendon.wrap_joint(end_joint, ratio * end_sign)
             for j in range(1, n):
-                tendon.wrap_joint(node_joint(side, j), -1.0)
+                tendon.wrap_joint(node_joint(side, j), -ratio)
         else:
-            tendon.wrap_joint(node_joint(side, i - 1), 1.0)
+            tendon.wrap_joint(node_joint(side, i - 1), ratio)
 
 
 class SegmentedCoupling:
@@ -237,6 +246,8 @@ class SegmentedCoupling:
     def __init__(self, params: HoistParams, segments: int) -> None:
         self.params = params
         self.n = segments
+        #: Roping ratio i: the node joints' and end joints' coefficients (:func:`_add_chain`).
+        self.ratio = float(params.roping.ratio)
         r = params.machine.sheave_radius_m
         #: The top links' elongation: rim terms and the end body's coefficient, by side.
         self.top = {"car": ([(JOINTS[0], 1.0), (JOINTS[2], r)], -1.0),
@@ -247,9 +258,9 @@ class SegmentedCoupling:
         rope = self.params.rope
         L0, Ltot = rope.length_beyond_travel_m, rope.travel_m
         _add_chain(spec, "car", self.n, self.top["car"][0], "car", JOINTS[3],
-                   self.top["car"][1], L0)
+                   self.top["car"][1], L0, self.ratio)
         _add_chain(spec, "cw", self.n, self.top["cw"][0], "counterweight", JOINTS[4],
-                   self.top["cw"][1], L0 + Ltot)
+                   self.top["cw"][1], L0 + Ltot, self.ratio)
 
 
 class SegmentedSlipCoupling(SegmentedCoupling):
@@ -409,7 +420,13 @@ class SegmentedTwin(MujocoTwin):
                                  "this time step); run the analytic model (--rope segments "
                                  "--model analytic)")
         p = scenario.params
-        ropes = SegmentedRopes(p, scenario.load_kg, segments)
+        if p.compensation.moving_sheave:  # N-link ropes: the tension sheave's weight only
+            raise ParameterError("compensation.sheave_model = 'moving': the N-link ropes keep "
+                                 "the tension sheave's weight only (expected 'weight' with "
+                                 "rope = 'segments', or rope = 'lumped')")
+        # The hoistway of docs/hoistway_chain.md: i:1 roping, what hangs below the end
+        # bodies, the tie-down, the deflector's inertia (segment_ropes; §5 there).
+        ropes = SegmentedRopes(p, scenario.load_kg, segments, hoistway=True)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
         h_rope = segment_step_limit(p, segments)
         if not 0.0 < timestep_s <= min(h_loop, h_rope):
@@ -471,12 +488,25 @@ class SegmentedTwin(MujocoTwin):
                   "SEG_MHOLD": _HOLD_MASS_FACTOR * self.lumped_ropes.car_side_fixed_kg,
                   "SEG_F1": float(d.qfrc_applied[self.dadr[0]]),
                   "SEG_F3": float(d.qfrc_applied[self.dadr[2]])}
+        if tie_down_stiffness(self.params) is not None:
+            # The tie-down's reference from this twin's own start (the N-link ropes' static
+            # stretch differs from the lumped ropes' that the base record has), as the
+            # analytic chain model takes it from its own initial state.
+            qpos, _ = self.equilibrium()
+            floats["TDE0"] = tie_down_reference_m(self.params, float(qpos[self.qadr[3]]),
+                                                  float(qpos[self.qadr[4]]))
         return ints, floats
 
     # -- rope numbers into the model ---------------------------------------------------------
     def top_masses(self, q4: float) -> dict[str, float]:
-        """The half-nodes riding on the sheave rim, kg by side."""
+        """The half-nodes riding on the sheave rim, kg by side: their inertia in rope
+        coordinates, ρA·L/(2·i·N) (their weight is ρA·g·L/(2N): :meth:`top_weights`)."""
         return {s: 0.5 * self.ropes.chain(s, q4).node_mass_kg for s in _SIDES}
+
+    def top_weights(self, q4: float) -> dict[str, float]:
+        """The rim half-nodes' weight over g, ρA·L/(2N) by side, kg (= :meth:`top_masses` at
+        1:1)."""
+        return {s: 0.5 * self.ropes.chain(s, q4).node_gravity_mass_kg for s in _SIDES}
 
     def set_ropes(self, q4: float) -> None:
         """Write link stiffness/damping (damping off for slack links), node and end masses,
@@ -491,16 +521,18 @@ class SegmentedTwin(MujocoTwin):
             mdl.tendon_stiffness[links] = c.link_stiffness_N_per_m
             mdl.tendon_damping[links] = np.where(d.ten_length[links] > 0.0,
                                                  c.link_damping_N_s_per_m, 0.0)
-            mdl.body_mass[self.node_body[s]] = c.node_mass_kg
+            # the node joints are vertical displacements: i·ρA·L/N, inertia and weight
+            mdl.body_mass[self.node_body[s]] = self.ropes.ratio * c.node_gravity_mass_kg
             mdl.body_mass[self.body_end[s]] = self.ropes.end_mass(s, q4)
         top = self.top_masses(q4)
+        weight = self.top_weights(q4)
         m_top = top["car"] + top["cw"]
         mdl.body_mass[self.body_sheave] = m.rotor_mass_kg + m_top
         mdl.body_inertia[self.body_sheave] = (m.rotor_inertia_kg_m2 + r * r * m_top
                                               + self.params.deflector_inertia_at_rotor_kg_m2)
         d.qfrc_applied[:] = 0.0
-        d.qfrc_applied[self.dadr[0]] = -g * m_top
-        d.qfrc_applied[self.dadr[2]] = -r * g * (top["car"] - top["cw"])
+        d.qfrc_applied[self.dadr[0]] = -g * (weight["car"] + weight["cw"])
+        d.qfrc_applied[self.dadr[2]] = -r * g * (weight["car"] - weight["cw"])
 
     def side_masses(self, q4: float) -> tuple[float, float]:
         """Everything hanging on each side (end, nodes, rim half-node), kg: the lumped m2, m3."""
@@ -522,25 +554,27 @@ class SegmentedTwin(MujocoTwin):
         ro, p = self.ropes, self.params
         g, r = ro.g, p.machine.sheave_radius_m
         k1 = p.machine.support_stiffness_N_per_m
+        i = ro.ratio  # i:1 roping: the rope ends at i·q4, i·q5; the frame carries (m2 + m3)·g/i
         if q4 is None:
             start = self.scenario.start_position_m
             x = start
             for _ in range(50):
                 m2, m3 = self.side_masses(x)
-                new = -(m2 + m3) * g / k1 + start - float(ro.static_elongations("car", x).sum())
+                new = (-(m2 + m3) * g / (i * k1) + i * start
+                       - float(ro.static_elongations("car", x).sum())) / i
                 if new == x:
                     break
                 x = new
-            q4_phys, q3 = x, start / r
+            q4_phys, q3 = x, i * start / r
         else:
             q4_phys = float(q4)
             m2, m3 = self.side_masses(q4_phys)
-            q1 = -(m2 + m3) * g / k1
-            q3 = (q4_phys - q1 + float(ro.static_elongations("car", q4_phys).sum())) / r
+            q1 = -(m2 + m3) * g / (i * k1)
+            q3 = (i * q4_phys - q1 + float(ro.static_elongations("car", q4_phys).sum())) / r
             if rotor_angle_rad is not None:
                 q3 = float(rotor_angle_rad)
         m2, m3 = self.side_masses(q4_phys)
-        q1 = -(m2 + m3) * g / k1
+        q1 = -(m2 + m3) * g / (i * k1)
         e_car = ro.static_elongations("car", q4_phys)
         e_cw = ro.static_elongations("cw", q4_phys)
         qpos = np.zeros(self.model.nq)
@@ -548,10 +582,10 @@ class SegmentedTwin(MujocoTwin):
         qpos[self.qadr[1]] = -self.loop.balance_torque(m2, m3) / p.machine.\
             support_rotational_stiffness_N_m_per_rad
         qpos[self.qadr[2]] = q3
-        qpos[self.qadr[3]] = q1 + r * q3 - float(e_car.sum())
-        qpos[self.qadr[4]] = -q1 + r * q3 + float(e_cw.sum())
-        qpos[self.node_qadr["car"]] = e_car[1:]
-        qpos[self.node_qadr["cw"]] = e_cw[1:]
+        qpos[self.qadr[3]] = (q1 + r * q3 - float(e_car.sum())) / i
+        qpos[self.qadr[4]] = (-q1 + r * q3 + float(e_cw.sum())) / i
+        qpos[self.node_qadr["car"]] = e_car[1:] / i  # the node joints: vertical, e/i
+        qpos[self.node_qadr["cw"]] = e_cw[1:] / i
         return qpos, q4_phys
 
     def set_full_state(self, qpos: np.ndarray, qvel: np.ndarray, M: float, q4: float,
@@ -589,9 +623,12 @@ class SegmentedTwin(MujocoTwin):
 
     def link_elongations(self, side: str, q: np.ndarray, qn: np.ndarray) -> np.ndarray:
         """Link elongations (m), shape (samples, N), from the thesis coordinates ``q``
-        (samples × 5) and the node coordinates ``qn`` of rope ``side``
-        (:func:`~hoisttwin.plant.chain_ropes.link_elongations`; rates likewise)."""
-        return link_elongations(side, self.params.machine.sheave_radius_m, q, qn)
+        (samples × 5) and the node joints ``qn`` of rope ``side`` (vertical displacements,
+        e/i with roping ratio i; :func:`~hoisttwin.plant.chain_ropes.link_elongations`;
+        rates likewise)."""
+        i = self.ropes.ratio
+        return link_elongations(side, self.params.machine.sheave_radius_m, q,
+                                i * np.asarray(qn), i)
 
     def node_speeds(self, side: str, v: np.ndarray, vn: np.ndarray) -> np.ndarray:
         """Absolute speeds of the nodes (m/s; up + car side, down + counterweight side),
@@ -620,7 +657,8 @@ class SegmentedTwin(MujocoTwin):
         A session of :class:`MujocoTwin` (:meth:`start`, :meth:`advance`, :meth:`stop`).
         Returns the thesis coordinates ``q``, ``v`` (samples × 5), ``M``, the node
         coordinates and rates by side (``qn_car``, ``vn_car``, ``qn_cw``, ``vn_cw``: samples ×
-        (N − 1), the elongations of links 2…N), the energy integrals and ``W_integrator``.
+        (N − 1), the elongations of links 2…N: i × the node joints with roping ratio i), the
+        energy integrals and ``W_integrator``.
 
         Raises
         ------
@@ -646,6 +684,7 @@ class SegmentedTwin(MujocoTwin):
             out[f"qn_{s}"] = np.empty((n, self.n - 1))
             out[f"vn_{s}"] = np.empty((n, self.n - 1))
         E = np.zeros((n, self.energy.size))
+        ratio = self.ropes.ratio  # node joints (vertical) → link elongations
 
         def record(i: int) -> None:
             # After mj_step MuJoCo's tendon lengths are those of the step's start; the link
@@ -654,8 +693,8 @@ class SegmentedTwin(MujocoTwin):
             out["v"][i] = d.qvel[self._dadr_all]
             out["M"][i] = d.act[self.act_adr]
             for s in _SIDES:
-                out[f"qn_{s}"][i] = d.qpos[self.node_qadr[s]]
-                out[f"vn_{s}"][i] = d.qvel[self.node_dadr[s]]
+                out[f"qn_{s}"][i] = ratio * d.qpos[self.node_qadr[s]]
+                out[f"vn_{s}"][i] = ratio * d.qvel[self.node_dadr[s]]
             E[i] = self.energy
             out["W_integrator"][i] = d.userdata[rec.SEG_WINT]
             out["xi_speed"][i], out["xi_position"][i] = self.xi
@@ -693,8 +732,11 @@ class SegmentedTwin(MujocoTwin):
     def mechanical_energy(self, rec: dict[str, Any]) -> np.ndarray:
         """Kinetic + elastic energy (J) at the recorded samples
         (:func:`~hoisttwin.plant.chain_ropes.chain_mechanical_energy`)."""
-        return chain_mechanical_energy(self.ropes, self.params.machine, rec["q"], rec["v"],
-                                       {s: (rec[f"qn_{s}"], rec[f"vn_{s}"]) for s in _SIDES})
+        return chain_mechanical_energy(
+            self.ropes, self.params.machine, rec["q"], rec["v"],
+            {s: (rec[f"qn_{s}"], rec[f"vn_{s}"]) for s in _SIDES},
+            deflector_at_rotor_kg_m2=self.params.deflector_inertia_at_rotor_kg_m2) \
+            + stored_energy_beyond_ropes(self.scenario, rec["q"])
 
 
 def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,

@@ -385,9 +385,16 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
     the end bodies and the rim half of that; link stiffness N·E·A/L). Node speeds are the
     end body's ± the link rates below each node (nested chain). The work of the top links'
     coupling terms is booked by :func:`segment_ropes` (``SEG_WINT``).
+
+    With roping ratio i (docs/hoistway_chain.md §5) the node joints are vertical
+    displacements, so the node bodies' masses i·ρA·L/N are inertia and weight alike; the rim
+    half-nodes' inertia in rope coordinates is ρA·L/(2·i·N) per side; the end bodies carry
+    what hangs below them (ṁ = HC·q̇4, −HW·q̇4) and the link stiffness is N·E·A/(i·L).
     """
     n = I[rec.NSEG]
-    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    h, g = R[rec.H], R[rec.G]
+    ri = R[rec.RR]  # the roping ratio i
+    r = R[rec.RADIUS] * ri  # the sheave's radius (RADIUS is r/i: the car's travel per radian)
     v1, v2, v3, v5 = qvel[I[rec.J1]], qvel[I[rec.J2]], qvel[I[rec.J3]], qvel[I[rec.J5]]
     mc = bmass[I[rec.NBC]] if n > 1 else 0.0
     mw = bmass[I[rec.NBW]] if n > 1 else 0.0
@@ -404,7 +411,8 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
     tc, tw = I[rec.TC], I[rec.TW]
     m_car = bmass[I[rec.BC]]
     if I[rec.SEG_HEAVY] != 0:  # the held car's mass is a device: its own (it stands still)
-        m_car = R[rec.M2FIX] + 0.5 * R[rec.RHOA] * (R[rec.LBEYOND] - q4) / n
+        m_car = (R[rec.M2FIX] + R[rec.HC] * (R[rec.LTOT] + q4)
+                 + 0.5 * ri * R[rec.RHOA] * (R[rec.LBEYOND] - q4) / n)
     p_grav = (-g * (m_car * v4 + mc * sum_c) + g * (bmass[I[rec.BW]] * v5 + mw * sum_w)
               + R[rec.SEG_F1] * v1 + R[rec.SEG_F3] * v3)
     p_diss = R[rec.C1] * v1 * v1 + R[rec.C2] * v2 * v2
@@ -419,10 +427,13 @@ def segment_energy(R: Any, I: Any, qvel: Any, tlen: Any, tvel: Any, tdamp: Any, 
             ela_w += ew * ew
     L0, Ltot, rhoA = R[rec.LBEYOND], R[rec.LTOT], R[rec.RHOA]
     L_c, L_w = L0 - q4, L0 + Ltot + q4
-    dm_c, dm_w = -rhoA * v4 / n, rhoA * v4 / n
+    dm_c, dm_w = -ri * rhoA * v4 / n, ri * rhoA * v4 / n  # the node bodies' ṁ
+    # The end bodies' ṁ: their half-node's and what hangs below them (HC, HW; 0 at 1:1
+    # without a hoistway, where this sum is the former one exactly).
+    hang = R[rec.HC] * v4 * v4 * v4 - R[rec.HW] * v4 * v5 * v5
     kin = (dm_c * (sq_c + 0.5 * v4 * v4) + dm_w * (sq_w + 0.5 * v5 * v5)
-           + 0.5 * (dm_c + dm_w) * (v1 * v1 + r * r * v3 * v3))
-    ela = n * R[rec.EA] * v4 * (ela_c / L_c**2.0 - ela_w / L_w**2.0)
+           + 0.5 * (dm_c + dm_w) / (ri * ri) * (v1 * v1 + r * r * v3 * v3) + hang)
+    ela = n * R[rec.EA] / ri * v4 * (ela_c / L_c**2.0 - ela_w / L_w**2.0)
     W = rec.W0
     R[W + 1] += h * p_grav
     R[W + 2] += h * p_diss
@@ -446,14 +457,16 @@ def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any
     while the rope slides (sticking, control_step's cancellation holds ṡ = 0 exactly).
     """
     n = I[rec.NSEG]
-    h, r = R[rec.H], R[rec.RADIUS]
+    ri = R[rec.RR]  # the roping ratio i
+    h, r = R[rec.H], R[rec.RADIUS] * ri  # the sheave's radius (RADIUS is r/i)
     v1, v3 = qvel[I[rec.J1]], qvel[I[rec.J3]]
     wc, ww = qvel[I[rec.J4]], qvel[I[rec.J5]]
     dnc, dnw = I[rec.DNC], I[rec.DNW]
     for k in range(n - 1):  # the top nodes' speeds (car up +, counterweight down +)
         wc += qvel[dnc + k]
         ww -= qvel[dnw + k]
-    a_c, b_c, a_w, b_w = v1 + r * v3, -wc, v1 - r * v3, ww
+    # With roping ratio i the top link's end is at i × the top node's vertical displacement.
+    a_c, b_c, a_w, b_w = v1 + r * v3, -ri * wc, v1 - r * v3, ri * ww
     slip = I[rec.SLIP] != 0
     vs = qvel[I[rec.JS]] if slip else 0.0  # the slip parts: −ṡ (car), +ṡ (counterweight)
     c_c, c_w = tdamp[I[rec.TC]], tdamp[I[rec.TW]]
@@ -472,10 +485,10 @@ def _top_coupling(R: Any, I: Any, qvel: Any, tdamp: Any, applied: Any, xfrc: Any
             fa_w, fb_w = -c_w * (dbw + dvs), -c_w * (daw + dvs)
             applied[I[rec.J1]] += fa_c + fa_w
             applied[I[rec.J3]] += r * (fa_c - fa_w)
-            # b = −(the top node's z Jacobian) on both sides (car up +; counterweight nodes:
-            # z = −(down + speed)): a force φ along b is −φ in z on the top node's body.
-            xfrc[6 * I[rec.TOPC] + 2] = -fb_c
-            xfrc[6 * I[rec.TOPW] + 2] = -fb_w
+            # b = −i·(the top node's z Jacobian) on both sides (car up +; counterweight
+            # nodes: z = −(down + speed)): a force φ along b is −i·φ in z on its body.
+            xfrc[6 * I[rec.TOPC] + 2] = -ri * fb_c
+            xfrc[6 * I[rec.TOPW] + 2] = -ri * fb_w
             fs = 0.0
             if slip and I[rec.MODE] != 0:  # along the slip parts (−1 car, +1 counterweight)
                 fs = c_c * (dac + dbc) - c_w * (daw + dbw)
@@ -502,7 +515,9 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, ts
     step of this step takes the damping derivative from the damping written here).
     """
     n = I[rec.NSEG]
-    h, g, r = R[rec.H], R[rec.G], R[rec.RADIUS]
+    h, g = R[rec.H], R[rec.G]
+    ri = R[rec.RR]  # the roping ratio i
+    r = R[rec.RADIUS] * ri  # the sheave's radius (RADIUS is r/i: the car's travel per radian)
     j1 = I[rec.J1]
     q4 = qpos[I[rec.I4]]
     qn = q4 + h * qvel[I[rec.J4]]
@@ -510,7 +525,11 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, ts
     m2fix, m3fix = R[rec.M2FIX], R[rec.M3FIX]
     kc, kw, _cc, _cw, m2n, m3n = rope_state(qn, L0, Ltot, ea, dps, rhoA, m2fix, m3fix,
                                             R[rec.RR], R[rec.HC], R[rec.HW])
-    k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope
+    k_c, k_w = n * kc, n * kw  # N links in series, each 1/N of the rope's i falls
+    # The weight (over g) of a node in rope coordinates, ρA·L/N (docs/hoistway_chain.md §1).
+    # The node joints are vertical displacements w (u = i·w along the chain; the tendons'
+    # coefficients are i), where the i falls' i·ρA·L/N of rope is inertia and weight alike:
+    # MuJoCo's body mass is both, no force to correct.
     mc, mw = rhoA * (L0 - qn) / n, rhoA * (L0 + Ltot + qn) / n
     tc, tw = I[rec.TC], I[rec.TW]
     # Tension-only links: the damping acts while the link is taut (the dead-band spring is
@@ -525,19 +544,25 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, ts
         tdamp[tw + i] = dps * k_w if tlen[tw + i] > 0.0 else 0.0
     nbc, nbw = I[rec.NBC], I[rec.NBW]
     for j in range(n - 1):
-        bmass[nbc + j] = mc
-        bmass[nbw + j] = mw
-    bmass[I[rec.BC]] = m2fix + 0.5 * mc
-    bmass[I[rec.BW]] = m3fix + 0.5 * mw
-    m_top = 0.5 * (mc + mw)
+        bmass[nbc + j] = ri * mc
+        bmass[nbw + j] = ri * mw
+    # The end bodies: what hangs below them (compensation, travelling cable: rope_state's HC,
+    # HW) and the half-node i·ρA·L/(2N).
+    bmass[I[rec.BC]] = m2fix + R[rec.HC] * (Ltot + qn) + 0.5 * (ri * mc)
+    bmass[I[rec.BW]] = m3fix - R[rec.HW] * qn + 0.5 * (ri * mw)
+    # The rim half-nodes move with the rim in rope coordinates: inertia ρA·L/(2·i·N) per side
+    # on the sheave body, their weight ρA·g·L/(2N) applied (the sheave is gravity-
+    # compensated in hoist.xml): here inertia and weight differ by the factor i.
+    m_top = 0.5 * (mc + mw) / ri
+    w_top = 0.5 * (mc + mw)
     bsh = I[rec.BSH]
     bmass[bsh] = R[rec.M_ROTOR] + m_top
     J = R[rec.J_ROTOR] + r * r * m_top
     binertia[3 * bsh] = J
     binertia[3 * bsh + 1] = J
     binertia[3 * bsh + 2] = J
-    f1 = -g * m_top
-    f3 = -R[rec.RG] * 0.5 * (mc - mw)
+    f1 = -g * w_top
+    f3 = -R[rec.RG] * ri * 0.5 * (mc - mw)  # RG·i = r·g
     R[rec.SEG_F1] = f1
     R[rec.SEG_F3] = f3
     if I[rec.EXCITE] != 0:  # control_step wrote the imbalance alone: add the rim's weight
