@@ -171,14 +171,6 @@ def test_hoistway_energy_balance_and_backends_agree():
         assert np.max(np.abs(ra[name] - rm[name])) < 1e-3 * scale
 
 
-def test_segmented_mujoco_twin_refuses_the_hoistway():
-    """The segmented MuJoCo twin has 1:1 hoist ropes only: refused with the reason and the
-    way to run it (the analytic N-link ropes, below)."""
-    sc = ht.build_case(case="case1", overrides={"roping.ratio": 2}, duration_s=2.0)
-    with pytest.raises(ParameterError, match=r"roping.ratio = 2 .*--model analytic"):
-        ht.simulate(sc, "mujoco", rope="segments")
-
-
 # -- deflector sheave --------------------------------------------------------------------------
 def test_deflector_wrap_angle_geometry():
     """Equal radii: the common tangent is parallel to the line of centres, so the rope

@@ -1,0 +1,134 @@
+"""The hoistway on the segmented MuJoCo twin (docs/segmented_twin.md, docs/hoistway_chain.md
+§5): i:1 roping, compensation ropes and travelling cable on the end bodies, the tie-down and
+the deflector, against the analytic chain model with the same 20 links and hand formulas.
+
+Tolerances: car position against the analytic chain model 50 µm (the issue-20 target); 2:1
+rotor speed 2·v/r within 1e-4 and the static tension per fall within 0.5 % (as the analytic
+chain's test); the emergency stop's stopping distance within 1 %; the static start of a
+2:1 machine with tie-down and cable at rest within 1e-8 m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hoisttwin as ht
+from hoisttwin.errors import ParameterError
+from hoisttwin.params import load_params, thesis_params
+from hoisttwin.plant import segmented as sg
+from hoisttwin.plant.analytic_chain import simulate_analytic_chain
+
+G = 9.81
+SEGMENTS = 20
+#: 2:1 on the thesis machine with compensation, a tie-down and a travelling cable.
+HOISTWAY = {"roping.ratio": 2, "compensation.mass_per_length_kg_m": 20.0,
+            "compensation.tension_sheave_mass_kg": 600.0, "compensation.hang_below_m": 2.0,
+            "travelling_cable.mass_per_length_kg_m": 2.0, "travelling_cable.hang_point_m": 20.0,
+            "travelling_cable.loop_below_car_m": 0.5}
+TIE_DOWN = {**HOISTWAY, "compensation.tie_down": True, "compensation.axial_stiffness_N": 4e7,
+            "compensation.tie_down_clearance_m": 0.05, "compensation.tie_down_force_limit_N": 5e4}
+
+
+def _at(result: ht.RunResult, name: str, t_s: float) -> float:
+    i = int(np.searchsorted(result["time_s"], t_s))
+    return float(result[name][i])
+
+
+def _both(sc, **kw) -> tuple[ht.RunResult, ht.RunResult]:
+    """The analytic chain model and the segmented twin, 20 links each."""
+    return (simulate_analytic_chain(sc, segments=SEGMENTS),
+            sg.simulate_segmented(sc, segments=SEGMENTS, **kw))
+
+
+def test_segmented_twin_refuses_the_moving_tension_sheave():
+    """The N-link ropes keep the tension sheave's weight only: the moving sheave is refused
+    in one line naming the field and what to use."""
+    sc = ht.build_case(case="rated", params="highrise_6ms",
+                       overrides={"compensation.sheave_model": "moving"}, duration_s=1.0)
+    with pytest.raises(ParameterError, match=r"compensation.sheave_model = 'moving'"):
+        ht.simulate(sc, "mujoco", rope="segments")
+
+
+def test_hoistway_static_start_holds_still_and_matches_the_chain():
+    """2:1 + compensation with a tie-down + travelling cable, at rest for 1 s: the twin does
+    not move (1e-8 m) and sits where the analytic chain model does (1e-9 m); the tension
+    per fall at the sheave is (car + load + what hangs below)·g/2 + ρA·g·L within 1e-6."""
+    sc = ht.build_case(case="case2", overrides=TIE_DOWN, profile="static", duration_s=1.0)
+    a, m = _both(sc)
+    for col in ("car_position_m", "counterweight_position_m", "stator_vertical_m"):
+        assert np.ptp(m[col]) < 1e-8, col
+        assert abs(m[col][0] - a[col][0]) < 1e-9, col
+    p = sc.params
+    from hoisttwin.plant.chain_ropes import SegmentedRopes
+
+    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
+    q4 = float(m["car_position_m"][0])
+    L = p.rope.length_beyond_travel_m - q4
+    hand = ro.body_mass("car", q4) * G / 2 + p.rope.mass_per_length_kg_m * G * L
+    assert m["rope_tension_car_N"][-1] == pytest.approx(hand, rel=1e-6)
+
+
+def test_hoistway_compiled_equals_python():
+    """The same 2 s of a 2:1 trip with compensation, tie-down and cable on both callbacks:
+    the car position within 1e-12 m (the same per-step body, compiled)."""
+    sc = ht.build_case(case="case2", overrides=TIE_DOWN, duration_s=2.5)
+    py = sg.simulate_segmented(sc, segments=SEGMENTS, callback="python")
+    co = sg.simulate_segmented(sc, segments=SEGMENTS, callback="compiled")
+    assert co.solver["callback"] != "Python"
+    assert np.max(np.abs(py["car_position_m"] - co["car_position_m"])) < 1e-12
+
+
+@pytest.mark.slow
+def test_two_to_one_rotor_speed_and_tension_per_fall_on_the_twin():
+    """2:1 on the twin's 20-link ropes, the thesis trip: at constant 6 m/s the rotor turns at
+    2·v/r (1e-4); the static tension per fall where the rope leaves the sheave is
+    (m_c + m_L)·g/2 + ρA·g·L at the top and the bottom landing within 0.5 %; the car within
+    50 µm of the analytic chain model."""
+    p = thesis_params()
+    sc = ht.build_case(case="case2", overrides={"roping.ratio": 2}, duration_s=20.0)
+    a, r = _both(sc)
+    v = _at(r, "car_speed_m_s", 10.0)
+    assert v == pytest.approx(-6.0, abs=1e-3)
+    assert _at(r, "rotor_speed_rad_s", 10.0) == pytest.approx(2 * v / 0.2, rel=1e-4)
+    rhoA, L0, travel = p.rope.mass_per_length_kg_m, p.rope.length_beyond_travel_m, \
+        p.rope.travel_m
+    load = p.cases["case2"]
+    for t, q4 in ((1.0, 0.0), (19.5, -travel)):
+        assert abs(_at(r, "car_speed_m_s", t)) < 1e-3
+        hand_car = (p.car.car_mass_kg + load) * G / 2 + rhoA * G * (L0 - q4)
+        hand_cw = p.car.counterweight_mass_kg * G / 2 + rhoA * G * (L0 + travel + q4)
+        assert _at(r, "rope_tension_car_N", t) == pytest.approx(hand_car, rel=5e-3)
+        assert _at(r, "rope_tension_cw_N", t) == pytest.approx(hand_cw, rel=5e-3)
+    assert np.max(np.abs(r["car_position_m"] - a["car_position_m"])) < 50e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["highrise_6ms", "mrl_2to1_1p6ms"])
+def test_hoistway_machines_case_run_match_the_analytic_chain(machine):
+    """The shipped hoistway machines (deflector, full compensation with a tie-down and a
+    travelling cable at 1:1; 2:1 with a travelling cable), rated load, the case run: the
+    car position within 50 µm of the analytic chain model, the rotor speed within 1e-3 of
+    its peak, and the twin's energy balance within 1e-3 of the gross motor work."""
+    sc = ht.build_case(case="rated", params=load_params(machine))
+    a, m = _both(sc, track_energy=True)
+    assert np.max(np.abs(m["car_position_m"] - a["car_position_m"])) < 50e-6
+    w = np.max(np.abs(a["rotor_speed_rad_s"]))
+    assert np.max(np.abs(m["rotor_speed_rad_s"] - a["rotor_speed_rad_s"])) < 1e-3 * w
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("machine", ["highrise_6ms", "mrl_2to1_1p6ms"])
+def test_emergency_stop_on_the_hoistway_machines(machine):
+    """An emergency stop at rated speed on the hoistway machines (brake, drive off): the
+    stopping distance within 1 % of the analytic chain model's."""
+    p = load_params(machine)
+    t_stop = 6.0 + p.profile.speed_max_m_s / p.profile.accel_max_m_s2
+    sc = ht.build_case(case="rated", params=p, duration_s=t_stop + 4.0,
+                       events=[(t_stop, "emergency_stop")])
+    a, m = _both(sc)
+    da = a.readouts.events["events"][0]["stopping_distance_m"]
+    dm = m.readouts.events["events"][0]["stopping_distance_m"]
+    assert da > 0.1
+    assert dm == pytest.approx(da, rel=0.01)
