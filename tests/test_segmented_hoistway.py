@@ -125,10 +125,10 @@ def test_emergency_stop_on_the_hoistway_machines(machine):
     stopping distance within 1 % of the analytic chain model's."""
     p = load_params(machine)
     t_stop = 6.0 + p.profile.speed_max_m_s / p.profile.accel_max_m_s2
-    sc = ht.build_case(case="rated", params=p, duration_s=t_stop + 4.0,
+    sc = ht.build_case(case="rated", params=p, duration_s=t_stop + 10.0,
                        events=[(t_stop, "emergency_stop")])
     a, m = _both(sc)
     da = a.readouts.events["events"][0]["stopping_distance_m"]
     dm = m.readouts.events["events"][0]["stopping_distance_m"]
-    assert da > 0.1
+    assert a.readouts.events["events"][0]["stopped"] and da > 0.1
     assert dm == pytest.approx(da, rel=0.01)

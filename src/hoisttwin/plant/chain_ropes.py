@@ -4,7 +4,7 @@ The discretisation of docs/ropes.md §2 (a moving mesh of N equal links per free
 masses ρ·A·ℓ, half-nodes on the end body and at the rim): :class:`SegmentedRopes` gives the
 link stiffness, damping and node masses at a car position and the static equilibrium;
 with the hoistway of docs/hoistway.md (i:1 roping, what hangs below car and counterweight,
-the tie-down) as docs/hoistway.md §6 derives it, for the analytic model only;
+the tie-down) as docs/hoistway.md §6 derives it, for both backends (docs/hoistway_chain.md);
 :func:`chain_link_columns` the output columns that come from the links (the tension where
 the rope leaves the sheave, the car's acceleration from the bottom link). The analytic
 model (:class:`hoisttwin.plant.analytic_chain.ChainModel`) and the segmented MuJoCo twin
@@ -70,9 +70,10 @@ class ChainState:
 
 
 def hoistway_beyond_chain(params: HoistParams) -> str:
-    """What of the machine's hoistway the segmented MuJoCo twin does not model ('' if
-    nothing): 2:1 roping, a deflector sheave, compensation ropes, a travelling cable
-    (docs/hoistway.md). The analytic model's N-link ropes model all of them."""
+    """What of the machine's hoistway a 1:1-only caller of :class:`SegmentedRopes` cannot
+    model ('' if nothing): 2:1 roping, a deflector sheave, compensation ropes, a travelling
+    cable (docs/hoistway.md). Both backends' N-link ropes model all of them (the analytic
+    chain model and the segmented MuJoCo twin, docs/hoistway_chain.md)."""
     parts = []
     if params.roping.ratio != 1:
         parts.append(f"roping.ratio = {params.roping.ratio}")
@@ -97,9 +98,8 @@ class SegmentedRopes:
     segments : int
         Links per rope, N.
     hoistway : bool
-        True for a caller that models the hoistway (the analytic model); otherwise a
-        machine with one (:func:`hoistway_beyond_chain`) is refused, as the segmented MuJoCo
-        twin needs.
+        True for a caller that models the hoistway (both backends do); otherwise a machine
+        with one (:func:`hoistway_beyond_chain`) is refused.
     """
 
     def __init__(self, params: HoistParams, load_kg: float, segments: int, *,
@@ -110,9 +110,8 @@ class SegmentedRopes:
                                  f"1 to {MAX_SEGMENTS}")
         beyond = hoistway_beyond_chain(params)
         if beyond and not hoistway:
-            raise ParameterError(f"rope = 'segments': the segmented MuJoCo twin has 1:1 hoist "
-                                 f"ropes only; this machine has {beyond} (expected --rope "
-                                 "segments --model analytic, or rope = 'lumped')")
+            raise ParameterError(f"rope = 'segments': these N-link ropes are 1:1 only; this "
+                                 f"machine has {beyond} (expected rope = 'lumped')")
         self.n = segments
         self.lumped = RopeModel(params, load_kg)
         self.EA_N = self.lumped.EA_N
