@@ -132,3 +132,25 @@ def test_emergency_stop_on_the_hoistway_machines(machine):
     dm = m.readouts.events["events"][0]["stopping_distance_m"]
     assert a.readouts.events["events"][0]["stopped"] and da > 0.1
     assert dm == pytest.approx(da, rel=0.01)
+
+
+def test_two_to_one_car_rope_mode_on_the_twin_closed_form():
+    """`hoisttwin modes --params mrl_2to1_1p6ms --rope segments --model mujoco`, rated load:
+    the first car-rope mode at the top, middle and bottom of the travel against the 2:1
+    suspension's β·tan β = i·ρA·L/M (docs/hoistway_chain.md §2) within 0.3 %, as the
+    analytic chain model's test (measured −0.11 %, −0.013 %, −0.008 %)."""
+    from test_hoistway import two_to_one_frequencies_Hz
+
+    from hoisttwin.analysis.modes import modes_along_travel
+    from hoisttwin.plant.chain_ropes import SegmentedRopes
+
+    p = load_params("mrl_2to1_1p6ms")
+    sc = ht.build_case(case="rated", params=p)
+    pos = [0.0, -22.5, -45.0]
+    sets = modes_along_travel(sc, pos, method="mujoco", rope="segments", segments=SEGMENTS)
+    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
+    for q4, ms in zip(pos, sets, strict=True):
+        f1 = next(m.frequency_Hz for m in ms.modes if m.family == "car_rope" and m.order == 1)
+        hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
+                                         p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
+        assert f1 == pytest.approx(hand[0], rel=3e-3), q4
