@@ -154,3 +154,28 @@ def test_two_to_one_car_rope_mode_on_the_twin_closed_form():
         hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
                                          p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
         assert f1 == pytest.approx(hand[0], rel=3e-3), q4
+
+
+def test_run_command_on_a_hoistway_machine(tmp_path, capsys):
+    """`hoisttwin run --params mrl_2to1_1p6ms --model mujoco --rope segments` runs (exit 0,
+    the segmented twin's solver record); the moving tension sheave on it is refused: exit 2,
+    one line on stderr naming the field, no output folder."""
+    import json
+
+    from hoisttwin.cli import main
+
+    out = tmp_path / "r"
+    assert main(["run", "--params", "mrl_2to1_1p6ms", "--case", "rated", "--duration", "1",
+                 "--model", "mujoco", "--rope", "segments", "--quiet",
+                 "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["solver"]["rope"] == "segments" and s["solver"]["method"] == "implicitfast"
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--params", "highrise_6ms", "--set", "compensation.sheave_model=moving",
+              "--case", "rated", "--duration", "1", "--model", "mujoco", "--rope", "segments",
+              "--quiet", "--out", str(tmp_path / "x")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "compensation.sheave_model = 'moving'" in err[0]
+    assert not (tmp_path / "x").exists()
