@@ -51,6 +51,15 @@ the rope to the machine, and the coupling the step drops there is restored per s
 speed-loop limit (:func:`~hoisttwin.plant.mujoco_twin.speed_loop_step_limit`) holds as for
 the lumped twin.
 
+**The hoistway** (docs/hoistway_chain.md §5). With i:1 roping the chain is the bundle of
+the i falls in rope coordinates u = i·w. The node joints stay vertical displacements w and
+every tendon coefficient of the end joint and the node joints is i (:func:`_add_chain`), so
+that a node body's mass i·ρA·L/N is its inertia and its weight alike, as MuJoCo's body mass
+is; link stiffness N·E·A/(i·L). Only the rim half-nodes move in u: inertia ρA·L/(2·i·N) on
+the sheave, weight ρA·g·L/(2N) applied. The end bodies carry what hangs below them
+(compensation, travelling cable), the tie-down pulls them through the core step's block,
+the deflector's inertia is in J2. The moving tension sheave is refused.
+
 **The per-step body.** :class:`SegmentedTwin` is a
 :class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`: the core's ``before_step`` and
 ``control_step`` run the drive, events, safety chain, buffers and slip, and
