@@ -179,3 +179,26 @@ def test_run_command_on_a_hoistway_machine(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "compensation.sheave_model = 'moving'" in err[0]
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_tie_down_jump_after_the_counterweight_strike_on_the_twin():
+    """The counterweight strike of tests/test_hoistway.py's ``_jump_case`` (the 6 m/s
+    machine, empty car, drive lost near the top; hydraulic buffers, tie-down) on the twin's
+    20-link ropes at half the default step: the car's jump and the tie-down's peak force
+    within 1 % of the analytic chain model's (measured 4e-5 and 3e-6: 1.2633 m, 181.1 kN);
+    the energy balance within 1e-3 of the dissipated work (measured 5.6e-4). At the default
+    step the run ends at 7.10 s as a named divergence (the rope slackening after the strike,
+    as with stall_car: docs/segmented_twin.md)."""
+    from test_hoistway import _jump, _jump_case
+
+    a = ht.simulate(_jump_case(True), "analytic", rope="segments", rope_segments=SEGMENTS)
+    m = ht.simulate(_jump_case(True), "mujoco", rope="segments", rope_segments=SEGMENTS,
+                    track_energy=True, timestep_s=6.25e-5)
+    (va, ja), (vm, jm) = _jump(a), _jump(m)
+    assert vm == pytest.approx(va, rel=1e-3)
+    assert jm == pytest.approx(ja, rel=0.01)
+    assert np.max(m["tie_down_force_N"]) == pytest.approx(np.max(a["tie_down_force_N"]),
+                                                          rel=0.01)
+    eb = m.summary()["energy_balance"]
+    assert abs(eb["residual_J"]) < 1e-3 * max(eb["motor_work_gross_J"], eb["dissipated_J"])
