@@ -107,8 +107,9 @@ def test_load_run_and_read_cases_refuse_what_fails_its_hash(tmp_path, capsys):
 def test_a_second_sweep_into_a_locked_folder_is_one_line(tmp_path, capsys):
     out = tmp_path / "sw"
     assert _main([*SWEEP, "--out", str(out)], capsys)[0] == 0
+    assert not (out / ".sweep.lock").exists()  # a finished sweep removes its lock
     before = _tree(out)
-    fd = os.open(out / ".sweep.lock", os.O_RDWR)  # as the first sweep holds it
+    fd = os.open(out / ".sweep.lock", os.O_RDWR | os.O_CREAT)  # as a running sweep holds it
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         os.pwrite(fd, b"4242\n", 0)
@@ -118,8 +119,79 @@ def test_a_second_sweep_into_a_locked_folder_is_one_line(tmp_path, capsys):
     assert code == 2 and stdout == ""
     _one_line(err, "--out", "another sweep (process 4242) is writing into it")
     after = _tree(out)
-    after.pop(".sweep.lock"), before.pop(".sweep.lock")
+    # The holder's lock is untouched.
+    assert after.pop(".sweep.lock") == hashlib.sha256(b"4242\n").hexdigest()
     assert after == before
+
+
+def _fail_writing(exc: BaseException) -> Any:
+    def write_partition(*_a: Any, **_k: Any) -> Any:
+        raise exc
+    return write_partition
+
+
+@pytest.mark.parametrize("exc, code, words", [
+    (None, 0, ""),
+    (OSError(28, "No space left on device"), 4, "disk full"),
+    (interrupt.Interrupted(signal.SIGINT), 130, "interrupted"),
+    (interrupt.Interrupted(signal.SIGTERM), 143, "SIGTERM"),
+], ids=["success", "failure", "sigint", "sigterm"])
+def test_a_sweep_that_ends_removes_its_lock(tmp_path, capsys, monkeypatch, exc, code, words):
+    import hoisttwin.analysis.sweep as sweep_mod
+    from hoisttwin.io.dataset import SweepFolder
+
+    if exc is not None:  # raised where a case's partition is written, inside the lock
+        monkeypatch.setattr(sweep_mod, "write_partition", _fail_writing(exc))
+        if isinstance(exc, OSError):  # a partition that cannot be written fails its case:
+            monkeypatch.setattr(SweepFolder, "record", _fail_writing(exc))  # the log
+    out = tmp_path / "sw"
+    got, _, err = _main([*SWEEP, "--out", str(out)], capsys)
+    assert got == code, err
+    assert words in err
+    assert out.is_dir() and not (out / ".sweep.lock").exists(), sorted(os.listdir(out))
+    if code == 0:  # and the next sweep into the folder takes the lock again (all skipped)
+        assert _main([*SWEEP, "--out", str(out)], capsys)[0] == 0
+        assert not (out / ".sweep.lock").exists()
+
+
+def test_a_refused_rerun_removes_the_lock_it_took(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert _main([*SWEEP, "--out", str(out)], capsys)[0] == 0
+    before = _tree(out)
+    code, _, err = _main([*SWEEP[:2], "0:100:3", *SWEEP[3:], "--out", str(out)], capsys)
+    assert code == 2 and "another definition" in err
+    assert _tree(out) == before  # no lock left, nothing changed
+
+
+def test_a_lock_removed_between_open_and_flock_is_taken_anew(tmp_path, monkeypatch):
+    # Sweep A ends (unlinks its lock, then closes it) just after sweep B opened the file: B's
+    # flock then succeeds on a file no longer in the folder, and sweep C could lock a new one
+    # at the same time. B must notice and lock the file the name leads to.
+    from hoisttwin.io.dataset import SweepFolder
+
+    folder = SweepFolder(tmp_path / "sw")
+    folder.root.mkdir()
+    lock = folder.root / SweepFolder.LOCK
+    lock.write_text("1\n")
+    real_flock, calls = fcntl.flock, []
+
+    def flock(fd: int, op: int) -> None:
+        if not calls:  # A's end, between B's open and B's flock
+            lock.unlink()
+        calls.append(fd)
+        real_flock(fd, op)
+
+    monkeypatch.setattr(fcntl, "flock", flock)
+    with folder.lock():
+        assert len(calls) == 2  # the first lock was on the unlinked file: taken again
+        held = os.open(lock, os.O_RDWR)
+        try:  # the file the name leads to is the one held
+            with pytest.raises(BlockingIOError):
+                real_flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            os.close(held)
+        assert lock.read_text() == f"{os.getpid()}\n"
+    assert not lock.exists()
 
 
 @pytest.mark.slow  # the client tries for its 10 s time-out

@@ -518,7 +518,8 @@ class SweepFolder:
     OWNED = ("sweep.json", "cases.jsonl", "cases.parquet", "cases.csv", "summary.json",
              DATASET_DIR, "figures")
 
-    #: The lock file (``flock``; the kernel releases it when its sweep ends, killed or not).
+    #: The lock file (``flock``; the kernel releases it when its sweep ends, killed or not;
+    #: a sweep that ends removes it).
     LOCK = ".sweep.lock"
 
     def _bad(self, what: str) -> OutputPathError:
@@ -571,8 +572,6 @@ class SweepFolder:
         OutputPathError
             Another sweep is writing into the folder (its process id is named).
         """
-        import fcntl
-
         key = os.path.realpath(self.root)
         if _HELD.get(key):  # this process holds it already (the CLI around run_sweep)
             _HELD[key] += 1
@@ -584,31 +583,55 @@ class SweepFolder:
         created = not os.path.lexists(self.root)
         self.root.mkdir(parents=True, exist_ok=True)
         path = self.root / self.LOCK
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
+        fd = self._acquire(path)
         try:
-            if not stat.S_ISREG(os.fstat(fd).st_mode):
-                raise self._bad(f"{self.LOCK} is not a regular file: remove it")
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
-                raise self._bad(f"another sweep (process {holder}) is writing into it: wait "
-                                "for it to finish, or choose another --out") from None
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
             _HELD[key] = 1
             try:
                 yield
             finally:
                 _HELD.pop(key, None)
+                # Removed while still held, so a finished sweep leaves no lock file. A sweep
+                # that opened this file before the unlink finds, once it holds it, that the
+                # name no longer leads to it, and takes the lock anew (_acquire).
+                with contextlib.suppress(OSError):
+                    path.unlink()
         finally:
             # A folder this call made and nothing was written into (the sweep was refused,
             # e.g. its scheduler unreachable): removed again, so a refusal leaves nothing.
-            if created and os.listdir(self.root) == [self.LOCK]:
-                path.unlink(missing_ok=True)
+            if created and not os.listdir(self.root):
                 with contextlib.suppress(OSError):
                     self.root.rmdir()
             os.close(fd)  # releases the lock
+
+    def _acquire(self, path: Path) -> int:
+        """Open and ``flock`` the lock file at ``path`` (refused if another sweep holds it);
+        its descriptor, holding the lock."""
+        import fcntl
+
+        for _ in range(100):  # each retry means another sweep ended just now: bounded
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
+            try:
+                if not stat.S_ISREG(os.fstat(fd).st_mode):
+                    raise self._bad(f"{self.LOCK} is not a regular file: remove it")
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
+                    raise self._bad(f"another sweep (process {holder}) is writing into it: "
+                                    "wait for it to finish, or choose another --out") from None
+                try:
+                    same = os.path.samestat(os.stat(path), os.fstat(fd))
+                except FileNotFoundError:
+                    same = False
+                if same:
+                    os.ftruncate(fd, 0)
+                    os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+                    return fd
+            except BaseException:
+                os.close(fd)
+                raise
+            os.close(fd)  # the sweep that held it removed it as it ended: open the new one
+        raise self._bad(f"{self.LOCK} keeps being replaced: another program is using it")
 
     def remove_stale_stages(self) -> list[str]:
         """Remove the hidden stage folders of partitions a killed sweep left (names)."""
