@@ -249,7 +249,8 @@ def play_machine(scenario: Any, publish: Callable[[Mapping[str, float]], None], 
             sample["motor_torque_Nm"] = acc / substeps + 0.5 * (bal + bal_now)
             bal = bal_now
             for f in faults:
-                s, sd, sdd = (float(v) for v in f.at(np.array([t_k])))
+                # float() of a 1-element 1-d array is a TypeError in numpy ≥ 2.
+                s, sd, sdd = (float(v[0]) for v in f.at(np.array([t_k])))
                 sample["car_position_m"] -= s
                 sample["car_speed_m_s"] -= sd
                 sample["car_accel_m_s2"] -= sdd

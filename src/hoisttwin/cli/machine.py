@@ -74,6 +74,10 @@ def cmd_machine(args: argparse.Namespace) -> int:
         scenario = build_case(load_kg=args.load, params=args.params, duration_s=args.duration)
     except ParameterError as exc:
         raise ParameterError(str(exc).replace("load_kg =", "--load =", 1)) from None
+    for f in faults:  # as synth: a fault the run never reaches would be silently absent
+        if f.end_s > args.duration:
+            raise ParameterError(f"--fault {f.describe()['kind']}:{f.start_s:g}:…: ends after "
+                                 f"the run ({args.duration:g} s): expected END_S ≤ --duration")
     sensors = SensorModel() if args.sensors == "realistic" else None
     log = progress_logger(__name__)
     with Publisher(args.serve, MACHINE_CHANNELS) as pub:
