@@ -20,18 +20,22 @@ from hoisttwin.cli.options import (
 
 __all__ = ["register", "cmd_synth"]
 
+#: Most logs one synth writes.
+MAX_RUNS = 100
+
 HELP = "write SYNTHETIC logs (measured format, realistic sensors, faults) with their truth"
 
 
-def _whole(name: str, lo: int) -> Any:
+def _whole(name: str, lo: int, hi: int | None = None) -> Any:
     def conv(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             value = lo - 1
-        if value < lo:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a whole number "
-                                             f"≥ {lo}")
+        if value < lo or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: expected a whole number "
+                + (f"{lo} … {hi}" if hi is not None else f"≥ {lo}"))
         return value
     conv.__name__ = name
     return conv
@@ -69,8 +73,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "injected value. Not measured data. See docs/observer.md.")
     add_case_group(p, simulate_verb="simulated ")
     add_model_option(p, default="mujoco")
-    p.add_argument("--runs", type=_whole("--runs", 1), default=1, metavar="N",
-                   help="number of logs (independent noise; default 1)")
+    # Each log holds a copy of the run (--runs 1000000 ran out of time, not of a check).
+    p.add_argument("--runs", type=_whole("--runs", 1, MAX_RUNS), default=1, metavar="N",
+                   help=f"number of logs (independent noise; default 1, at most {MAX_RUNS})")
     p.add_argument("--seed", type=_whole("--seed", 0), default=0, metavar="S",
                    help="seed of every random draw (default 0)")
     p.add_argument("--noise", type=_noise, action="append", default=[], metavar="KEY=VALUE",
@@ -138,12 +143,16 @@ def cmd_synth(args: argparse.Namespace) -> int:
     for key, value in args.noise:
         if NOISE_KEYS[key] in noise:
             raise ParameterError(f"--noise {key}=…: given twice: expected each key once")
-        noise[NOISE_KEYS[key]] = int(value) if key == "rotor_counts" else value
+        # Counts that are not whole reach SensorModel as they are (refused), not truncated.
+        noise[NOISE_KEYS[key]] = int(value) if key == "rotor_counts" and value.is_integer() \
+            else value
     try:
         sensors = SensorModel(torque_offset_Nm=args.torque_offset,
                               clock_offset_s=args.clock_offset, **noise)
-    except ValueError as exc:
-        raise ParameterError(f"--noise: {exc}") from None
+    except ValueError as exc:  # named by the option that gave the field
+        option = {"torque_offset_Nm": "--torque-offset", "clock_offset_s": "--clock-offset"
+                  }.get(str(exc).split(" =", 1)[0], "--noise")
+        raise ParameterError(f"{option}: {exc}") from None
     # The compare example is made from 5 ms samples, as tools/make_synthetic_logs.py always
     # made it (the numbers of docs/measured_data.md §6).
     scenario = build_case(load_kg=args.load, case=args.case, params=args.params,

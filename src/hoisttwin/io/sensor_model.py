@@ -49,8 +49,19 @@ class SensorModel:
     clock_offset_s: float = 0.35
     sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S
 
+    #: Largest value of each noise (std), torque offset (±) and clock offset (±) — far beyond
+    #: any machine's sensors (a 1 m position noise hides the 49.7 m trip's every detail):
+    #: beyond them a log is not a model of a sensor but a typo (1e9 used to be written).
+    LIMITS = {"rotor_speed_noise_rad_s": 10.0, "car_position_noise_m": 1.0,
+              "car_speed_noise_m_s": 10.0, "car_accel_noise_m_s2": 100.0,
+              "torque_noise_Nm": 1e6, "torque_offset_Nm": 1e6, "clock_offset_s": 3600.0}
+    #: Finest encoder: 2^32 counts/rev (beyond, a count is below a double's resolution of
+    #: an angle of a few thousand radians).
+    MAX_COUNTS_PER_REV = 2**32
+
     def __post_init__(self) -> None:
-        """Finite values; noise ≥ 0; counts ≥ 1; a positive sample interval."""
+        """Finite values; noise ≥ 0; counts ≥ 1; a positive sample interval; each within
+        :attr:`LIMITS`."""
         for name, value in asdict(self).items():
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value):
@@ -63,6 +74,13 @@ class SensorModel:
                 != self.rotor_counts_per_rev:
             raise ValueError(f"rotor_counts_per_rev = {self.rotor_counts_per_rev!r}: expected "
                              "a whole number ≥ 1")
+        for name, limit in self.LIMITS.items():
+            if abs(getattr(self, name)) > limit:
+                raise ValueError(f"{name} = {getattr(self, name)!r}: expected at most "
+                                 f"{limit:g} in magnitude")
+        if self.rotor_counts_per_rev > self.MAX_COUNTS_PER_REV:
+            raise ValueError(f"rotor_counts_per_rev = {self.rotor_counts_per_rev!r}: expected "
+                             f"at most 2^32 = {self.MAX_COUNTS_PER_REV}")
         if not 0.0 < self.sample_interval_s <= 0.05:
             raise ValueError(f"sample_interval_s = {self.sample_interval_s!r}: expected "
                              "0 < dt ≤ 0.05 s")
@@ -150,6 +168,11 @@ FAULT_KINDS: dict[str, tuple[str, str | None]] = {
 }
 
 
+#: Largest slip of one episode, mm: 10 m, more than any rope slides before the safety chain
+#: stops the car (1e9 mm used to be written).
+MAX_SLIP_MM = 10_000.0
+
+
 def parse_fault(text: str) -> Fault:
     """A ``--fault`` value as a :class:`SlipEpisode` or :class:`LoadChange`; one-line
     ParameterError otherwise.
@@ -187,7 +210,7 @@ def parse_fault(text: str) -> Fault:
     except ValueError:
         raise ParameterError(f"--fault {text!r}: expected numbers in {syntax}") from None
     if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(mm)) or t1 <= t0 \
-            or t0 < 0:
+            or t0 < 0 or abs(mm) > MAX_SLIP_MM:
         raise ParameterError(f"--fault {text!r}: expected 0 ≤ START_S < END_S (s) and a "
-                             "finite slip in mm")
+                             f"slip of at most {MAX_SLIP_MM:g} mm either way")
     return SlipEpisode(t0, t1, mm * 1e-3)
