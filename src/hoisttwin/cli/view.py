@@ -20,6 +20,25 @@ from hoisttwin.cli.options import (
 __all__ = ["register", "cmd_view"]
 
 
+def _check_port(host: str, port: int) -> None:
+    """Refuse a port another program listens on (ParameterError), by binding it for a moment
+    as the viewer's server will (the server's own bind still decides: this only saves the
+    simulation before it)."""
+    import socket
+
+    from hoisttwin.params import ParameterError
+
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as http.server does
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise ParameterError(f"--port {port}: cannot listen on {host}:{port} "
+                                 f"({exc.strerror or exc}); give another port or 0 (a free "
+                                 "one)") from None
+
+
 def _port(text: str) -> int:
     """An argparse ``type`` for ``--port``: an integer 0 … 65535 (0: a free port)."""
     try:
@@ -67,6 +86,8 @@ def cmd_view(args: argparse.Namespace) -> int:
                              f"--scenario FILE (got {what})")
     if args.stop_after is not None and args.stop_after <= 0:
         raise ParameterError(f"--stop-after = {args.stop_after:g}: expected a time > 0 s")
+    if args.port:  # a port in use is refused before a simulation, not after it
+        _check_port(args.host, args.port)
     if args.run_dir is not None:
         from hoisttwin.io.runs import load_run
 
