@@ -38,6 +38,9 @@ def _channels(text: str) -> list[str]:
             raise argparse.ArgumentTypeError(
                 f"--channels {c!r}: expected names of "
                 f"{', '.join((*LOG_SIGNALS, *AUX_SIGNALS))} separated by commas")
+    if len(set(names)) != len(names):  # fitted twice, a channel would weigh double
+        raise argparse.ArgumentTypeError(f"--channels {text!r}: a channel given twice: "
+                                         "expected each once")
     return names
 
 

@@ -26,7 +26,7 @@ HELP = "estimate states, load, torque offset, rope slip and virtual sensors from
 def _channels(text: str) -> tuple[str, ...]:
     from hoisttwin.analysis.observer import CHANNELS
 
-    return name_list("--channels", text, tuple(CHANNELS))
+    return name_list("--channels", text, tuple(CHANNELS), distinct=True)
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
