@@ -84,6 +84,14 @@ class _Assets:
         write_logs(synthetic_logs(src, runs=1, seed=3), self.base / "logs")
         return next((self.base / "logs").glob("synthetic_run_*.csv"))
 
+    def _obslog(self) -> Path:
+        """A SYNTHETIC log of ``hoisttwin synth`` (all seven channels, 10 s, 320 kg), as
+        observe/identify/monitor/live read them; its truth file is not copied with it."""
+        code = cli.main(["synth", "--load", "320", "--model", "analytic", "--duration", "10",
+                         "--quiet", "--out", str(self.base / "obs")])
+        assert code == 0
+        return self.base / "obs" / "synthetic_run_1.csv"
+
 
 @pytest.fixture(scope="module")
 def assets(tmp_path_factory) -> _Assets:
@@ -137,6 +145,9 @@ class Ctx:
 
     def log(self, lines: list[str], name: str = "log.csv") -> Path:
         return self.file(name, "\n".join(lines) + "\n")
+
+    def obs_lines(self) -> list[str]:
+        return self.assets["obslog"].read_text(encoding="utf-8").splitlines()
 
 
 @dataclass
@@ -1075,6 +1086,457 @@ case("run-out-path-5000-bytes", [*OUTC, "{tmp}/" + "d/" * 2500 + "o"], 2,
      ["the path is", "at most 4095 bytes"], quick=True)
 
 
+# ---- the commands of this round: observe, identify, monitor, live, synth, machine, fmu --------
+# Their logs are SYNTHETIC logs of `hoisttwin synth` (seven channels); each case breaks one
+# thing. The first case of each kind is in the quick tier.
+OLOG = "{in}/log.csv"
+OBS = ["observe", OLOG, "--quiet", "--out", OUT]
+IDN = ["identify", OLOG, "--quiet", "--free", "rope.youngs_modulus_Pa", "--load", "320",
+       "--out", OUT]
+MON = ["monitor", OLOG, "--quiet", "--load", "320", "--out", OUT]
+LIVE = ["live", "--replay", OLOG, "--pace", "0", "--quiet", "--out", OUT]
+SYN = ["synth", "--quiet", "--load", "500", "--model", "analytic", "--duration", "2",
+       "--out", OUT]
+MCH = ["machine", "--quiet", "--load", "500", "--duration", "1", "--serve"]
+SERVE = "opc.tcp://127.0.0.1:48999"
+FMU = ["fmu", "--out", "{tmp}/o.fmu"]
+
+
+def _obs_edit(fn: Callable[[list[str]], list[str]], name: str = "log.csv"
+              ) -> Callable[[Ctx], Any]:
+    return lambda c: c.log(fn(c.obs_lines()), name)
+
+
+copy_obs = _obs_edit(lambda L: L)
+
+
+def _cut_mid_line(lines: list[str]) -> list[str]:
+    k = _data_start(lines) + 200
+    return [*lines[:k], lines[k][: len(lines[k]) // 2]]
+
+
+def _cut_mid_line_file(c: Ctx) -> None:  # no newline at the end: a cut write
+    c.file("log.csv", "\n".join(_cut_mid_line(c.obs_lines())))
+
+
+def _header_only(lines: list[str]) -> list[str]:
+    return lines[:_data_start(lines)]
+
+
+def _rename_column(old: str, new: str) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        k = _data_start(lines) - 1
+        return [*lines[:k], lines[k].replace(old, new), *lines[k + 1:]]
+    return fn
+
+
+def _drop_columns(*names: str) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        k = _data_start(lines) - 1
+        keep = [j for j, n in enumerate(lines[k].split(",")) if n not in names]
+        return [*lines[:k], *(",".join(L.split(",")[j] for j in keep) for L in lines[k:])]
+    return fn
+
+
+def _swap_rows(a: int, b: int) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        out = list(lines)
+        i, j = _data_start(lines) + a, _data_start(lines) + b
+        out[i], out[j] = out[j], out[i]
+        return out
+    return fn
+
+
+def _dup_row(k: int) -> Callable[[list[str]], list[str]]:
+    def fn(lines: list[str]) -> list[str]:
+        i = _data_start(lines) + k
+        return [*lines[:i + 1], lines[i], *lines[i + 1:]]
+    return fn
+
+
+def _not_utf8(c: Ctx) -> None:
+    c.file("log.csv", "\n".join(c.obs_lines()[:40]).encode() + b"\n0.5,\xff\xfe,1,2,3,4,5\n")
+
+
+_PORTS: list[Any] = []  # sockets held while a case runs (a port in use)
+
+
+def _port_in_use(c: Ctx) -> None:
+    import socket
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen()
+    _PORTS.append(s)
+    port = s.getsockname()[1]
+    c.file("port", str(port))
+
+
+# ---- observe
+for cid, setup, words in [
+    ("truncated-mid-line", _cut_mid_line_file, ["log.csv"]),
+    ("nan", _obs_edit(_field(30, 2, "nan")), ["'nan' is not finite"]),
+    ("inf", _obs_edit(_field(30, 3, "inf")), ["is not finite"]),
+    ("minus-inf", _obs_edit(_field(31, 6, "-inf")), ["is not finite"]),
+    ("time-backwards", _obs_edit(_swap_rows(40, 41)), ["strictly increasing"]),
+    ("time-duplicate", _obs_edit(_dup_row(50)), ["strictly increasing"]),
+    ("column-duplicate", _obs_edit(_rename_column("car_speed_m_s", "car_position_m")),
+     ["car_position_m"]),
+    ("column-unknown", _obs_edit(_rename_column("car_speed_m_s", "car_sped_m_s")),
+     ["unknown column 'car_sped_m_s'"]),
+    ("empty", lambda c: c.file("log.csv", ""), ["no header row"]),
+    ("header-only", _obs_edit(_header_only), ["no data rows"]),
+    ("not-utf8", _not_utf8, ["not a UTF-8 text file"]),
+    ("fifo", lambda c: c.fifo("log.csv"), FIFO),
+    ("folder", lambda c: c.file("log.csv/x", "x"), ["is a folder"]),
+    ("no-torque", _obs_edit(_drop_columns("motor_torque_Nm")), ["motor_torque_Nm"]),
+    ("text-value", _obs_edit(_field(20, 1, "abc")), ["'abc' is not a number"]),
+    ("short-row", _obs_edit(_replace_row(25, "0.5,1,2")), ["expected 7"]),
+]:
+    case(f"observe-log-{cid}", OBS, 2, words, setup=setup, quick=cid == "truncated-mid-line")
+case("observe-log-too-many-lines", OBS, 2, ["log.csv", "lines: expected at most 100"],
+     setup=copy_obs, patch=lambda mp: mp.setattr("hoisttwin.io.measured.MAX_LOG_LINES", 100))
+case("observe-log-missing", ["observe", "{in}/nope.csv", "--quiet", "--out", OUT], 2,
+     ["nope.csv", "cannot read"])
+case("observe-log-device", ["observe", "/dev/zero", "--quiet", "--out", OUT], 2,
+     ["character device"])
+for cid, extra, words in [
+    ("map-no-equals", ["--map", "time_s"], ["--map", "'time_s'"]),
+    ("map-unknown-target", ["--map", "t=tme_s"], ["tme_s"]),
+    ("map-unused", ["--map", "t=time_s"], ["no file has a column 't'"]),
+    ("scale-zero", ["--scale", "car_position_m=0"], ["non-zero"]),
+    ("scale-nan", ["--scale", "car_position_m=nan"], ["--scale"]),
+    ("scale-text", ["--scale", "car_position_m=abc"], ["a number after '='"]),
+    ("scale-unknown-column", ["--scale", "car_positon_m=0.001"], ["car_positon_m"]),
+    ("load-negative", ["--load", "-5"], ["--load", "-5"]),
+    ("load-huge", ["--load", "1e9"], ["--load = 1000000000.0", "1385 kg"]),
+    ("load-nan", ["--load", "nan"], ["--load", "finite"]),
+    ("channels-unknown", ["--channels", "rotor_angle_rad,sonar_m"], ["--channels", "sonar_m"]),
+    ("channels-duplicate", ["--channels", "rotor_angle_rad,rotor_angle_rad"], ["--channels"]),
+    ("channels-empty", ["--channels", ""], ["--channels"]),
+    ("channels-unobservable", ["--channels", "car_accel_m_s2"], ["car_accel_m_s2"]),
+    ("truth-unknown", ["--truth", "maybe"], ["--truth", "'maybe'"]),
+    ("set-roping-ratio-3", _set("roping.ratio=3"), ["roping.ratio = 3", "1 (1:1"]),
+    ("params-missing", ["--params", "{in}/none.toml"], ["none.toml"]),
+]:
+    case(f"observe-{cid}", [*OBS, *extra], 2, words, setup=copy_obs,
+         quick=cid == "map-no-equals")
+case("observe-out-holds-log", ["observe", OLOG, "--quiet", "--overwrite", "--out", "{in}"], 2,
+     ["is inside it"], setup=copy_obs, quick=True)
+case("observe-out-is-log", ["observe", OLOG, "--quiet", "--overwrite", "--out", OLOG], 2,
+     ["--out"], setup=copy_obs)
+case("observe-out-exists", ["observe", OLOG, "--quiet", "--out", "{in}/old"], 2,
+     ["exists", "--overwrite"], setup=lambda c: (copy_obs(c), c.file("old/estimates.csv", "x")))
+
+# ---- identify
+for cid, extra, words in [
+    ("free-unknown", ["--free", "rope.stretchiness"], ["rope.stretchiness"]),
+    ("free-duplicate", ["--free", "rope.youngs_modulus_Pa,rope.youngs_modulus_Pa"],
+     ["rope.youngs_modulus_Pa"]),
+    ("free-empty", ["--free", ""], ["--free", "KEY[,KEY...]"]),
+    ("free-trailing-comma", ["--free", "rope.youngs_modulus_Pa,"], ["--free"]),
+    ("free-not-a-number", ["--free", "buffers.type"], ["buffers.type"]),
+    ("free-whole-number", ["--free", "rope.count"], ["rope.count"]),
+    ("free-section", ["--free", "rope"], ["rope"]),
+    ("channels-unknown", ["--channels", "sonar_m"], ["--channels 'sonar_m'"]),
+    ("channels-duplicate", ["--channels", "rotor_angle_rad,rotor_angle_rad"],
+     ["--channels", "given twice"]),
+    ("align-text", ["--align", "soon"], ["--align 'soon'"]),
+    ("align-nan", ["--align", "nan"], ["--align"]),
+    ("duration-negative", ["--duration", "-1"], ["duration"]),
+    ("load-negative", ["--load", "-5"], ["-5", "kg"]),
+    ("map-no-equals", ["--map", "x"], ["--map"]),
+    ("scale-zero", ["--scale", "rotor_angle_rad=0"], ["non-zero"]),
+    ("controller-unknown", ["--controller", "pid"], ["--controller", "'pid'"]),
+]:
+    case(f"identify-{cid}", [*IDN, *extra], 2, words, setup=copy_obs,
+         quick=cid == "free-unknown")
+for cid, setup, words in [
+    ("truncated-mid-line", _cut_mid_line_file, ["log.csv"]),
+    ("nan", _obs_edit(_field(30, 2, "nan")), ["'nan' is not finite"]),
+    ("time-backwards", _obs_edit(_swap_rows(40, 41)), ["strictly increasing"]),
+    ("empty", lambda c: c.file("log.csv", ""), ["no header row"]),
+    ("fifo", lambda c: c.fifo("log.csv"), FIFO),
+    ("folder", lambda c: c.file("log.csv/x", "x"), ["is a folder"]),
+    ("not-utf8", _not_utf8, ["not a UTF-8 text file"]),
+]:
+    case(f"identify-log-{cid}", IDN, 2, words, setup=setup)
+case("identify-out-holds-log", ["identify", OLOG, "--quiet", "--free", "rope.youngs_modulus_Pa",
+                                "--load", "320", "--overwrite", "--out", "{in}"], 2,
+     ["is inside it"], setup=copy_obs, quick=True)
+case("identify-params-start-outside-bounds",
+     [*IDN[:-2], "--free", "machine.support_stiffness_N_per_m", "--params", "{in}/m.toml",
+      "--out", OUT], 2, ["machine.support_stiffness_N_per_m"],
+     setup=lambda c: (copy_obs(c), c.params("support_stiffness_N_per_m = ",
+                                            "support_stiffness_N_per_m = 1e14 #")))
+
+# ---- monitor
+for cid, extra, words in [
+    ("detectors-unknown", ["--detectors", "rope_slip,smoke"], ["--detectors", "smoke"]),
+    ("detectors-duplicate", ["--detectors", "rope_slip,rope_slip"], ["--detectors"]),
+    ("detectors-empty", ["--detectors", ""], ["--detectors"]),
+    ("detectors-comma", ["--detectors", ","], ["--detectors"]),
+    ("load-negative", ["--load", "-5"], ["-5", "kg"]),
+    ("load-inf", ["--load", "inf"], ["--load", "finite"]),
+    ("map-unused", ["--map", "t=time_s"], ["no file has a column 't'"]),
+    ("scale-text", ["--scale", "car_speed_m_s=fast"], ["a number after '='"]),
+    ("set-unknown", _set("roping.nope=1"), ["roping.nope"]),
+]:
+    case(f"monitor-{cid}", [*MON, *extra], 2, words, setup=copy_obs,
+         quick=cid == "detectors-unknown")
+for cid, setup, words in [
+    ("truncated-mid-line", _cut_mid_line_file, ["log.csv"]),
+    ("inf", _obs_edit(_field(30, 4, "inf")), ["is not finite"]),
+    ("header-only", _obs_edit(_header_only), ["no data rows"]),
+    ("fifo", lambda c: c.fifo("log.csv"), FIFO),
+    ("column-unknown", _obs_edit(_rename_column("rotor_speed_rad_s", "rotor_rpm")),
+     ["unknown column 'rotor_rpm'"]),
+]:
+    case(f"monitor-log-{cid}", MON, 2, words, setup=setup)
+case("monitor-out-holds-log", ["monitor", OLOG, "--quiet", "--overwrite", "--out", "{in}"], 2,
+     ["is inside it"], setup=copy_obs, quick=True)
+
+# ---- live: replayed logs, the pace, the addresses
+for cid, setup, words in [
+    ("truncated-mid-line", _cut_mid_line_file, ["log.csv"]),
+    ("nan", _obs_edit(_field(30, 2, "nan")), ["'nan' is not finite"]),
+    ("time-backwards", _obs_edit(_swap_rows(40, 41)), ["strictly increasing"]),
+    ("empty", lambda c: c.file("log.csv", ""), ["no header row"]),
+    ("header-only", _obs_edit(_header_only), ["no data rows"]),
+    ("fifo", lambda c: c.fifo("log.csv"), FIFO),
+    ("folder", lambda c: c.file("log.csv/x", "x"), ["is a folder"]),
+    ("no-torque", _obs_edit(_drop_columns("motor_torque_Nm")), ["motor_torque_Nm"]),
+]:
+    case(f"live-replay-{cid}", LIVE, 2, words, setup=setup, quick=cid == "truncated-mid-line")
+for cid, extra, words in [
+    ("pace-negative", ["--pace", "-1"], ["--pace", "-1"]),
+    ("pace-nan", ["--pace", "nan"], ["--pace", "finite"]),
+    ("pace-text", ["--pace", "fast"], ["--pace", "'fast'"]),
+    ("serve-http", ["--serve", "http://127.0.0.1:4840"], ["--serve", "opc.tcp://"]),
+    ("serve-any-host", ["--serve", "opc.tcp://0.0.0.0:4840"], ["--serve", "127.0.0.1"]),
+    ("serve-lan-host", ["--serve", "opc.tcp://192.168.1.2:4840"], ["--serve", "127.0.0.1"]),
+    ("serve-port-0", ["--serve", "opc.tcp://127.0.0.1:0"], ["--serve", "PORT 1 … 65535"]),
+    ("serve-port-65536", ["--serve", "opc.tcp://127.0.0.1:65536"], ["--serve", "PORT 1 … 65535"]),
+    ("serve-no-port", ["--serve", "opc.tcp://127.0.0.1"], ["--serve"]),
+    ("map-no-equals", ["--map", "t"], ["--map"]),
+    ("scale-zero", ["--scale", "car_position_m=0"], ["non-zero"]),
+    ("load-negative", ["--load", "-5"], ["--load", "-5"]),
+    ("duration-zero", ["--duration", "0"], ["--duration 0"]),
+    ("idle-timeout-zero", ["--idle-timeout", "0"], ["--idle-timeout"]),
+    ("connect-timeout-negative", ["--connect-timeout", "-1"], ["--connect-timeout"]),
+]:
+    case(f"live-{cid}", [*LIVE, *extra], 2, words, setup=copy_obs, quick=cid == "serve-http")
+# A port in use is a resource, exit 4 (docs/live.md; `view` says 2: docs/viewer.md).
+case("live-serve-port-in-use", [*LIVE, "--serve", "opc.tcp://127.0.0.1:{port}"], 4,
+     ["--serve", "cannot listen", "in use"], setup=lambda c: (copy_obs(c), _port_in_use(c)),
+     quick=True)
+case("live-replay-and-source", ["live", "--replay", OLOG, "--source", SERVE, "--quiet",
+                                "--out", OUT], 2, ["--source", "not allowed"], setup=copy_obs)
+case("live-neither-replay-nor-source", ["live", "--quiet", "--out", OUT], 2,
+     ["--replay", "--source"])
+case("live-source-http", ["live", "--source", "http://127.0.0.1:4840", "--quiet", "--out",
+                          OUT], 2, ["--source", "opc.tcp://"])
+case("live-source-port-0", ["live", "--source", "opc.tcp://127.0.0.1:0", "--quiet", "--out",
+                            OUT], 2, ["--source", "PORT 1 … 65535"])
+case("live-source-with-pace", ["live", "--source", SERVE, "--pace", "2", "--quiet", "--out",
+                               OUT], 2, ["--pace", "--replay only"])
+case("live-source-with-map", ["live", "--source", SERVE, "--map", "t=time_s", "--quiet",
+                              "--out", OUT], 2, ["--map", "--replay only"])
+case("live-out-holds-log", ["live", "--replay", OLOG, "--pace", "0", "--quiet", "--overwrite",
+                            "--out", "{in}"], 2, ["is inside it"], setup=copy_obs, quick=True)
+case("live-out-is-log", ["live", "--replay", OLOG, "--pace", "0", "--quiet", "--overwrite",
+                         "--out", OLOG], 2, ["--out"], setup=copy_obs)
+
+# ---- synth: the sensor model, the faults
+for cid, extra, words in [
+    ("load-negative", ["--load", "-5"], ["load_kg = -5"]),
+    ("load-over-max", ["--load", "5000"], ["load_kg = 5000", "kg"]),
+    ("runs-zero", ["--runs", "0"], ["--runs"]),
+    ("runs-huge", ["--runs", "1000000"], ["--runs", "1 … 100"]),
+    ("runs-text", ["--runs", "two"], ["--runs"]),
+    ("noise-unknown", ["--noise", "sonar=1"], ["--noise", "sonar"]),
+    ("noise-negative", ["--noise", "car_speed=-0.1"], ["--noise", "car_speed"]),
+    ("noise-nan", ["--noise", "torque=nan"], ["--noise", "torque"]),
+    ("noise-no-equals", ["--noise", "torque"], ["--noise", "'torque'"]),
+    ("noise-huge", ["--noise", "car_position=1e9"], ["--noise", "car_position_noise_m"]),
+    ("resolution-zero", ["--noise", "rotor_counts=0"], ["rotor_counts"]),
+    ("resolution-fraction", ["--noise", "rotor_counts=1000.5"], ["rotor_counts"]),
+    ("resolution-huge", ["--noise", "rotor_counts=1e30"], ["rotor_counts", "2^32"]),
+    ("torque-offset-nan", ["--torque-offset", "nan"], ["--torque-offset", "finite"]),
+    ("torque-offset-huge", ["--torque-offset", "1e12"], ["--torque-offset", "at most"]),
+    ("clock-offset-nan", ["--clock-offset", "nan"], ["--clock-offset", "finite"]),
+    ("clock-offset-huge", ["--clock-offset", "1e9"], ["--clock-offset"]),
+    ("clock-offset-very-negative", ["--clock-offset=-1e5"], ["--clock-offset", "3600"]),
+    ("fault-unknown-kind", ["--fault", "fire:1:2"], ["--fault", "fire"]),
+    ("fault-empty", ["--fault", ""], ["--fault"]),
+    ("fault-slip-fields-missing", ["--fault", "slip:0.5"], ["--fault", "slip"]),
+    ("fault-slip-text", ["--fault", "slip:a:b:c"], ["--fault", "slip"]),
+    ("fault-slip-end-before-start", ["--fault", "slip:1.5:0.5:2"], ["--fault", "slip"]),
+    ("fault-slip-negative-start", ["--fault", "slip:-1:0.5:2"], ["--fault", "slip"]),
+    ("fault-slip-beyond-run", ["--fault", "slip:5:6:2"], ["--fault", "slip", "2 s"]),
+    ("fault-slip-mm-nan", ["--fault", "slip:0.5:1:nan"], ["--fault", "slip"]),
+    ("fault-slip-mm-huge", ["--fault", "slip:0.5:1:1e9"], ["--fault", "10000 mm"]),
+    ("fault-load-beyond-run", ["--fault", "load:10:100"], ["--fault", "load", "2 s"]),
+    ("fault-load-negative-kg", ["--fault", "load:1:-5000"], ["--fault", "load"]),
+    ("fault-load-too-many-fields", ["--fault", "load:1:100:7"], ["--fault", "load"]),
+    ("fault-stiffness", ["--fault", "stiffness:1:0.5"], ["--fault", "stiffness"]),
+    ("fault-brake", ["--fault", "brake:100"], ["--fault", "brake"]),
+    ("effects-unknown", ["--effects", "all"], ["--effects", "'all'"]),
+    ("duration-zero", ["--duration", "0"], ["duration_s = 0"]),
+    ("set-roping-ratio-3", _set("roping.ratio=3"), ["roping.ratio = 3"]),
+]:
+    case(f"synth-{cid}", [*SYN, *extra], 2, words, quick=cid in ("load-negative",
+                                                                 "fault-unknown-kind"))
+case("synth-load-and-case", [*SYN, "--case", "case1"], 2, ["not allowed"])
+case("synth-out-holds-params", ["synth", "--quiet", "--load", "5", "--model", "analytic",
+                                "--duration", "2", "--params", "{in}/m.toml", "--overwrite",
+                                "--out", "{in}"], 2, ["is inside it"],
+     setup=lambda c: c.params(), quick=True)
+case("synth-params-fifo", [*SYN, "--params", "{in}/m.toml"], 2, ["m.toml", *FIFO],
+     setup=lambda c: c.fifo("m.toml"))
+
+# ---- machine: the OPC UA stand-in (refused before it serves)
+for cid, serve, extra, words in [
+    ("serve-any-host", "opc.tcp://0.0.0.0:48999", [], ["--serve", "127.0.0.1"]),
+    ("serve-lan-host", "opc.tcp://10.0.0.7:48999", [], ["--serve", "127.0.0.1"]),
+    ("serve-http", "http://127.0.0.1:48999", [], ["--serve", "opc.tcp://"]),
+    ("serve-port-0", "opc.tcp://127.0.0.1:0", [], ["--serve", "PORT 1 … 65535"]),
+    ("serve-port-65536", "opc.tcp://127.0.0.1:65536", [], ["--serve", "PORT 1 … 65535"]),
+    ("serve-port-text", "opc.tcp://127.0.0.1:opc", [], ["--serve"]),
+    ("load-negative", SERVE, ["--load", "-5"], ["-5", "kg"]),
+    ("load-nan", SERVE, ["--load", "nan"], ["--load", "finite"]),
+    ("load-over-max", SERVE, ["--load", "1e6"], ["kg"]),
+    ("fault-unknown", SERVE, ["--fault", "fire:1:2:3"], ["--fault"]),
+    ("fault-fields", SERVE, ["--fault", "slip:1"], ["--fault"]),
+    ("fault-end-before-start", SERVE, ["--fault", "slip:2:1:3"], ["--fault"]),
+    ("fault-beyond-run", SERVE, ["--fault", "slip:5:6:3"], ["--fault", "ends after the run"]),
+    ("duration-zero", SERVE, ["--duration", "0"], ["--duration"]),
+    ("pace-negative", SERVE, ["--pace", "-1"], ["--pace"]),
+    ("sensors-unknown", SERVE, ["--sensors", "perfect"], ["--sensors", "'perfect'"]),
+    ("start-delay-negative", SERVE, ["--start-delay", "-1"], ["--start-delay"]),
+    ("params-missing", SERVE, ["--params", "{in}/none.toml"], ["none.toml"]),
+]:
+    case(f"machine-{cid}", [*MCH, serve, *extra], 2, words, quick=cid == "serve-any-host")
+case("machine-serve-port-in-use", [*MCH, "opc.tcp://127.0.0.1:{port}"], 4,
+     ["--serve", "cannot listen", "in use"], setup=_port_in_use, quick=True)
+
+# ---- fmu, view, mjcf: more of their inputs
+case("fmu-load-nan", [*FMU, "--load", "nan"], 2, ["--load", "finite"], quick=True)
+case("fmu-out-folder", ["fmu", "--out", "{in}/o.fmu"], 2, ["o.fmu", "folder"],
+     setup=lambda c: c.file("o.fmu/a", "x"))
+case("fmu-out-under-file", ["fmu", "--out", "{in}/f/o.fmu"], 2, ["is a file"],
+     setup=lambda c: c.file("f", "x"))
+case("fmu-set-roping-ratio-3", [*FMU, *_set("roping.ratio=3")], 2, ["roping.ratio = 3"])
+case("fmu-params-fifo", [*FMU, "--params", "{in}/m.toml"], 2, ["m.toml", *FIFO],
+     setup=lambda c: c.fifo("m.toml"))
+case("fmu-out-is-params", ["fmu", "--out", "{in}/m.fmu", "--overwrite", "--params",
+                           "{in}/m.fmu"], 2, ["input"], setup=lambda c: c.params(name="m.fmu"))
+case("view-run-summary-not-json", [*VW, "{in}/run"], 2, ["summary.json"],
+     setup=lambda c: (c.run_copy() / "summary.json").write_text("{nope"), quick=True)
+case("view-run-is-file", [*VW, "{in}/run"], 2, ["run"], setup=lambda c: c.file("run", "x"))
+case("view-port-negative", [*VW, "--case", "case1", "--port", "-1"], 2, ["--port"])
+case("view-port-in-use", [*VW, "--case", "case1", "--port", "{port}"], 2, ["--port", "in use"],
+     setup=_port_in_use, quick=True)
+case("mjcf-segments-huge", [*MJ, "{tmp}/m.xml", "--rope", "segments", "--rope-segments",
+                            "100000"], 2, ["--rope-segments"], quick=True)
+case("mjcf-set-roping-ratio-3", [*MJ, "{tmp}/m.xml", *_set("roping.ratio=3")], 2,
+     ["roping.ratio = 3"])
+case("mjcf-params-fifo", [*MJ, "{tmp}/m.xml", "--params", "{in}/m.toml"], 2,
+     ["m.toml", *FIFO], setup=lambda c: c.fifo("m.toml"))
+
+# ---- the hoistway sections of the machine file (docs/hoistway.md, docs/safety_chain.md)
+for kv, words in [
+    ("roping.ratio=3", ["roping.ratio = 3", "1 (1:1 roping) or 2"]),
+    ("roping.ratio=0", ["roping.ratio = 0"]),
+    ("roping.ratio=1.5", ["roping.ratio = 1.5"]),
+    ("roping.ratio=true", ["roping.ratio"]),
+    ("roping.deflector_radius_m=-0.1", ["roping.deflector_radius_m = -0.1"]),
+    ("roping.deflector_radius_m=3", ["roping.deflector_radius_m = 3"]),
+    ("compensation.mass_per_length_kg_m=-1", ["compensation.mass_per_length_kg_m = -1"]),
+    ("compensation.tension_sheave_mass_kg=-10", ["compensation.tension_sheave_mass_kg = -10"]),
+    ("compensation.hang_below_m=100", ["compensation.hang_below_m = 100"]),
+    ("travelling_cable.mass_per_length_kg_m=-2", ["travelling_cable.mass_per_length_kg_m"]),
+    ("travelling_cable.loop_below_car_m=50", ["travelling_cable.loop_below_car_m = 50"]),
+    ("buffers.type=oil", ["buffers.type", "'oil'", "linear, hydraulic"]),
+    ("buffers.car_stroke_m=0", ["buffers.car_stroke_m = 0"]),
+    ("buffers.counterweight_stroke_m=-0.2", ["buffers.counterweight_stroke_m = -0.2"]),
+    ("buffers.car_orifice_N_s2_m2=-1", ["buffers.car_orifice_N_s2_m2 = -1"]),
+    ("safety_gear.governor_trip_speed_m_s=6.5", ["governor_trip_speed_m_s", "6.9"]),
+    ("safety_gear.governor_trip_speed_m_s=8", ["governor_trip_speed_m_s", "7.5"]),
+    ("safety_gear.governor_trip_speed_m_s=0", ["governor_trip_speed_m_s = 0"]),
+    ("safety_gear.response_delay_s=5", ["safety_gear.response_delay_s = 5"]),
+    ("safety_gear.ucm_detection_m=2", ["safety_gear.ucm_detection_m = 2"]),
+    ("safety_gear.braking_force_N=-1", ["safety_gear.braking_force_N = -1"]),
+    ("brake.sets=0", ["brake.sets = 0"]),
+    ("brake.sets=-1", ["brake.sets = -1"]),
+    ("brake.sets=1.5", ["brake.sets = 1.5"]),
+    ("brake.sets=5", ["brake.sets = 5"]),
+]:
+    case(f"run-set-{kv.replace('=', '-')}", [*CASE1, *_set(kv)], 2, words,
+         quick=kv in ("roping.ratio=3", "buffers.type=oil", "brake.sets=0"))
+for cid, kvs, words in [
+    ("deflector-overlaps-sheave", ["roping.deflector_radius_m=0.5",
+                                   "roping.deflector_horizontal_m=0.1"], ["overlaps"]),
+    ("deflector-does-not-deflect", ["roping.deflector_radius_m=0.05",
+                                    "roping.deflector_horizontal_m=0.0",
+                                    "roping.deflector_vertical_m=1.0"], ["does not deflect"]),
+    ("deflector-at-the-sheave", ["roping.deflector_radius_m=0.2"], ["deflector"]),
+    ("tie-down-without-compensation", ["compensation.tie_down=true",
+                                       "compensation.axial_stiffness_N=1e7"],
+     ["compensation.tie_down = true", "mass_per_length_kg_m > 0"]),
+    ("tie-down-without-stiffness", ["compensation.tie_down=true",
+                                    "compensation.mass_per_length_kg_m=5"],
+     ["compensation.axial_stiffness_N", "tie_down = true"]),
+    ("hydraulic-no-orifice", ["buffers.type=hydraulic"], ["orifice", "hydraulic"]),
+    ("hydraulic-stroke-zero", ["buffers.type=hydraulic", "buffers.car_orifice_N_s2_m2=1e4",
+                               "buffers.counterweight_orifice_N_s2_m2=1e4",
+                               "buffers.car_stroke_m=0"], ["buffers.car_stroke_m = 0"]),
+    ("hydraulic-stroke-short", ["buffers.type=hydraulic", "buffers.car_orifice_N_s2_m2=1e4",
+                                "buffers.counterweight_orifice_N_s2_m2=1e4",
+                                "buffers.car_stroke_m=0.1"], ["car_stroke_m", "0.1"]),
+]:
+    case(f"run-hoistway-{cid}", [*CASE1, *_set(*kvs)], 2, words,
+         quick=cid == "deflector-overlaps-sheave")
+for cid, old, new, words in [
+    ("roping-unknown-key", "[safety_gear]", "[roping]\nratio = 1\nwraps = 2\n\n[safety_gear]",
+     ["roping.wraps"]),
+    ("roping-ratio-text", "[safety_gear]", '[roping]\nratio = "2:1"\n\n[safety_gear]',
+     ["roping.ratio"]),
+    ("compensation-not-a-table", "[safety_gear]", "compensation = 5\n[safety_gear]",
+     ["compensation"]),
+    ("compensation-tie-down-text", "[safety_gear]",
+     '[compensation]\nmass_per_length_kg_m = 5.0\ntie_down = "yes"\n\n[safety_gear]',
+     ["compensation.tie_down"]),
+    ("travelling-cable-unknown-key", "[safety_gear]",
+     "[travelling_cable]\nmass_per_length_kg_m = 1.0\nweight_kg = 3\n\n[safety_gear]",
+     ["travelling_cable.weight_kg"]),
+    ("safety-gear-missing-trip", "governor_trip_speed_m_s = 7.0\n", "",
+     ["safety_gear.governor_trip_speed_m_s"]),
+    ("brake-sets-text", "kinetic_ratio = 1.0\n", 'kinetic_ratio = 1.0\nsets = "two"\n',
+     ["brake.sets"]),
+    ("buffers-type-number", 'type = "linear"', "type = 1", ["buffers.type"]),
+]:
+    case(f"params-{cid}", [*CASE1, "--params", "{in}/m.toml"], 2, words,
+         setup=lambda c, o=old, n=new: c.params(o, n), quick=cid == "roping-unknown-key")
+
+# ---- scenario event kinds (docs/events.md §2)
+for cid, ev, words in [
+    ("event-kind-unknown", 'time_s = 0.5\nkind = "explode"\n', ["explode", "emergency_stop"]),
+    ("event-kind-number", "time_s = 0.5\nkind = 3\n", ["kind"]),
+    ("event-time-negative", 'time_s = -1.0\nkind = "brake"\n', ["time_s"]),
+    ("event-time-beyond-run", 'time_s = 100.0\nkind = "brake"\n', ["time_s", "100"]),
+    ("event-drive-fault-value-nan", 'time_s = 0.5\nkind = "drive_fault"\nvalue = nan\n',
+     ["value"]),
+    ("event-drive-fault-value-text", 'time_s = 0.5\nkind = "drive_fault"\nvalue = "big"\n',
+     ["value"]),
+    ("event-brake-with-value", 'time_s = 0.5\nkind = "brake"\nvalue = 100.0\n', ["value"]),
+    ("event-unknown-key", 'time_s = 0.5\nkind = "brake"\nforce_N = 1.0\n', ["force_N"]),
+]:
+    case(f"run-scenario-{cid}", [*RUN, "--scenario", "{in}/s.toml"], 2, words,
+         setup=lambda c, e=ev: c.file("s.toml", SC_OK + "[[events]]\n" + e),
+         quick=cid == "event-kind-unknown")
+
+
 # -- running one case --------------------------------------------------------------------------
 
 def _snapshot(root: Path) -> dict[str, str]:
@@ -1113,6 +1575,8 @@ def _time_limit(seconds: int) -> Any:
 
 
 def _fill(arg: str, tmp: Path) -> str:
+    if "{port}" in arg:  # the port a setup holds (a port in use)
+        arg = arg.replace("{port}", (tmp / "in" / "port").read_text())
     return arg.replace("{tmp}", str(tmp)).replace("{in}", str(tmp / "in"))
 
 
@@ -1137,6 +1601,9 @@ def run_case(c: Case, tmp: Path, assets: Any, monkeypatch: Any,
             code = cli.main(_argv(c, tmp))
     except SystemExit as exc:
         code = exc.code
+    finally:
+        while _PORTS:
+            _PORTS.pop().close()
     out, err = capsys.readouterr()
     assert _snapshot(tmp) == before, "something was written or an input changed"
     return code, out, err
@@ -1189,6 +1656,35 @@ def test_debug_prints_the_traceback(tmp_path, monkeypatch, capsys):
 
 
 # -- good input still works: the rules do not refuse what they should not ---------------------
+
+def test_machine_with_a_slip_fault_plays_it(tmp_path, capsys):
+    # `machine --fault` was an internal error (exit 70) for every fault: float() of a
+    # 1-element array is a TypeError in numpy 2. The fault now reaches the car position.
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    argv = ["machine", "--quiet", "--load", "500", "--duration", "0.4", "--pace", "0",
+            "--start-delay", "0", "--serve", f"opc.tcp://127.0.0.1:{port}"]
+    capsys.readouterr()
+    assert cli.main([*argv, "--fault", "slip:0.1:0.3:40"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert json.loads(out)["url"].endswith(f":{port}")
+
+
+def test_synth_whole_counts_still_work_and_runs_at_the_limit_are_accepted(tmp_path, capsys):
+    from hoisttwin.cli.synth import MAX_RUNS
+
+    argv = ["synth", "--quiet", "--load", "500", "--model", "analytic", "--duration", "1",
+            "--noise", "rotor_counts=4096.0", "--torque-offset=-1e6", "--clock-offset",
+            "3600", "--fault", "slip:0.2:0.5:10000", "--out", str(tmp_path / "o")]
+    assert cli.main(argv) == 0
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["sensors"]["rotor_counts_per_rev"] == 4096
+    assert MAX_RUNS == 100
+
 
 def test_new_folder_works_as_before_and_records_the_csv(tmp_path, capsys):
     out = tmp_path / "a" / "b" / "run"          # missing parents are made, as before
