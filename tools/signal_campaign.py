@@ -403,6 +403,11 @@ def campaign(commands: list[str], instants: int | dict[str, int], seed: int,
 
     ``instants`` is the number of trials per command, or a number for each command.
     """
+    # A campaign started in the background of a non-interactive shell (`cmd &`) inherits
+    # SIGINT ignored, and so would every command it starts: hoisttwin keeps an ignored SIGINT
+    # ignored during its start-up, so those trials would test `nohup`, not Ctrl-C.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     rng = random.Random(seed)
     trials: list[Trial] = []
     base: dict[str, float] = {}
