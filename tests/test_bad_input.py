@@ -1328,8 +1328,7 @@ for cid, extra, words in [
     case(f"live-{cid}", [*LIVE, *extra], 2, words, setup=copy_obs, quick=cid == "serve-http")
 # A port in use is a resource, exit 4 (docs/live.md; `view` says 2: docs/viewer.md).
 case("live-serve-port-in-use", [*LIVE, "--serve", "opc.tcp://127.0.0.1:{port}"], 4,
-     ["--serve", "cannot listen", "in use"], setup=lambda c: (copy_obs(c), _port_in_use(c)),
-     quick=True)
+     ["--serve", "cannot listen", "in use"], setup=lambda c: (copy_obs(c), _port_in_use(c)))
 case("live-replay-and-source", ["live", "--replay", OLOG, "--source", SERVE, "--quiet",
                                 "--out", OUT], 2, ["--source", "not allowed"], setup=copy_obs)
 case("live-neither-replay-nor-source", ["live", "--quiet", "--out", OUT], 2,
@@ -1418,7 +1417,7 @@ for cid, serve, extra, words in [
 ]:
     case(f"machine-{cid}", [*MCH, serve, *extra], 2, words, quick=cid == "serve-any-host")
 case("machine-serve-port-in-use", [*MCH, "opc.tcp://127.0.0.1:{port}"], 4,
-     ["--serve", "cannot listen", "in use"], setup=_port_in_use, quick=True)
+     ["--serve", "cannot listen", "in use"], setup=_port_in_use)  # ~5 s: slow tier
 
 # ---- fmu, view, mjcf: more of their inputs
 case("fmu-load-nan", [*FMU, "--load", "nan"], 2, ["--load", "finite"], quick=True)
@@ -1575,7 +1574,7 @@ def _time_limit(seconds: int) -> Any:
 
 
 def _fill(arg: str, tmp: Path) -> str:
-    if "{port}" in arg:  # the port a setup holds (a port in use)
+    if "{port}" in arg and (tmp / "in" / "port").is_file():  # the port a setup holds
         arg = arg.replace("{port}", (tmp / "in" / "port").read_text())
     return arg.replace("{tmp}", str(tmp)).replace("{in}", str(tmp / "in"))
 
@@ -1635,10 +1634,11 @@ def test_hostile_input(c: Case, tmp_path, assets, monkeypatch, capsys):
 
 
 def test_the_table_is_large_and_covers_every_command():
-    assert len(CASES) >= 150, len(CASES)
+    assert len(CASES) >= 312 + 150, len(CASES)  # issue 24: +150 over the round's start
     commands = {_argv(c, Path("/t"))[0] for c in CASES if c.argv}
     assert {"run", "crosscheck", "cases", "params", "replicate", "report", "render",
-            "compare", "view"} <= commands, commands
+            "compare", "view", "observe", "identify", "monitor", "live", "synth", "machine",
+            "fmu", "mjcf", "traction-tests", "sweep", "modes"} <= commands, commands
     assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
     assert {c.code for c in CASES} >= {2, 3, 4, 70, 130}
 
