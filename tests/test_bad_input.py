@@ -1351,7 +1351,7 @@ for cid, extra, words in [
     ("load-negative", ["--load", "-5"], ["load_kg = -5"]),
     ("load-over-max", ["--load", "5000"], ["load_kg = 5000", "kg"]),
     ("runs-zero", ["--runs", "0"], ["--runs"]),
-    ("runs-huge", ["--runs", "1000000"], ["--runs", "1 … 100"]),
+    ("runs-huge", ["--runs", "1000000"], ["--runs", "≤ 100"]),
     ("runs-text", ["--runs", "two"], ["--runs"]),
     ("noise-unknown", ["--noise", "sonar=1"], ["--noise", "sonar"]),
     ("noise-negative", ["--noise", "car_speed=-0.1"], ["--noise", "car_speed"]),

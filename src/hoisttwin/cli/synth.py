@@ -34,8 +34,8 @@ def _whole(name: str, lo: int, hi: int | None = None) -> Any:
             value = lo - 1
         if value < lo or (hi is not None and value > hi):
             raise argparse.ArgumentTypeError(
-                f"{name} = {text!r}: expected a whole number "
-                + (f"{lo} … {hi}" if hi is not None else f"≥ {lo}"))
+                f"{name} = {text!r}: expected a whole number ≥ {lo}"
+                + (f" and ≤ {hi}" if hi is not None else ""))
         return value
     conv.__name__ = name
     return conv
