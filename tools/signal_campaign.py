@@ -96,7 +96,10 @@ class Trial:
     output: str  # "absent", "whole", "partial (resumable)" (a sweep), "BROKEN: …"
     stages_left: int
     port_free: bool | None  # a server's port bound again after it ended (None: no server)
-    python_startup: bool  # sent before a bare interpreter would have started (not judged)
+    #: hoisttwin's handlers were in place when the signal was sent (SIGTERM caught, read
+    #: from /proc; Python itself never catches it); None: no signal sent or not readable.
+    handlers_in_place: bool | None
+    python_startup: bool  # sent before hoisttwin's handlers existed: Python's (not judged)
     ok: bool
     why: str
     stderr: str
@@ -241,6 +244,20 @@ def port_listening(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
+def handlers_installed(pid: int) -> bool | None:
+    """Whether process ``pid`` catches SIGTERM now (hoisttwin installs its handlers for
+    SIGINT, SIGTERM and SIGHUP together, by the package's first statement; Python alone
+    catches only SIGINT). None if /proc cannot tell."""
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            for line in fh:
+                if line.startswith("SigCgt:"):
+                    return bool(int(line.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+    except OSError:
+        return None
+    return None
+
+
 def _argv(command: str, inputs: dict[str, str], port: int | None = None) -> list[str]:
     subs = {**inputs, "port": str(port)}
     return [a.format(**subs) if "{" in a else a for a in COMMANDS[command]]
@@ -256,7 +273,9 @@ def _trial(command: str, inputs: dict[str, str], at_s: float, sig: int, within_s
         time.sleep(at_s)
         sent = time.monotonic()
         ended_before = proc.poll() is not None
+        in_place = None
         if not ended_before:
+            in_place = handlers_installed(proc.pid)
             proc.send_signal(sig)
         second = False
         try:
@@ -310,12 +329,15 @@ def _trial(command: str, inputs: dict[str, str], at_s: float, sig: int, within_s
             problems.append(f"stage left: {stages[0]}")
         if strays:
             problems.append(f"stray file left: {strays[0]}")
-        in_python = at_s < python_start_s and bool(problems)
+        # Before hoisttwin's first statement the signal meets Python's own handling (a
+        # traceback of site, -15), which no program can change: counted apart, not judged.
+        in_python = bool(problems) and (in_place is False if in_place is not None
+                                        else at_s < python_start_s)
         return Trial(command=command, signal=signal.Signals(sig).name, at_s=round(at_s, 3),
                      phase=phase, returncode=rc, stop_s=round(stop_s, 3),
                      stderr_lines=len(lines), traceback="Traceback" in err,
                      second_signal=second, ended_before=ended_before, output=output,
-                     stages_left=len(stages), port_free=port_free,
+                     stages_left=len(stages), port_free=port_free, handlers_in_place=in_place,
                      python_startup=in_python, ok=not problems or in_python,
                      why="; ".join(problems), stderr=" | ".join(lines)[:300])
     finally:
@@ -434,8 +456,10 @@ def campaign(commands: list[str], instants: int | dict[str, int], seed: int,
 def table(trials: list[Trial], base: dict[str, float]) -> str:
     """The markdown table: per command, per fifth of [0, 1.1 T]."""
     lines = [f"The interpreter (with its site, no hoisttwin code) started in "
-             f"{base['python']:.3f} s; a trial that failed before that instant is counted "
-             "under 'in Python's start-up' (not a failure: no program can change it).", "",
+             f"{base['python']:.3f} s at the campaign's start; a trial whose signal came "
+             "before hoisttwin's handlers were in place (its SIGTERM not yet caught, read from "
+             "/proc just before the signal) and failed is counted under 'in Python's "
+             "start-up' (not a failure: no program can change it).", "",
              "| command | T (s) | phase (fifth of 1.1 T) | trials | ended before the signal "
              "| ok | exit 0 | 130/143 nothing written | 130/143 output kept | worst stop (s) "
              "| in Python's start-up | failures |",
@@ -467,6 +491,7 @@ def read_jsonl(paths: list[str]) -> tuple[list[Trial], dict[str, float]]:
             if "baseline_s" in rec:
                 base[rec["command"]] = rec["baseline_s"]
             else:
+                rec.setdefault("handlers_in_place", None)  # older records
                 trials.append(Trial(**rec))
     return trials, base
 
