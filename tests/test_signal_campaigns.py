@@ -44,3 +44,35 @@ def test_a_sigkilled_sweep_leaves_no_worker_and_resumes_to_the_same_result(
     assert not bad, bad
     # A kill fell while workers ran (else the leak this guards against was not tried).
     assert any(t.workers_at_kill and not t.ended_before for t in trials), trials
+
+
+@pytest.mark.slow
+def test_signals_at_random_instants_of_a_server_and_a_sweep() -> None:
+    # view serves until stopped: its trial is "ends within 2 s with 130/143, the port free";
+    # a sweep writes in place: absent, whole or resumable, never its lock left.
+    trials, base = signal_campaign.campaign(["view", "sweep"], instants=2, seed=7,
+                                            within_s=2.0)
+    assert len(trials) == 4 and set(base) == {"python", "view", "sweep"}
+    bad = [(t.command, t.signal, t.at_s, t.why, t.stderr) for t in trials if not t.ok]
+    assert not bad, bad
+    assert all(t.port_free for t in trials if t.command == "view")
+
+
+def test_the_campaign_judges_outputs_it_did_not_write(tmp_path: Path) -> None:
+    # A cut MP4, a sweep folder with its lock left, an XML that is not MJCF: each broken.
+    mp4 = tmp_path / "o.mp4"
+    box = lambda kind, body: (8 + len(body)).to_bytes(4, "big") + kind + body  # noqa: E731
+    mp4.write_bytes(box(b"ftyp", b"isom") + box(b"moov", b"x" * 10) + box(b"mdat", b"y" * 50))
+    assert signal_campaign._check_output("render", mp4) == "whole"
+    mp4.write_bytes(mp4.read_bytes()[:-5])
+    assert signal_campaign._check_output("render", mp4).startswith("BROKEN")
+    sw = tmp_path / "sw"
+    sw.mkdir()
+    (sw / ".sweep.lock").write_text("1\n")
+    assert signal_campaign._check_output("sweep", sw, 130) == "BROKEN: .sweep.lock left"
+    (tmp_path / "o.xml").write_text("<robot/>")
+    assert signal_campaign._check_output("mjcf", tmp_path / "o.xml") == "BROKEN: root <robot>"
+    assert signal_campaign._check_output("view", None) == "absent"
+    import os
+
+    assert signal_campaign.handlers_installed(os.getpid()) in (True, False)
