@@ -114,7 +114,10 @@ def _check_number(name: str, value: Any, unit: str, low: float, low_inclusive: b
                   high: float = math.inf, plausible: tuple[float, float] | None = None) -> None:
     op = "≥" if low_inclusive else ">"
     upper = f" and ≤ {high:g}" if math.isfinite(high) else ""
-    expected = f"expected a finite number {op} {low:g}{upper} {unit}".rstrip()
+    # A key whose range its section checks itself (roping.ratio: 1 or 2) has no lower bound
+    # here: "≥ -inf" said nothing.
+    lower = f" {op} {low:g}" if math.isfinite(low) else ""
+    expected = f"expected a finite number{lower}{upper} {unit}".rstrip()
     if plausible is not None:
         low, high = max(low, plausible[0]), min(high, plausible[1])
         low_inclusive = True
