@@ -420,10 +420,12 @@ def make_inputs(folder: Path, commands: list[str]) -> dict[str, str]:
 def campaign(commands: list[str], instants: int | dict[str, int], seed: int,
              within_s: float, progress: Callable[[Trial], None] | None = None,
              on_baseline: Callable[[str, float], None] | None = None,
-             ) -> tuple[list[Trial], dict[str, float]]:
+             baseline_runs: int = 1) -> tuple[list[Trial], dict[str, float]]:
     """Run the campaign; the trials and each command's uninterrupted time, s.
 
-    ``instants`` is the number of trials per command, or a number for each command.
+    ``instants`` is the number of trials per command, or a number for each command; T is
+    the median of ``baseline_runs`` uninterrupted runs (on a loaded machine one run can take
+    ten times the others: a modes run took 26.8 s, the next 3.0 s).
     """
     # A campaign started in the background of a non-interactive shell (`cmd &`) inherits
     # SIGINT ignored, and so would every command it starts: hoisttwin keeps an ignored SIGINT
@@ -437,7 +439,8 @@ def campaign(commands: list[str], instants: int | dict[str, int], seed: int,
         inputs = make_inputs(Path(tmp), commands)
         base["python"] = interpreter_start_s()
         for command in commands:
-            base[command] = _baseline(command, inputs)
+            runs = sorted(_baseline(command, inputs) for _ in range(baseline_runs))
+            base[command] = runs[len(runs) // 2]
             if on_baseline is not None:
                 on_baseline(command, base[command])
             span = 1.1 * base[command]
@@ -504,6 +507,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--instants-of", action="append", default=[], metavar="COMMAND=N",
                    help="trials of one command (instead of --instants)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--baseline-runs", type=int, default=1, metavar="N",
+                   help="T is the median of N uninterrupted runs (default 1)")
     p.add_argument("--within", type=float, default=2.0, help="seconds a signal may take")
     p.add_argument("--json", help="write every trial here")
     p.add_argument("--jsonl", help="append each trial (and each T) here as it is done")
@@ -540,7 +545,8 @@ def main(argv: list[str] | None = None) -> int:
         record({"command": command, "baseline_s": seconds})
         print(f"{command}: T = {seconds:.2f} s", file=sys.stderr, flush=True)
 
-    trials, base = campaign(commands, counts, a.seed, a.within, show, baseline)
+    trials, base = campaign(commands, counts, a.seed, a.within, show, baseline,
+                            a.baseline_runs)
     record({"command": "python", "baseline_s": base["python"]})
     print(table(trials, base))
     bad = [t for t in trials if not t.ok or t.python_startup]
