@@ -459,10 +459,10 @@ def campaign(commands: list[str], instants: int | dict[str, int], seed: int,
 def table(trials: list[Trial], base: dict[str, float]) -> str:
     """The markdown table: per command, per fifth of [0, 1.1 T]."""
     lines = [f"The interpreter (with its site, no hoisttwin code) started in "
-             f"{base['python']:.3f} s at the campaign's start; a trial whose signal came "
-             "before hoisttwin's handlers were in place (its SIGTERM not yet caught, read from "
-             "/proc just before the signal) and failed is counted under 'in Python's "
-             "start-up' (not a failure: no program can change it).", "",
+             f"{base.get('python', float('nan')):.3f} s at the campaign's start; a trial "
+             "whose signal came before hoisttwin's handlers were in place (its SIGTERM not "
+             "yet caught, read from /proc just before the signal) and failed is counted "
+             "under 'in Python's start-up' (not a failure: no program can change it).", "",
              "| command | T (s) | phase (fifth of 1.1 T) | trials | ended before the signal "
              "| ok | exit 0 | 130/143 nothing written | 130/143 output kept | worst stop (s) "
              "| in Python's start-up | failures |",
