@@ -145,7 +145,7 @@ def _check_sweep(out: Path, returncode: int) -> str:
     from hoisttwin.io.dataset import read_cases
 
     if (out / "cases.parquet").exists() or returncode == 0:
-        cases = read_cases(out)  # checks the tables against their SHA-256
+        cases, _units = read_cases(out)  # checks the tables against their SHA-256
         if returncode == 0:
             done = sum(1 for s in cases["status"] if s == "done")
             if not (out / MARKER).is_file() or done != 2:
