@@ -133,7 +133,8 @@ def _fail_writing(exc: BaseException) -> Any:
 @pytest.mark.parametrize("exc, code, words", [
     (None, 0, ""),
     (OSError(28, "No space left on device"), 4, "disk full"),
-    (interrupt.Interrupted(signal.SIGINT), 130, "interrupted"),
+    # The folder is kept (to resume), and the line says so instead of "nothing written".
+    (interrupt.Interrupted(signal.SIGINT), 130, "is kept as far as it got (rerun the same"),
     (interrupt.Interrupted(signal.SIGTERM), 143, "SIGTERM"),
 ], ids=["success", "failure", "sigint", "sigterm"])
 def test_a_sweep_that_ends_removes_its_lock(tmp_path, capsys, monkeypatch, exc, code, words):

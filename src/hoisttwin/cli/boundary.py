@@ -102,10 +102,24 @@ def _committed() -> int:
     return files.committed_count() if files is not None else 0
 
 
+def written_in_place(describe: Callable[[], str | None]) -> None:
+    """Declare that the running command writes its output in place (a sweep, which resumes):
+    after an interrupt, ``describe()`` says what is left (None: nothing yet), instead of
+    "nothing written"."""
+    _state["in_place"] = describe
+
+
 def _after_text(before: int) -> str:
-    """What an interrupt left: nothing, or an output that was already complete."""
+    """What an interrupt left: nothing, an output that was already complete, or what a
+    command writing in place says it left."""
     if _committed() > before:
         return "after the output was complete (it is kept)"
+    describe = _state.get("in_place")
+    if callable(describe):
+        with contextlib.suppress(Exception):  # the message must not fail
+            text = describe()
+            if text:
+                return str(text)
     return "nothing written"
 
 
@@ -337,6 +351,7 @@ def _guarded(command: Callable[[], int], debug: bool) -> int:
 def _run(command: Callable[[], int], debug: bool) -> int:
     before = _committed()
     _state["committed_before"] = before
+    _state["in_place"] = None
     with handle_signals(late=bool(_state["late"])), _guarded_stdout(), \
             warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")

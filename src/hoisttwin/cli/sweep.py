@@ -112,6 +112,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # The lock covers the figures and the summary written after the cases, too.
     folder.check_output(inputs=[i for i in (args.params, args.scheduler)
                                 if i and os.path.lexists(i)])
+    # A sweep writes its folder in place: an interrupt keeps what it wrote (to resume).
+    from hoisttwin.cli.boundary import written_in_place
+
+    written_in_place(lambda: f"the sweep folder {str(args.out)!r} is kept as far as it got "
+                     "(rerun the same command to resume)"
+                     if folder.definition_file.is_file() else None)
     with folder.lock():
         summary = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                             overwrite=args.overwrite, progress=not args.quiet)
