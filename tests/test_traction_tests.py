@@ -269,7 +269,7 @@ def test_car_stalled_on_the_hoistway_machines(machine: str):
     row = rep.rows[0]
     assert (row["model"], row["rope"]) == ("analytic", "segments")
     assert row["hand_met"] is True and row["simulated_met"] is False
-    assert "physics it lacks" in row["verdict_reason"]
+    assert "physics the hand formula lacks" in row["verdict_reason"]
     assert "stretch" in row["verdict_reason"] and "coasting" in row["verdict_reason"]
     assert row["car_lift_m"] > 0.01
     r = rep.tests[0].result

@@ -220,7 +220,7 @@ def stalled_condition(result: RunResult, hand: dict[str, Any], row: dict[str, An
                      f"{1e-3 * float(np.max(td[i0:])):.1f} kN, pulling the car down")
     what = "; ".join(lacks) if lacks else "the rope and car dynamics after the rest"
     row["verdict_reason"] += (f" — the hand formula says {verdict_text(hand['met'])}; "
-                              f"physics it lacks: {what}")
+                              f"physics the hand formula lacks: {what}")
 
 
 def judge(result: RunResult, hand: dict[str, Any], sf: ScenarioFile) -> dict[str, Any]:
