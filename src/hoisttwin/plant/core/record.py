@@ -41,13 +41,36 @@ FIELDS = (
     "BRAKE_DELAY", "TRIPPED", "T_TRIP", "V_TRIP", "GEAR", "T_GEAR_STOP",
     # the unintended-car-movement watch (TRIPPED = 2 when it tripped)
     "UCM_ZONE", "UCM_X0", "UCM_UNTIL",
+    # the moving tension sheave (docs/hoistway.md §3a): on/off (int), its joint's qpos and
+    # dof addresses (int); its mass (kg), the loop's e0 (m), k (N/m), c (N·s/m), the tie-down
+    # stop's position (m), stiffness (N/m) and damping (N·s/m) (laws.tension_sheave_forces)
+    "TS", "ITS", "JTS", "TSM", "TSE0", "TSK", "TSC", "TSY0", "TSSK", "TSSC",
+    # -- N-link ropes (the segmented twin, hoisttwin.plant.segmented; SEG = 0 elsewhere) --
+    # switch, links per rope N; TC/TW above are then the top links (ids TC … TC + N − 1,
+    # TW … TW + N − 1); node bodies of each rope (ids NBC … NBC + N − 2, NBW …) and their
+    # slide dofs, listed from the bottom node up (DNC … DNC + N − 2, DNW …); the sheave
+    # body; the rotor's own mass and inertia (kg, kg·m²); the address of body_inertia
+    "SEG", "NSEG", "NBC", "NBW", "DNC", "DNW", "BSH", "M_ROTOR", "J_ROTOR", "A_BINERTIA",
+    # state: the lumped side masses m2, m3 (kg) and the rim half-nodes' forces on q1, q3
+    # (N, N·m) in force; the top links' implicit-damping work (J) and what it needs from
+    # the previous step (set flag, a·v and b·v per side, the top links' damping)
+    "SEG_M2", "SEG_M3", "SEG_F1", "SEG_F3", "SEG_WINT", "SEG_PREV", "SEG_AC", "SEG_BC",
+    "SEG_AW", "SEG_BW", "SEG_CC", "SEG_CW",
+    # the held car: its mass while held (kg), held at the next step (0/1, set by
+    # control_step), the heavy car in force this step (0/1, set by segment_ropes)
+    "SEG_MHOLD", "SEG_HOLD", "SEG_HEAVY",
+    # the top links' coupling restored (SEG_FIX 1: on): the top nodes' bodies (the end
+    # bodies with one link) and the address of xfrc_applied
+    "SEG_FIX", "TOPC", "TOPW", "A_XFRC",
+    # the slip speed ṡ at the previous step (the top links' third part, with slip)
+    "SEG_VS",
 )
 for _i, _name in enumerate(FIELDS):
     globals()[_name] = _i
 del _i, _name
 
 #: Doubles of ``mjData.userdata`` the record needs (the twin's models reserve them).
-RECORD_SIZE = 160
+RECORD_SIZE = 192
 assert len(FIELDS) <= RECORD_SIZE
 #: Energy slots, in the order of ``ENERGY_KEYS`` + gross motor work.
 N_ENERGY = 6
