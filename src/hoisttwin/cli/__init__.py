@@ -16,6 +16,7 @@ from hoisttwin.cli import boundary
 
 # isort: split
 import argparse
+import os
 import sys
 
 from hoisttwin.cli import (
@@ -79,6 +80,11 @@ def main(argv: list[str] | None = None) -> int:
     debug = boundary.take_debug(argv)
 
     process = argv_given is None  # the hoisttwin process itself, not a caller in-process
+    if process and "render" not in argv:
+        # MuJoCo picks its OpenGL backend when first imported; left unset that is glfw, whose
+        # import probes its library in a child interpreter — a child that a signal strikes
+        # too, its traceback printed after our one line. Only `render` draws with OpenGL.
+        os.environ.setdefault("MUJOCO_GL", "disable")
 
     def command() -> int:
         args = build_parser().parse_args(argv)
