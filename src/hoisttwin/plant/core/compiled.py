@@ -68,7 +68,7 @@ for _fn in (*(getattr(laws, n) for n in laws.__all__), lumped.drive_torque,
             lumped.write_machine_rates, chain.chain_links, lumped.lumped_rhs, chain.chain_rhs,
             mujoco_step._brake_start, mujoco_step.safety_forces,
             mujoco_step.tension_sheave_step, mujoco_step.segment_energy,
-            mujoco_step._top_coupling):
+            mujoco_step._top_coupling, mujoco_step._heavy_car_reset):
     register_jitable(_fn)
 
 _saved = numba.config.CACHE_DIR

@@ -87,7 +87,28 @@ def before_step(R: Any, I: Any, time: float, qvel: Any, bmass: Any, pht: Any, ph
                 qvel[I[rec.DNC]] += qvel[j4]
             qvel[j4] = 0.0
             again = True
+        elif held and I[rec.HELD] == 1 and I[rec.SEG_HEAVY] != 0:
+            again = _heavy_car_reset(R, I, qvel)
     return again
+
+
+def _heavy_car_reset(R: Any, I: Any, qvel: Any) -> bool:
+    """N-link ropes: the held car's second stop, at the first step its heavy mass is in force.
+
+    MuJoCo builds the mass matrix before the callback, so the step that stopped the car ran
+    with its own mass: the tree's mass coupling gave it h·q̈4 of speed (measured 0.0105 m/s
+    after a stop from 2.98 m/s in case 1), which the heavy car then kept: it crept 11 mm in
+    1 s. Stopped again here the same way (the bottom link's rate takes it up), it stays.
+    """
+    I[rec.HELD] = 2
+    j4 = I[rec.J4]
+    if I[rec.TRACK] != 0:  # its kinetic energy, dissipated as at the first stop; the car's
+        # fixed mass, its half-node (ρA·L/2N, < 1 % of it) left out
+        R[rec.W0 + 2] += 0.5 * R[rec.M2FIX] * qvel[j4] * qvel[j4]
+    if I[rec.NSEG] > 1:
+        qvel[I[rec.DNC]] += qvel[j4]
+    qvel[j4] = 0.0
+    return True
 
 
 def _brake_start(R: Any, I: Any, start: float) -> float:
