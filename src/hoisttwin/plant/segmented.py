@@ -189,6 +189,47 @@ def segment_step_limit(params: HoistParams, segments: int) -> float:
     return d + math.sqrt(d * d + 4.0 / (w_max * w_max))
 
 
+#: Events that stop a moving car at once or let it go: its rope goes slack in a wave.
+HELD_CAR_EVENTS = ("stall_car", "release_car")
+
+
+def slack_step_limit(params: HoistParams, segments: int) -> float:
+    """Largest stable time step (s) of the N-link ropes while links go slack and taut.
+
+    A slack link has no damping (tension-only, as the analytic chain model); on turning taut
+    its spring acts one step before its implicit damping does, an explicit spring alone,
+    stable below h·ω_max = 2 with ω_max = 2·c_w/ℓ_min: h < ℓ_min/c_w
+    (:func:`segment_step_limit` without damping; 0.25 m / 5189 m/s = 4.8e-5 s for the thesis
+    rope and N = 20, where the default 1.25e-4 s is h·ω = 5.2). Runs with a held car
+    (:data:`HELD_CAR_EVENTS`) or the zero start need it: measured, case 1 with ``stall_car``
+    at 2.5 s diverged 24 steps after the stop at 1.25e-4 s; it ran at 6.25e-5 s (h·ω = 2.6:
+    one case, no guarantee), 3.125e-5 s and 1.5625e-5 s.
+    """
+    rope = params.rope
+    c_wave = math.sqrt(rope.axial_stiffness_N / rope.mass_per_length_kg_m)
+    return rope.length_beyond_travel_m / segments / c_wave
+
+
+def needs_slack_step(scenario: Scenario) -> bool:
+    """True when a run switches links slack and taut faster than the taut chain does: a
+    held car (:data:`HELD_CAR_EVENTS`) or the zero start (every link starts unstretched)."""
+    return scenario.start == "zero" or any(ev.kind in HELD_CAR_EVENTS
+                                           for ev in scenario.events)
+
+
+def slack_timestep(scenario: Scenario, segments: int, timestep_s: float) -> float:
+    """The step a run takes: ``timestep_s``, or, for the default step on a run that
+    :func:`needs_slack_step`, the default halved until it is below :func:`slack_step_limit`
+    (halving keeps it a whole divisor of the 0.005 s sample interval). An explicit step
+    above the limit is kept: :class:`SegmentedTwin` refuses it with its message."""
+    if timestep_s != DEFAULT_TIMESTEP_S or not needs_slack_step(scenario):
+        return timestep_s
+    limit = slack_step_limit(scenario.params, segments)
+    while timestep_s > limit:
+        timestep_s *= 0.5
+    return timestep_s
+
+
 # -- MJCF ------------------------------------------------------------------------------------
 def _add_chain(spec: Any, side: str, n: int, top: list[tuple[str, float]], end_body: str,
                end_joint: str, end_sign: float, length_m: float) -> None:
@@ -399,15 +440,14 @@ class SegmentedTwin(MujocoTwin):
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS, *,
                  timestep_s: float = DEFAULT_TIMESTEP_S, callback: str = "auto") -> None:
-        held = [ev.kind for ev in scenario.events if ev.kind in ("stall_car", "release_car")]
-        if held:
-            # The safety gear's hold (the car at rest when it is held) runs; a moving car
-            # stopped at once sends a slack wave up the links, which switch faster than the
-            # explicit link springs allow at this step (core.mujoco_step.segment_ropes).
-            raise ParameterError(f"events: {held[0]}: a car stopped at once is not modelled "
-                                 "on the segmented MuJoCo twin (its slack rope diverges at "
-                                 "this time step); run the analytic model (--rope segments "
-                                 "--model analytic)")
+        if needs_slack_step(scenario):
+            h_slack = slack_step_limit(scenario.params, segments)
+            if not 0.0 < timestep_s <= h_slack:
+                why = "the zero start" if scenario.start == "zero" else "a held car"
+                raise ParameterError(
+                    f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {h_slack:.3g} s with "
+                    f"{why} (its links go slack and taut: the slack-link limit for "
+                    f"{segments} links, plant.segmented.slack_step_limit)")
         p = scenario.params
         ropes = SegmentedRopes(p, scenario.load_kg, segments)
         h_loop = speed_loop_step_limit(p, SEGMENTED_INTEGRATOR)
@@ -603,8 +643,27 @@ class SegmentedTwin(MujocoTwin):
 
     # -- states as a run needs them (full qpos/qvel: the nodes too) --------------------------
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(qpos, qvel, M) of the start: static equilibrium at rest, M = 0."""
+        """(qpos, qvel, M) of the start: static equilibrium at rest, M = 0, or the zero
+        start (:meth:`zero_state`)."""
+        if self.scenario.start == "zero":
+            return self.zero_state()
         qpos, _ = self.equilibrium()
+        return qpos, np.zeros(self.model.nv), 0.0
+
+    def zero_state(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """The zero start, as the analytic chain model's: at rest, the stator undeflected,
+        car and counterweight at the start position p, q3 = p/r, every link unstretched.
+
+        Each link starts on the corner of its dead band (slack for its first step, without
+        its damping): stable at the slack step (:func:`slack_step_limit`) that
+        :func:`needs_slack_step` asks for. (A 1 µm stretch, tried first, put 1.3 kN into the
+        short car-rope links and lowered the car rope's first peak by 4.7 %.)
+        """
+        p0 = self.scenario.start_position_m
+        qpos = np.zeros(self.model.nq)
+        qpos[self.qadr[2]] = p0 / self.params.machine.sheave_radius_m
+        qpos[self.qadr[3]] = p0
+        qpos[self.qadr[4]] = p0
         return qpos, np.zeros(self.model.nv), 0.0
 
     def set_state(self, q: np.ndarray, v: np.ndarray, M: float, time_s: float = 0.0) -> None:
@@ -711,12 +770,7 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     stiffness E·A/L. ``callback`` picks the per-step callback as for the lumped twin
     (:class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`); the solver JSON says which ran.
     """
-    if scenario.start != "equilibrium":
-        # Unstretched links start on the corner of their dead band (damping off, the
-        # explicit spring beyond its limit): tried, it diverged within 0.01 s.
-        raise ParameterError(f"start = {scenario.start!r}: the segmented MuJoCo twin starts "
-                             "from static equilibrium only; run the analytic model (--rope "
-                             "segments --model analytic)")
+    timestep_s = slack_timestep(scenario, segments, timestep_s)
     twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
     twin.track_energy = track_energy
     if twin.callback == "compiled":
