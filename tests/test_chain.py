@@ -153,9 +153,11 @@ def test_emergency_stop_on_segments_both_backends():
         assert dist == pytest.approx(ref, rel=0.01), key
 
 
-def test_segmented_mujoco_refuses_a_held_car():
+def test_segmented_mujoco_refuses_a_held_car_above_the_slack_step():
+    """A held car runs below the slack-link step only (tests/test_segmented_held.py)."""
+    from hoisttwin.plant.mujoco_twin import DEFAULT_TIMESTEP_S
     from hoisttwin.plant.segmented import SegmentedTwin
 
     sc = ht.build_case(case="case1", duration_s=2.0, events=[(1.0, "stall_car")])
-    with pytest.raises(ht.ParameterError, match="stall_car"):
-        SegmentedTwin(sc, 5)
+    with pytest.raises(ht.ParameterError, match="timestep_s = .*held car"):
+        SegmentedTwin(sc, 20, timestep_s=DEFAULT_TIMESTEP_S)
