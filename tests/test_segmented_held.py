@@ -13,7 +13,8 @@ Tolerances, each with what was measured at the slack step 3.125e-5 s:
   rope's peak within 0.1 % (1e-5), the car rope's tension once the slack wave has settled
   (t ≥ 2.7 s) within 1 % (< 1e-3). The car rope's snap peaks in the first
   0.1 s are not compared: chaotic, their sampled value changes with the step (1.3 kN
-  analytic; 3.3, 7.5, 4.2 kN at h = 6.25e-5, 3.125e-5, 1.5625e-5 s).
+  analytic; 3.3, 7.5, 4.2 kN at h = 6.25e-5, 3.125e-5, 1.5625e-5 s);
+* released at 2.55 s: the snatch of the falling car (test docstring).
 """
 
 from __future__ import annotations
@@ -96,3 +97,20 @@ def test_car_stalled_while_running_against_the_analytic_chain():
     settled = t >= t_stall + 0.2
     np.testing.assert_allclose(m["rope_tension_car_N"][settled],
                                a["rope_tension_car_N"][settled], rtol=1e-2)
+
+
+@pytest.mark.slow
+def test_car_released_into_its_slack_rope_against_the_analytic_chain():
+    """Held at 2.5 s, let go at 2.55 s: the car falls into the rope paid out meanwhile and
+    snatches it (a peak of ≈ 244 kN). The snatch's peak within 2 %
+    (measured 0.16 %), car within 2 mm (0.85 mm), counterweight within 20 µm (0.3 µm)."""
+    a, m = _pair(ht.build_case(case="case1", duration_s=3.5,
+                               events=[(2.5, "stall_car"), (2.55, "release_car")]))
+    t = a["time_s"]
+    after = t > 2.55
+    peak = np.max(a["rope_tension_car_N"][after])
+    assert peak > 5.0 * a["rope_tension_car_N"][-1]  # it is a snatch
+    assert np.max(m["rope_tension_car_N"][after]) == pytest.approx(peak, rel=2e-2)
+    assert np.all(m["car_held"][after] == 0.0)
+    assert np.max(np.abs(m["car_position_m"] - a["car_position_m"])) < 2e-3
+    assert np.max(np.abs(m["counterweight_position_m"] - a["counterweight_position_m"])) < 2e-5
