@@ -60,6 +60,7 @@ nav:
       - Rope slip: slip.md
       - Ropes beyond lumped masses: ropes.md
       - "Segmented MuJoCo twin: the core's per-step body": segmented_twin.md
+      - "Segmented MuJoCo twin: the held car and the zero start": segmented_held_car.md
       - "Hoistway: roping, compensation ropes": hoistway.md
       - "Hoistway on N-link ropes": hoistway_chain.md
       - Events and traction tests: events.md

@@ -605,8 +605,9 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         # tie-down, deflector): the car-stalled test runs on them on every machine.
         test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
-        # The segmented MuJoCo twin refuses stall_car (a moving car stopped at once): the
-        # distributed-rope rows are the analytic model's (the row's model column says which).
+        # The distributed-rope rows are the analytic model's (the row's model column says
+        # which): en81_car_stalled on the segmented MuJoCo twin (slip, buffers, the car at
+        # the top landing) diverges at its default step within 4 ms (docs/segmented_held_car.md).
         test_model = "analytic" if test_rope == "segments" else model
         try:
             result = simulate(scenario, test_model, rope=test_rope, rope_segments=segments)

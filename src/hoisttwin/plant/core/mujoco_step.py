@@ -538,7 +538,8 @@ def segment_ropes(R: Any, I: Any, qpos: Any, qvel: Any, tlen: Any, tvel: Any, ts
     # MuJoCo's). A link's spring is explicit: alone it is stable only below h·ω = 2 (2.6 for
     # 0.25 m links at 1.25e-4 s); taut, its implicit damping keeps it stable (module
     # docstring of plant.segmented). A rope going slack in a wave (a moving car stopped at
-    # once) switches links faster than that and diverges: the twin refuses stall_car.
+    # once, the zero start) turns links taut with their damping one step late: such runs
+    # take a step below that limit (plant.segmented.slack_step_limit).
     for i in range(n):
         tstiff[tc + i] = k_c
         tstiff[tw + i] = k_w
