@@ -1,19 +1,21 @@
 """The held car (``stall_car``) and the zero start on the segmented MuJoCo twin, against
-the analytic chain model (both N = 20, case 1; docs/segmented_twin.md gives the numbers).
+the analytic chain model (both N = 20, case 1; docs/segmented_held_car.md gives the numbers).
 
 Tolerances, each with what was measured at the slack step 3.125e-5 s:
 
 * slack step: ℓ_min/c_w exactly (closed form); the default step halved until below it;
 * zero start, 2 s: first peak of each rope's tension within 0.5 % (measured 2e-4 car rope,
-  2e-6 counterweight rope), car and counterweight within 10 µm (0.6 µm, 3.1 µm);
+  2e-6 counterweight rope), car and counterweight within 10 µm (0.6 µm, 3.1 µm), energy
+  balance within 1 % of the mechanical energy's change (−0.11 J of 92 J);
 * car stalled at 2.5 s while running down at 0.48 m/s, 3 s: the held car does not move
   (|q̇4| < 1e-6 m/s, measured 2.2e-8; before the heavy car's second stop it crept on at
   h·q̈4 of the stopping step, 0.0105 m/s after a stop from 2.98 m/s), car within 1 µm of
   the analytic position (3e-8 m), counterweight within 20 µm (3.5e-6 m), the counterweight
   rope's peak within 0.1 % (1e-5), the car rope's tension once the slack wave has settled
-  (t ≥ 2.7 s) within 1 % (< 1e-3). The car rope's snap peaks in the first
-  0.1 s are not compared: chaotic, their sampled value changes with the step (1.3 kN
-  analytic; 3.3, 7.5, 4.2 kN at h = 6.25e-5, 3.125e-5, 1.5625e-5 s);
+  (t ≥ 2.7 s) within 1 % (< 1e-3), energy balance within 2e-3 of the gross motor work
+  (−2.2e-4). The car rope's snap peaks in the first 0.1 s are not compared: chaotic,
+  their sampled value changes with the step (1.3 kN analytic; 3.3, 7.5, 4.2 kN at
+  h = 6.25e-5, 3.125e-5, 1.5625e-5 s);
 * released at 2.55 s: the snatch of the falling car (test docstring).
 """
 
@@ -61,7 +63,7 @@ def test_slack_timestep_halves_the_default_only_when_needed():
 
 def _pair(scenario):
     analytic = ht.simulate(scenario, "analytic", rope="segments", rope_segments=N)
-    twin = ht.simulate(scenario, "mujoco", rope="segments", rope_segments=N)
+    twin = ht.simulate(scenario, "mujoco", rope="segments", rope_segments=N, track_energy=True)
     assert twin.solver["timestep_s"] == pytest.approx(DEFAULT_TIMESTEP_S / 4.0)
     return analytic, twin
 
@@ -76,6 +78,9 @@ def test_zero_start_against_the_analytic_chain():
         assert np.max(m[col]) == pytest.approx(np.max(a[col]), rel=5e-3), col
     assert np.max(np.abs(m["car_position_m"] - a["car_position_m"])) < 1e-5
     assert np.max(np.abs(m["counterweight_position_m"] - a["counterweight_position_m"])) < 1e-5
+    # measured −0.11 J of a 92 J change of the mechanical energy
+    balance = m.summary()["energy_balance"]
+    assert abs(balance["residual_J"]) < 0.01 * abs(balance["delta_mechanical_energy_J"])
 
 
 @pytest.mark.slow
@@ -94,6 +99,8 @@ def test_car_stalled_while_running_against_the_analytic_chain():
     after = t > t_stall
     assert np.max(m["rope_tension_cw_N"][after]) == pytest.approx(
         np.max(a["rope_tension_cw_N"][after]), rel=1e-3)
+    # the stop's kinetic energy booked as dissipated, the second stop's too (measured −2.2e-4)
+    assert abs(m.summary()["energy_balance"]["residual_rel_gross_motor_work"]) < 2e-3
     settled = t >= t_stall + 0.2
     np.testing.assert_allclose(m["rope_tension_car_N"][settled],
                                a["rope_tension_car_N"][settled], rtol=1e-2)
