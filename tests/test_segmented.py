@@ -132,9 +132,11 @@ def test_twin_refuses_bad_settings(kwargs, words):
         sg.SegmentedTwin(ht.build_case(case="case1"), **kwargs)
 
 
-def test_twin_refuses_zero_start():
-    with pytest.raises(ht.ParameterError, match="equilibrium only"):
-        sg.simulate_segmented(ht.build_case(case="case1", start="zero", duration_s=0.1))
+def test_twin_refuses_zero_start_above_the_slack_step():
+    """The zero start runs below the slack-link step only (tests/test_segmented_held.py)."""
+    with pytest.raises(ht.ParameterError, match="timestep_s = 0.0001: .*zero start"):
+        sg.simulate_segmented(ht.build_case(case="case1", start="zero", duration_s=0.1),
+                              timestep_s=1e-4)
 
 
 def test_step_limit_is_the_wave_limit_without_damping():

@@ -565,9 +565,9 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes, rerun on
         distributed ropes when a body comes to rest on its buffer before their verdict is
         decided (lumped ropes cannot judge that, :func:`judge`). Tests on
-        distributed ropes run on the analytic model whatever ``model`` says (the segmented
-        MuJoCo twin refuses the held car of the car-stalled test, docs/segmented_twin.md);
-        the row's ``model`` names the one that ran.
+        distributed ropes run on the analytic model whatever ``model`` says (the car-stalled
+        test diverges on the segmented MuJoCo twin at its default step,
+        docs/segmented_held_car.md); the row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.simulate import simulate
