@@ -21,12 +21,14 @@ Tolerances, each with what was measured at the slack step 3.125e-5 s:
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
 import hoisttwin as ht
+from hoisttwin.cli import main
 from hoisttwin.plant import segmented as sg
 from hoisttwin.plant.mujoco_twin import DEFAULT_TIMESTEP_S
 
@@ -59,6 +61,17 @@ def test_slack_timestep_halves_the_default_only_when_needed():
     assert sg.slack_timestep(zero, N, 1e-4) == 1e-4
     with pytest.raises(ht.ParameterError, match="timestep_s = 0.0001: .*zero start"):
         sg.SegmentedTwin(zero, N, timestep_s=1e-4)
+
+
+def test_run_command_zero_start_on_segments(tmp_path):
+    """`hoisttwin run --start zero` on the segmented twin runs at the slack step and says so
+    in summary.json; it refused before."""
+    out = tmp_path / "z"
+    assert main(["run", "--case", "case1", "--duration", "0.2", "--model", "mujoco",
+                 "--rope", "segments", "--start", "zero", "--quiet", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["solver"]["rope"] == "segments" and s["solver"]["rope_segments"] == N
+    assert s["solver"]["timestep_s"] == DEFAULT_TIMESTEP_S / 4.0
 
 
 def _pair(scenario):
