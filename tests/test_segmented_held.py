@@ -13,9 +13,9 @@ Tolerances, each with what was measured at the slack step 3.125e-5 s:
   the analytic position (3e-8 m), counterweight within 20 µm (3.5e-6 m), the counterweight
   rope's peak within 0.1 % (1e-5), the car rope's tension once the slack wave has settled
   (t ≥ 2.7 s) within 1 % (< 1e-3), energy balance within 2e-3 of the gross motor work
-  (−2.2e-4). The car rope's snap peaks in the first 0.1 s are not compared: chaotic,
-  their sampled value changes with the step (1.3 kN analytic; 3.3, 7.5, 4.2 kN at
-  h = 6.25e-5, 3.125e-5, 1.5625e-5 s);
+  (−2.2e-4). The car rope's snap peaks in the first 0.1 s are not compared: the first-order
+  step resolves the snaps only for h·ω_max ≪ 1 (sampled peak 1.3 kN analytic; 3.3, 7.5,
+  4.2, 2.1, 1.2 kN at h/2 … h/32, the slack step h/4);
 * released at 2.55 s: the snatch of the falling car (test docstring).
 """
 
