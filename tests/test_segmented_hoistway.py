@@ -202,3 +202,18 @@ def test_tie_down_jump_after_the_counterweight_strike_on_the_twin():
                                                           rel=0.01)
     eb = m.summary()["energy_balance"]
     assert abs(eb["residual_J"]) < 1e-3 * max(eb["motor_work_gross_J"], eb["dissipated_J"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kw", [{"start": "zero"}, {"events": [(2.5, "stall_car")]}],
+                         ids=["zero_start", "stall_car"])
+def test_two_to_one_zero_start_and_held_car_match_the_analytic_chain(kw):
+    """The zero start (q3 = i·p/r, every link unstretched) and a car stalled while running on
+    the 2:1 thesis machine, 3 s at the slack step: the car position within 50 µm and the
+    peak car-rope tension within 1 % of the analytic chain model (measured 0.53 µm / 0.07 %,
+    0.06 µm / 1e-14)."""
+    sc = ht.build_case(case="case2", overrides={"roping.ratio": 2}, duration_s=3.0, **kw)
+    a, m = _both(sc)
+    assert np.max(np.abs(m["car_position_m"] - a["car_position_m"])) < 50e-6
+    assert np.max(m["rope_tension_car_N"]) == pytest.approx(np.max(a["rope_tension_car_N"]),
+                                                            rel=0.01)
