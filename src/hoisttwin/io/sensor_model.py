@@ -123,18 +123,10 @@ class SlipEpisode:
 
 
 @dataclass(frozen=True)
-class LoadChange:
-    """The car's load changes by ``delta_kg`` at ``time_s`` (model time), in the plant.
-
-    Not kinematic: the MuJoCo twin's stepping session changes the car side's fixed mass in
-    its case record (``M2FIX``, which the callback writes into the car body's mass every
-    step) from the first sample at or after ``time_s``; the drive's balance torque stays
-    that of the load at the start (its load weighing was done at the start of the run), so
-    the speed loop takes up the difference — as a load shifting in a travelling car.
-    """
+class _StepFault:
+    """A fault that changes the plant in one step at ``time_s`` (model time, s)."""
 
     time_s: float
-    delta_kg: float
 
     @property
     def start_s(self) -> float:
@@ -146,6 +138,20 @@ class LoadChange:
         """When the fault's change is complete, s (a step: the same time)."""
         return self.time_s
 
+
+@dataclass(frozen=True)
+class LoadChange(_StepFault):
+    """The car's load changes by ``delta_kg`` at ``time_s`` (model time), in the plant.
+
+    Not kinematic: the MuJoCo twin's stepping session changes the car side's fixed mass in
+    its case record (``M2FIX``, which the callback writes into the car body's mass every
+    step) from the first sample at or after ``time_s``; the drive's balance torque stays
+    that of the load at the start (its load weighing was done at the start of the run), so
+    the speed loop takes up the difference — as a load shifting in a travelling car.
+    """
+
+    delta_kg: float
+
     def describe(self) -> dict[str, Any]:
         """JSON-ready description."""
         return {"kind": "load", "start_s": self.time_s, "end_s": self.time_s,
@@ -155,7 +161,7 @@ class LoadChange:
 
 
 @dataclass(frozen=True)
-class StiffnessDrop:
+class StiffnessDrop(_StepFault):
     """The ropes' modulus becomes ``factor`` × its value at ``time_s`` (model time), in the
     plant.
 
@@ -167,18 +173,7 @@ class StiffnessDrop:
     it.
     """
 
-    time_s: float
     factor: float
-
-    @property
-    def start_s(self) -> float:
-        """When the fault begins, s (model time)."""
-        return self.time_s
-
-    @property
-    def end_s(self) -> float:
-        """When the change is complete, s (a step: the same time)."""
-        return self.time_s
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready description."""
