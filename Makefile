@@ -26,7 +26,7 @@ run: $(STAMP) gl
 # Tests on every core (pytest-xdist; -n auto is 2 workers on a 2-core machine), each limited to
 # the timeout of pyproject.toml. Two tiers: `make test` is the quick one (everything not marked
 # slow, 1.5–2 min on this 2-core machine); `make test-all` runs it, then the slow tier (long
-# simulations, the wheel build, full renders, the signal tests, the notebooks; ~5 min more): everything.
+# simulations, the wheel build, full renders, the signal tests, the notebooks; ~6 min more): everything.
 test: $(STAMP) gl browser
 	$(PY) -m pytest -q -n auto -m "not slow"
 
