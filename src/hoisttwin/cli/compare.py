@@ -58,6 +58,25 @@ def _order(text: str) -> int:
     return value
 
 
+
+def add_column_options(p: argparse.ArgumentParser) -> None:
+    """``--map`` and ``--scale``: how a log's columns are read (docs/measured_data.md), the
+    same on every command that reads logs; :func:`column_options` turns them into the
+    arguments of :func:`hoisttwin.io.measured.read_logs`."""
+    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
+                   default=[], metavar="NAME=CANONICAL",
+                   help="use a column under another name, e.g. --map t=time_s; '=-' drops it")
+    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
+                   metavar="COLUMN=FACTOR",
+                   help="multiply a column to reach SI units, e.g. car_position_m=0.001 for mm")
+
+
+def column_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``column_map`` and ``scales`` for ``read_logs`` from :func:`add_column_options`'s
+    options (a key given twice is refused, naming the option)."""
+    return {"column_map": _pairs_to_dict("--map", args.map),
+            "scales": _pairs_to_dict("--scale", args.scale)}
+
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``hoisttwin compare`` on the CLI's subparsers.
 
@@ -86,12 +105,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--median-order", type=_order, default=THESIS_MEDIAN_ORDER, metavar="N",
                    help=f"median filter order on the averaged speeds, samples of {GRID_S:g} s "
                         f"(default {THESIS_MEDIAN_ORDER} = 0.5 s as in the thesis; 1 = off)")
-    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
-                   default=[], metavar="NAME=CANONICAL",
-                   help="use a column under another name, e.g. --map t=time_s; '=-' drops it")
-    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
-                   metavar="COLUMN=FACTOR",
-                   help="multiply a column to reach SI units, e.g. car_position_m=0.001 for mm")
+    add_column_options(p)
     p.add_argument("--align", default="auto", metavar="auto|none|SECONDS",
                    help="time offset t_log = t_model + offset: estimate per file (default), "
                         "0, or this value")

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from hoisttwin.cli.compare import _pair, _pairs_to_dict, _scale_pair
+from hoisttwin.cli.compare import add_column_options, column_options
 from hoisttwin.cli.options import (
     add_out,
     add_overwrite,
@@ -69,12 +69,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="initial state of the simulation (default: equilibrium)")
     p.add_argument("--controller", choices=CONTROLLERS, default="thesis",
                    help="drive controller of the logged machine (default: thesis)")
-    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
-                   default=[], metavar="NAME=CANONICAL",
-                   help="use a column under another name, e.g. --map t=time_s; '=-' drops it")
-    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
-                   metavar="COLUMN=FACTOR",
-                   help="multiply a column to reach SI units, e.g. car_position_m=0.001 for mm")
+    add_column_options(p)
     p.add_argument("--align", default="auto", metavar="auto|none|SECONDS",
                    help="start value of each log's clock offset (t_log = t_model + offset): "
                         "estimated from the reference (default), 0, or this value; refined "
@@ -116,14 +111,13 @@ def cmd_identify(args: argparse.Namespace) -> int:
         params.check_load(args.load, "--load")
     if args.duration is not None and not 0.0 < args.duration <= 3600.0:
         raise ParameterError(f"--duration {args.duration:g}: expected 0 < S ≤ 3600 s")
-    column_map = _pairs_to_dict("--map", args.map)
-    scales = _pairs_to_dict("--scale", args.scale)
+    columns = column_options(args)
     log = progress_logger(__name__)
     progress = None if args.quiet else log.info
     with staged_out(args, inputs=[*args.files, args.params]) as folder:
         ident = identify(args.files, args.free, params=params, load_kg=args.load,
                          balance_torque_error_N_m=args.balance_torque_error,
-                         column_map=column_map, scales=scales, align=_align(args.align),
+                         **columns, align=_align(args.align),
                          duration_s=args.duration, channels=args.channels,
                          case_options={"start": args.start, "controller": args.controller},
                          progress=progress)

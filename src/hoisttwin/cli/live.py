@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from hoisttwin.cli.compare import _pair, _pairs_to_dict, _scale_pair
+from hoisttwin.cli.compare import add_column_options, column_options
 from hoisttwin.cli.options import add_out, add_overwrite, add_quiet, number, staged_out
 from hoisttwin.logs import progress_logger
 
@@ -36,10 +36,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
     p.add_argument("--load", type=number("--load", "kg"), metavar="KG",
                    help="known load, kg (default: estimated from the torque)")
-    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
-                   default=[], metavar="NAME=CANONICAL", help="as for observe (--replay)")
-    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
-                   metavar="COLUMN=FACTOR", help="as for observe (--replay)")
+    add_column_options(p)  # for --replay
     p.add_argument("--duration", type=number("--duration", "s"), default=None, metavar="S",
                    help="stop after this much sample time, s (default: the whole log, or "
                         "until the source stops)")
@@ -105,8 +102,7 @@ def cmd_live(args: argparse.Namespace) -> int:
         raise ParameterError(f"--idle-timeout {args.idle_timeout:g}: expected 0.1 … 600 s")
     log = None
     if args.replay:
-        log = read_logs([args.replay], column_map=_pairs_to_dict("--map", args.map),
-                        scales=_pairs_to_dict("--scale", args.scale))[0]
+        log = read_logs([args.replay], **column_options(args))[0]
         channels = check_log_for_observer(log.path, log.columns, log.time_s.size)
         budget = log.median_step_s / args.pace if args.pace > 0 else log.median_step_s
     else:

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from hoisttwin.cli.compare import _pair, _pairs_to_dict, _scale_pair
+from hoisttwin.cli.compare import add_column_options, column_options
 from hoisttwin.cli.options import (
     add_out,
     add_overwrite,
@@ -56,12 +56,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--params", metavar="FILE", help="machine parameter file (TOML)")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one machine parameter, e.g. --set roping.ratio=2")
-    p.add_argument("--map", type=_pair("--map", "NAME_IN_FILE=CANONICAL_NAME"), action="append",
-                   default=[], metavar="NAME=CANONICAL",
-                   help="use a column under another name, e.g. --map t=time_s; '=-' drops it")
-    p.add_argument("--scale", type=_scale_pair, action="append", default=[],
-                   metavar="COLUMN=FACTOR",
-                   help="multiply a column to reach SI units, e.g. car_position_m=0.001 for mm")
+    add_column_options(p)
     p.add_argument("--truth", choices=("auto", "none"), default="auto",
                    help="score against <stem>_truth.csv and <stem>.json beside a synthetic "
                         "log (auto, default)")
@@ -88,9 +83,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     from hoisttwin.viz.monitor_report import write_alarms, write_figure
     from hoisttwin.viz.observer_report import write_summary
 
-    column_map = _pairs_to_dict("--map", args.map)
-    scales = _pairs_to_dict("--scale", args.scale)
-    logs = read_logs(args.files, column_map=column_map, scales=scales)
+    columns = column_options(args)
+    logs = read_logs(args.files, **columns)
     for log in logs:
         check_log_for_observer(log.path, log.columns, log.time_s.size)
     params = load_params(args.params) if args.params else thesis_params()
@@ -113,7 +107,7 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     with staged_out(args, inputs=[*args.files, args.params]) as folder:
         for log, stem in zip(logs, stems, strict=True):
             res = monitor_log(log, params, load_kg=args.load, detectors=detectors,
-                              settings=settings, column_map=column_map, scales=scales)
+                              settings=settings, **columns)
             entry: dict[str, Any] = {"log": log.describe(), "synthetic": log.synthetic,
                                      "detectors": {n: d.summary()
                                                    for n, d in res.detectors.items()},
