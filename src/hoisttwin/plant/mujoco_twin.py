@@ -388,6 +388,11 @@ class MujocoTwin:
         if self.plan is not None:
             mdl.tendon_solref_fri[self.tendon_gap] = [2.0 * timestep_s, 1.0]
             mdl.tendon_solimp_fri[self.tendon_gap] = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+        if self.plan is None and not self._can_constrain():
+            # No constraint can arise in this run (the brake's friction loss is set only with
+            # events, contacts only with mechanical buffers): skip MuJoCo's constraint stage,
+            # ~6 % of a lumped step. With nefc = 0 the step is the same arithmetic.
+            mdl.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
         #: Which callback :meth:`run` installs ("python" or "compiled"), and why not compiled.
         self.fallback_reason = None if callback == "python" else native.native_unsupported(self)
         if callback == "compiled" and self.fallback_reason is not None:
@@ -396,6 +401,14 @@ class MujocoTwin:
         self.callback = "python" if callback == "python" or self.fallback_reason else "compiled"
         if callback == "compiled":  # asked for: compile now (once per process), fail early
             native.compile_kernel(self.data)
+
+    def _can_constrain(self) -> bool:
+        """Whether the compiled model has anything that makes a constraint: contacts, joint or
+        tendon limits, equality constraints, friction loss."""
+        m = self.model
+        contacts = not m.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        return bool(contacts or m.neq or m.jnt_limited.any() or m.tendon_limited.any()
+                    or m.dof_frictionloss.any() or m.tendon_frictionloss.any())
 
     # -- state by name (thesis coordinates) -------------------------------------------------
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, float]:
@@ -752,7 +765,7 @@ class MujocoTwin:
             When the car has left the shaft, as the analytic model.
         """
         self._require_session("advance")
-        d, mdl, h = self.data, self.model, self.timestep_s
+        d, h = self.data, self.timestep_s
         t_last = float(d.time)
         dt = float(t_to_s) - t_last
         k = int(round(dt / h))
@@ -762,34 +775,62 @@ class MujocoTwin:
         if not self._hold:
             self._install()
         try:
-            mujoco.mj_step(mdl, d, nstep=k)
-        except ArithmeticError as exc:
-            # The Python callback's float arithmetic raises (a rope length through zero)
-            # where the compiled one yields inf/NaN and MuJoCo warns: the same divergence.
-            raise MujocoDivergenceError(self._divergence_message(
-                t_last, [], recorded, self._cause,
-                what=f"non-finite value in the Python callback: {type(exc).__name__}")
-            ) from None
+            self._step(k, t_last, recorded)
         finally:
             if not self._hold:
                 self._uninstall()
         interrupt.check()
         if self._ref_position_m is not None:  # the external reference, held over the steps
             self._ref_position_m += float(d.userdata[rec.VREF]) * (k * h)
-        qp = d.qpos[self._qadr_all]
-        # On divergence MuJoCo warns, resets the state and restarts time at 0; any of the
-        # three ends the session here instead of stepping on.
-        # (d.warning.number is one array read, ~3 µs; building the per-warning wrappers each
-        # sample cost ~135 µs, 1.4 s per 50 s run.)
-        warned = []
-        if d.warning.number.any():
-            warned = [mujoco.mjtWarning(j).name for j, w in enumerate(d.warning) if w.number]
-        if warned or not np.isfinite(qp).all() or abs(d.time - t_to_s) > 0.5 * h:
-            raise MujocoDivergenceError(self._divergence_message(t_last, warned, recorded,
-                                                                 self._cause))
-        if not self._analytic.q4_min < qp[3] < self._analytic.q4_max:
-            raise self._analytic.shaft_error(float(d.time), float(qp[3]))
+        self._check_samples(np.array([float(t_to_s)]), np.array([float(d.time)]),
+                            d.qpos[None, self._qadr_all], d.warning.number[None, :], 0, 1,
+                            t_last, lambda _i: recorded)
         return k
+
+    def _step(self, k: int, t_last: float, recorded: tuple | None) -> None:
+        """``mj_step`` ``k`` steps; the Python callback's arithmetic errors as divergence."""
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=k)
+        except ArithmeticError as exc:
+            raise self._callback_divergence(exc, t_last, recorded) from None
+
+    def _callback_divergence(self, exc: ArithmeticError, t_last: float,
+                             recorded: tuple | None) -> MujocoDivergenceError:
+        # The Python callback's float arithmetic raises (a rope length through zero) where
+        # the compiled one yields inf/NaN and MuJoCo warns: the same divergence.
+        return MujocoDivergenceError(self._divergence_message(
+            t_last, [], recorded, self._cause,
+            what=f"non-finite value in the Python callback: {type(exc).__name__}"))
+
+    def _check_samples(self, t_samples: np.ndarray, times: np.ndarray, qp: np.ndarray,
+                       warnings: np.ndarray, i0: int, i1: int, t_before: float,
+                       recorded: Any) -> None:
+        """Raise at the first of samples ``i0 … i1 − 1`` that diverged or left the shaft.
+
+        Rows ``i0 … i1 − 1`` after each interval: ``times`` the twin's time, ``qp`` its
+        q1..q5 (and s), ``warnings`` MuJoCo's warning counters — against the intended
+        ``t_samples``; ``t_before`` is the time of the last sample before ``i0``,
+        ``recorded(i)`` the (times, q, v, M) before sample ``i`` for the divergence message.
+
+        On divergence MuJoCo warns, and on some warnings resets the state and restarts time
+        at 0; any of the three ends the session here instead of stepping on.
+        """
+        d, h = self.data, self.timestep_s
+        q4 = qp[:, 3]
+        bad = (~np.isfinite(qp).all(axis=1) | (np.abs(times - t_samples[i0:i1]) > 0.5 * h)
+               | warnings.any(axis=1))
+        out = ~((self._analytic.q4_min < q4) & (q4 < self._analytic.q4_max))
+        if not (bad.any() or out.any()):
+            return
+        j = int(np.argmax(bad)) if bad.any() else q4.size
+        if out.any() and int(np.argmax(out)) < j:
+            k = int(np.argmax(out))
+            raise self._analytic.shaft_error(float(times[k]), float(q4[k]))
+        # (Building the per-warning wrappers costs ~135 µs: only here, on failure.)
+        names = [mujoco.mjtWarning(w).name for w, x in enumerate(d.warning) if x.number]
+        t_ok = t_before if j == 0 else float(t_samples[i0 + j - 1])
+        raise MujocoDivergenceError(self._divergence_message(t_ok, names, recorded(i0 + j),
+                                                             self._cause))
 
     def set_speed_reference(self, speed_m_s: float | None) -> None:
         """Follow an external car-speed reference (m/s, up +) from now on, held until the
@@ -941,7 +982,7 @@ class MujocoTwin:
         S = np.zeros((n, 2))  # the moving tension sheave's y_ts, v_ts (zeros without it)
         Q[0], V[0], Ms[0] = q0, v0, M0
         E[0] = 0.0
-        d = self.data
+        d, mdl = self.data, self.model
         self.start(x0, float(t_samples[0]))
         try:
             qadr, dadr, aa = self._qadr_all, self._dadr_all, self.act_adr
@@ -950,31 +991,68 @@ class MujocoTwin:
                 S[0] = d.qpos[its], d.qvel[jts]
             limits = self._analytic.limits
             step_count = 0
+            ks = [int(x) for x in n_steps]
+            # Blocks of samples stepped without Python work between them (a sample costs
+            # the mj_step call and four row copies, ~3 µs, against ~25 µs with the checks
+            # of advance per sample); the checks, the health check, the signal flag and the
+            # progress run per block: at most 200 samples (1 s at 5 ms) and ~8000 steps.
+            block = max(1, min(200, 8000 // max(max(ks), 1)))
+            qpos, qvel, act, R = d.qpos, d.qvel, d.act, d.userdata
+            QP, QV = np.empty((block, mdl.nq)), np.empty((block, mdl.nv))
+            A, U, T = np.empty((block, mdl.na)), np.empty((block, 8)), np.empty(block)
+            warn = d.warning.number  # a live view of MuJoCo's warning counters
+            W = np.empty((block, warn.size), dtype=warn.dtype)
+            u0, u1 = rec.XI0, rec.W0 + rec.N_ENERGY  # ξ_ω, ξ_x, then the energies
+            assert u1 - u0 == 2 + self.energy.size
+            # record_changes: applied before the first interval that starts at or after t_s.
+            pending = sorted((max(int(np.searchsorted(t_samples, float(tc))), 0) + 1,
+                              getattr(rec, f), float(x)) for tc, f, x in record_changes)
+            step = mujoco.mj_step
             # A signal while stepping only sets a flag (a ctypes callback cannot raise);
-            # it is checked after each sample interval.
-            pending = sorted((float(tc), getattr(rec, f), float(x))
-                             for tc, f, x in record_changes)
+            # it is checked after each block.
             with interrupt.deferred():
-                for i in range(1, n):
-                    while pending and pending[0][0] <= t_samples[i - 1]:
+                i = 1
+                while i < n:
+                    while pending and pending[0][0] <= i:
                         _, slot, value = pending.pop(0)
-                        d.userdata[slot] = value
-                    step_count += self.advance(t_samples[i],
-                                               (t_samples[:i], Q[:i], V[:i], Ms[:i]))
-                    Q[i] = d.qpos[qadr]
-                    V[i] = d.qvel[dadr]
-                    Ms[i] = d.act[aa]
-                    E[i] = self.energy
-                    Xi[i] = self.xi
+                        R[slot] = value
+                    j = min(n, i + block)
+                    if pending:
+                        j = min(j, max(pending[0][0], i + 1))
+
+                    def recorded(r: int) -> tuple:
+                        return (t_samples[:r], Q[:r], V[:r], Ms[:r])
+
+                    try:
+                        for r in range(j - i):
+                            step(mdl, d, nstep=ks[i - 1 + r])
+                            QP[r] = qpos
+                            QV[r] = qvel
+                            A[r] = act
+                            U[r] = R[u0:u1]
+                            T[r] = d.time
+                            W[r] = warn
+                    except ArithmeticError as exc:
+                        raise self._callback_divergence(exc, float(t_samples[i - 1 + r]),
+                                                        recorded(i + r)) from None
+                    m = j - i
+                    Q[i:j] = QP[:m][:, qadr]
+                    V[i:j] = QV[:m][:, dadr]
+                    Ms[i:j] = A[:m, aa]
+                    Xi[i:j] = U[:m, :2]
+                    E[i:j] = U[:m, 2:]
                     if its is not None:
-                        S[i] = d.qpos[its], d.qvel[jts]
-                    if i % 200 == 0 or i == n - 1:  # finite but absurd: the run failed (health)
-                        check_recorded(self.params, t_samples, Q, V, Ms, max(i - 200, 0), i,
-                                       cause=self._cause, limits=limits)
-                    if progress is not None and i % 200 == 0:
-                        progress(float(t_samples[i]))
-            if progress is not None:
-                progress(float(t_samples[-1]))
+                        S[i:j, 0], S[i:j, 1] = QP[:m, its], QV[:m, jts]
+                    interrupt.check()
+                    self._check_samples(t_samples, T[:m], Q[i:j], W[:m], i, j,
+                                        float(t_samples[i - 1]), recorded)
+                    # finite but absurd: the run failed (health)
+                    check_recorded(self.params, t_samples, Q, V, Ms, i - 1, j - 1,
+                                   cause=self._cause, limits=limits)
+                    step_count += sum(ks[i - 1:j - 1])
+                    i = j
+                    if progress is not None:
+                        progress(float(t_samples[j - 1]))
         finally:
             self.stop()
         out = {"q": Q, "v": V, "M": Ms, "steps": step_count, "switches": self.switches,
@@ -991,11 +1069,13 @@ class MujocoTwin:
         """One line: when, what MuJoCo said (or ``what`` went wrong), and the likely cause
         (plant.health): a time step too large for a subsystem, else the quantity nearest its
         bound before the blow-up."""
+        log = getattr(self, "_mj_log", [])
         if what is None:
             what = f"MuJoCo warning {', '.join(warned)}" if warned else "non-finite state"
-        log = getattr(self, "_mj_log", [])
+            if log:  # the first warning's text (the cause; a reset clears the counters)
+                what = "MuJoCo warning"
         if log:
-            what += f": {' '.join(log[-1].split())}"
+            what += f": {' '.join(log[0].split())}"
         if cause is None and recorded is not None and len(recorded[0]):
             t, Q, V, Ms = recorded
             q, v = np.asarray(Q), np.asarray(V)
