@@ -304,26 +304,45 @@ def committed_count() -> int:
     return _COMMITTED[0]
 
 
+#: Held while a stage is renamed into place or removed: the command line's stop deadline
+#: (:func:`hoisttwin.cli.boundary`) discards pending stages from another thread, and must
+#: never remove a stage that is being moved into place (it would empty the output).
+_STAGE_LOCK = threading.RLock()
+
+
 @contextlib.contextmanager
 def _signals_blocked() -> Iterator[None]:
-    """Hold SIGINT, SIGTERM and SIGHUP back (delivered on exit) around a few renames."""
+    """Hold SIGINT, SIGTERM and SIGHUP back (delivered on exit) around a few renames, and
+    the stage lock."""
     sigs = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    with _STAGE_LOCK:
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 #: Stages prepared and neither committed nor discarded yet (:func:`discard_pending`).
 _PENDING: list[StagedOutput] = []
 
 
-def discard_pending() -> int:
-    """Discard every stage still pending (the CLI's error boundary calls it on failure)."""
+def discard_pending(timeout_s: float | None = None) -> int:
+    """Discard every stage still pending (the CLI's error boundary calls it on failure).
+
+    ``timeout_s``: give up (returning −1) if a stage is still being moved into place or
+    removed by another thread after that long (the stop deadline's call).
+    """
+    if timeout_s is not None:
+        if not _STAGE_LOCK.acquire(timeout=timeout_s):
+            return -1
+        try:
+            return discard_pending()
+        finally:
+            _STAGE_LOCK.release()
     n = 0
     while _PENDING:
         _PENDING[-1].discard()

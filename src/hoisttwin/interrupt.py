@@ -30,7 +30,8 @@ import sys
 from collections.abc import Iterator
 
 __all__ = ["Interrupted", "interrupted", "check", "deferred", "request", "clear",
-           "SIGNALS", "begin_startup", "end_startup", "is_cli_process"]
+           "SIGNALS", "begin_startup", "end_startup", "is_cli_process", "at_hard_stop",
+           "run_hard_stop"]
 
 #: The signals that interrupt a command cleanly.
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -82,6 +83,32 @@ def deferred() -> Iterator[None]:
     check()
 
 
+# -- the hard stop ----------------------------------------------------------------------------
+#: Quick clean-ups to run if the command line ends the process without unwinding (its stop
+#: deadline, :mod:`hoisttwin.cli.boundary`): innermost last.
+_hard_stop: list = []
+
+
+@contextlib.contextmanager
+def at_hard_stop(cleanup: object) -> Iterator[None]:
+    """While inside, ``cleanup()`` (quick, no locks) also runs if the process is ended
+    without unwinding — the clean-up a ``finally`` would do (a sweep's lock file)."""
+    _hard_stop.append(cleanup)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(ValueError):
+            _hard_stop.remove(cleanup)
+
+
+def run_hard_stop() -> None:
+    """Run the :func:`at_hard_stop` clean-ups, innermost first; errors are ignored."""
+    while _hard_stop:
+        cleanup = _hard_stop.pop()
+        with contextlib.suppress(Exception):
+            cleanup()  # type: ignore[operator]
+
+
 # -- start-up ---------------------------------------------------------------------------------
 #: Handlers replaced by :func:`begin_startup` (signal -> previous handler), or None.
 _startup: dict[int, object] | None = None
@@ -116,7 +143,9 @@ def begin_startup() -> None:
     """Install the start-up handlers (idempotent; main thread only).
 
     Only over the default handlers: an embedding program's handler stays, and a hang-up
-    ignored under ``nohup`` stays ignored.
+    ignored under ``nohup`` stays ignored. An ignored SIGINT (a background job of a
+    non-interactive shell) is taken over as the command's handler takes it over: hoisttwin
+    answers SIGINT from its first line to its last.
     """
     global _startup
     if _startup is not None:
@@ -127,7 +156,8 @@ def begin_startup() -> None:
     saved: dict[int, object] = {}
     for s in SIGNALS:
         h = signal.getsignal(s)
-        if h is signal.default_int_handler or h is signal.SIG_DFL:
+        if (h is signal.default_int_handler or h is signal.SIG_DFL
+                or (h is signal.SIG_IGN and s == signal.SIGINT)):
             saved[s] = h
             signal.signal(s, _startup_signal)
     _startup = saved

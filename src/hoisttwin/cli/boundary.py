@@ -130,13 +130,70 @@ def _on_signal(signum: int, _frame: object) -> None:
         # would escape the boundary as a traceback. End as a late signal does.
         _late_signal(signum, _frame)
     if _state["signum"] is not None:
-        return  # already unwinding: let the clean-up finish
+        return  # already unwinding: let the clean-up finish (the deadline bounds it)
     _state["signum"] = signum
+    _arm_deadline(signum)
     # The flag first: raised inside a callback of C code the exception may be swallowed;
     # the loop's next interrupt.check() (and the output's commit) raise it again. Inside
     # interrupt.deferred() nothing is raised here at all.
     if interrupt.request(signum):
         raise Interrupted(signum)
+
+
+#: How long (s) the clean-up after a signal may take before the process ends without it.
+#: The promise (docs/reliability.md §4) is an end within 2 s of the signal, and a signal can
+#: be lost for a while: raised inside a C callback it is swallowed until the next poll of
+#: the flag, which a library's long loop may not reach (1 trial in 80 of ``fmu``, 1 in 80 of
+#: ``identify``: 5 s); C code may also hang. Past the deadline a thread removes the pending
+#: stages, runs the hard-stop clean-ups (:func:`hoisttwin.interrupt.at_hard_stop`), prints
+#: the same one line and ends the process with 128 + the signal.
+STOP_DEADLINE_S = 1.5
+
+
+def _arm_deadline(signum: int) -> None:
+    """Start the stop deadline (the ``hoisttwin`` process only: an in-process caller
+    keeps its process)."""
+    if not _state["late"] or _state.get("deadline") is not None:
+        return
+    import threading  # only now: not paid for at start-up
+
+    _state["report_lock"] = threading.Lock()
+    timer = threading.Timer(STOP_DEADLINE_S, _deadline_passed, args=(signum,))
+    timer.daemon = True
+    _state["deadline"] = timer
+    timer.start()
+
+
+def _deadline_passed(signum: int) -> None:
+    """The clean-up after ``signum`` has not ended the process in time: end it now."""
+    files = sys.modules.get("hoisttwin.files")
+    if files is not None:
+        with contextlib.suppress(Exception):
+            files.discard_pending(timeout_s=0.2)
+    interrupt.run_hard_stop()
+    lock = _state["report_lock"]
+    lock.acquire()  # held to the end: the main thread prints nothing more
+    code = _state.get("reported")
+    if code is None:
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+        with contextlib.suppress(OSError):
+            os.write(2, f"hoisttwin: interrupted ({signal.Signals(signum).name}); "
+                        f"{_after_text(_state['committed_before'])}\n".encode())
+        code = 128 + signum
+    os._exit(int(code))  # type: ignore[arg-type]
+
+
+def _report(prefix: str, message: str, code: int) -> int:
+    """Print the interrupted command's line once (not if the deadline has printed it)."""
+    lock = _state.get("report_lock")
+    if lock is None:
+        _print_error(prefix, message)
+        return code
+    with lock:  # type: ignore[attr-defined]
+        _print_error(prefix, message)
+        _state["reported"] = code
+    return code
 
 
 def _late_signal(signum: int, _frame: object) -> None:
@@ -181,6 +238,8 @@ def handle_signals(*, late: bool = False) -> Iterator[None]:
         return
     _state["signum"] = None
     _state["ending"] = False
+    _state["deadline"] = None
+    _state["reported"] = None
     interrupt.clear()
     old_hook = sys.unraisablehook
     sys.unraisablehook = _unraisable(old_hook)
@@ -368,16 +427,14 @@ def _run(command: Callable[[], int], debug: bool) -> int:
             signum = _state["signum"] or getattr(exc, "signum", signal.SIGINT)
             if debug:
                 _print_traceback()
-            _print_error("", f"interrupted ({signal.Signals(signum).name}); "
-                             f"{_after_text(before)}")
-            return 128 + int(signum)
+            return _report("", f"interrupted ({signal.Signals(signum).name}); "
+                               f"{_after_text(before)}", 128 + int(signum))
         except BaseException as exc:  # noqa: BLE001 - the boundary: classify everything
             if debug:
                 _print_traceback()
             if _state["signum"] is not None:  # a failure caused by the interrupt itself
-                _print_error("", f"interrupted ({signal.Signals(_state['signum']).name}); "
-                                 f"{_after_text(before)}")
-                return 128 + int(_state["signum"])
+                return _report("", f"interrupted ({signal.Signals(_state['signum']).name}); "
+                                   f"{_after_text(before)}", 128 + int(_state["signum"]))
             if isinstance(exc, _StdoutError):
                 _silence_stdout()
                 if exc.errno == errno.EPIPE:

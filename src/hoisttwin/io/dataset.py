@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from hoisttwin import interrupt
 from hoisttwin.files import (
     OUTPUT_MARKER,
     OutputPathError,
@@ -587,7 +588,8 @@ class SweepFolder:
         try:
             _HELD[key] = 1
             try:
-                yield
+                with interrupt.at_hard_stop(lambda: path.unlink(missing_ok=True)):
+                    yield
             finally:
                 _HELD.pop(key, None)
                 # Removed while still held, so a finished sweep leaves no lock file. A sweep
