@@ -146,8 +146,10 @@ def _on_signal(signum: int, _frame: object) -> None:
 #: the flag, which a library's long loop may not reach (1 trial in 80 of ``fmu``, 1 in 80 of
 #: ``identify``: 5 s); C code may also hang. Past the deadline a thread removes the pending
 #: stages, runs the hard-stop clean-ups (:func:`hoisttwin.interrupt.at_hard_stop`), prints
-#: the same one line and ends the process with 128 + the signal.
-STOP_DEADLINE_S = 1.5
+#: the same one line and ends the process with 128 + the signal. Not shorter: a clean-up
+#: that finishes in time keeps what it must (``live`` its samples so far; the slowest
+#: measured took 1.51 s on a loaded machine).
+STOP_DEADLINE_S = 1.75
 
 
 def _arm_deadline(signum: int) -> None:
