@@ -154,3 +154,58 @@ def test_started_with_sigint_ignored_it_still_answers_sigint_at_start_up(
     assert err.strip().splitlines() == [
         "hoisttwin: interrupted (SIGINT) during start-up; nothing written"], err
     assert not (tmp_path / "o").exists()
+
+
+#: A package whose import reports an exception itself, as a C extension's initialiser does
+#: (numpy's "ImportError: … failed to import"), and a command that imports it.
+SLOW_PACKAGE = r"""
+import sys, time
+print("importing", flush=True)
+try:
+    for _ in range(50):
+        time.sleep(0.01)
+except BaseException as exc:
+    print(f"slowpkg failed to import: {type(exc).__name__}", file=sys.stderr, flush=True)
+    raise
+done = True
+"""
+IMPORTING_PROGRAM = r"""
+import sys
+from hoisttwin import interrupt
+from hoisttwin.cli import boundary
+
+interrupt.defer_heavy_imports(frozenset({"slowpkg"}) | interrupt.HEAVY_PACKAGES)
+
+def command():
+    import slowpkg
+    print("imported", slowpkg.done, flush=True)
+    interrupt.check()
+    return 0
+
+try:
+    code = boundary.guard(command, process=True)
+except SystemExit as exc:
+    code = exc.code
+boundary.end_process(code)
+"""
+
+
+def test_a_signal_during_an_extension_import_is_acted_on_after_it(tmp_path: Path) -> None:
+    """The import finishes (nothing reports a failed import), then the command ends with
+    its one line: the signal is deferred while a listed package imports."""
+    (tmp_path / "slowpkg").mkdir()
+    (tmp_path / "slowpkg" / "__init__.py").write_text(SLOW_PACKAGE)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-c", IMPORTING_PROGRAM], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
+    try:
+        assert proc.stdout.readline().strip() == "importing"
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines() == ["hoisttwin: interrupted (SIGTERM); nothing written"]
+    assert "imported" not in out  # raised at the import statement, once the import was whole

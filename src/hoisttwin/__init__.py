@@ -27,6 +27,7 @@ from hoisttwin import interrupt as _interrupt
 
 if _interrupt.is_cli_process():
     _interrupt.begin_startup()
+    _interrupt.defer_heavy_imports()
 
 from importlib import import_module  # noqa: E402 - after the start-up handlers
 

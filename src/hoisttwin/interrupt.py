@@ -31,7 +31,7 @@ from collections.abc import Iterator
 
 __all__ = ["Interrupted", "interrupted", "check", "deferred", "request", "clear",
            "SIGNALS", "begin_startup", "end_startup", "is_cli_process", "at_hard_stop",
-           "run_hard_stop"]
+           "run_hard_stop", "defer_heavy_imports", "HEAVY_PACKAGES"]
 
 #: The signals that interrupt a command cleanly.
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -143,9 +143,9 @@ def begin_startup() -> None:
     """Install the start-up handlers (idempotent; main thread only).
 
     Only over the default handlers: an embedding program's handler stays, and a hang-up
-    ignored under ``nohup`` stays ignored. An ignored SIGINT (a background job of a
-    non-interactive shell) is taken over as the command's handler takes it over: hoisttwin
-    answers SIGINT from its first line to its last.
+    ignored under ``nohup`` stays ignored. In the ``hoisttwin`` process an ignored SIGINT
+    (a background job of a non-interactive shell) is taken over as the command's handler
+    takes it over: hoisttwin answers SIGINT from its first line to its last.
     """
     global _startup
     if _startup is not None:
@@ -157,10 +157,66 @@ def begin_startup() -> None:
     for s in SIGNALS:
         h = signal.getsignal(s)
         if (h is signal.default_int_handler or h is signal.SIG_DFL
-                or (h is signal.SIG_IGN and s == signal.SIGINT)):
+                or (h is signal.SIG_IGN and s == signal.SIGINT and is_cli_process())):
             saved[s] = h
             signal.signal(s, _startup_signal)
     _startup = saved
+
+
+# -- imports of C extensions ----------------------------------------------------------------
+#: Packages whose import runs C extension initialisers that report an exception themselves:
+#: an interrupt raised inside ``import numpy`` made numpy (or an extension importing it)
+#: print its own "ImportError: … failed to import" before hoisttwin's line.
+HEAVY_PACKAGES = frozenset({"numpy", "scipy", "mujoco", "numba", "llvmlite", "matplotlib",
+                            "PIL", "pandas", "pyarrow", "dask", "distributed", "asyncua",
+                            "cryptography", "fmpy", "pythonfmu", "mediapy", "tqdm"})
+
+
+class _DeferringLoader:
+    """A loader that runs the real one's ``exec_module`` inside :func:`deferred`."""
+
+    def __init__(self, loader: object) -> None:
+        self._loader = loader
+
+    def create_module(self, spec: object) -> object:
+        return self._loader.create_module(spec)  # type: ignore[attr-defined]
+
+    def exec_module(self, module: object) -> None:
+        with deferred():  # a signal now sets the flag; raised when the import is whole
+            self._loader.exec_module(module)  # type: ignore[attr-defined]
+
+    def __getattr__(self, name: str) -> object:  # resources, get_data, is_package, …
+        return getattr(self._loader, name)
+
+
+class _DeferringFinder:
+    """A meta-path finder that hands the top-level :data:`HEAVY_PACKAGES` to
+    :class:`_DeferringLoader` (it finds them through the rest of ``sys.meta_path``)."""
+
+    def __init__(self, names: frozenset[str]) -> None:
+        self.names = names
+
+    def find_spec(self, name: str, path: object = None, target: object = None) -> object:
+        if name not in self.names:
+            return None
+        for finder in sys.meta_path:
+            if finder is self or not hasattr(finder, "find_spec"):
+                continue
+            spec = finder.find_spec(name, path, target)
+            if spec is not None:
+                if getattr(spec, "loader", None) is not None and hasattr(spec.loader,
+                                                                         "exec_module"):
+                    spec.loader = _DeferringLoader(spec.loader)
+                return spec
+        return None
+
+
+def defer_heavy_imports(names: frozenset[str] = HEAVY_PACKAGES) -> None:
+    """While ``names`` import (their whole package ``__init__``), signals only set the flag;
+    the import statement raises :class:`Interrupted` once the import is whole (the
+    ``hoisttwin`` process; idempotent)."""
+    if not any(isinstance(f, _DeferringFinder) for f in sys.meta_path):
+        sys.meta_path.insert(0, _DeferringFinder(names))
 
 
 def end_startup() -> None:
