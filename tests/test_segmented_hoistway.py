@@ -188,13 +188,16 @@ def test_tie_down_jump_after_the_counterweight_strike_on_the_twin():
     20-link ropes at half the default step: the car's jump and the tie-down's peak force
     within 1 % of the analytic chain model's (measured 4e-5 and 3e-6: 1.2633 m, 181.1 kN);
     the energy balance within 1e-3 of the dissipated work (measured 5.6e-4). At the default
-    step the run ends at 7.10 s as a named divergence (the rope slackening after the strike,
-    as with stall_car: docs/segmented_twin.md)."""
+    step the run diverges at 7.10 s (the rope slackening after the strike, as with
+    stall_car: docs/segmented_twin.md) and is run again at half of it (solver
+    ``step_retries``)."""
     from test_hoistway import _jump, _jump_case
 
     a = ht.simulate(_jump_case(True), "analytic", rope="segments", rope_segments=SEGMENTS)
     m = ht.simulate(_jump_case(True), "mujoco", rope="segments", rope_segments=SEGMENTS,
-                    track_energy=True, timestep_s=6.25e-5)
+                    track_energy=True)
+    assert m.solver["timestep_s"] == 6.25e-5
+    assert m.solver["step_retries"] == [{"timestep_s": 1.25e-4, "because": "diverged"}]
     (va, ja), (vm, jm) = _jump(a), _jump(m)
     assert vm == pytest.approx(va, rel=1e-3)
     assert jm == pytest.approx(ja, rel=0.01)

@@ -565,9 +565,10 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         ropes (:data:`STALLED_SEGMENTS` links) and the others on lumped ropes, rerun on
         distributed ropes when a body comes to rest on its buffer before their verdict is
         decided (lumped ropes cannot judge that, :func:`judge`). Tests on
-        distributed ropes run on the analytic model whatever ``model`` says (the car-stalled
-        test diverges on the segmented MuJoCo twin at its default step,
-        docs/segmented_held_car.md); the row's ``model`` names the one that ran.
+        distributed ropes run on the analytic model whatever ``model`` says (the reference;
+        the segmented MuJoCo twin agrees with it at its slip step, 0.8 mm of a 0.49 m lift
+        on the thesis machine, in twice the wall time, docs/segmented_held_car.md); the
+        row's ``model`` names the one that ran.
     """
     from hoisttwin.params import load_params
     from hoisttwin.plant.simulate import simulate
@@ -606,8 +607,8 @@ def run_traction_tests(params: HoistParams | str | None = None, *, model: str = 
         test_rope = rope or ("segments" if hand["must"] == "slip" else "lumped")
         segments = STALLED_SEGMENTS if test_rope == "segments" else None
         # The distributed-rope rows are the analytic model's (the row's model column says
-        # which): en81_car_stalled on the segmented MuJoCo twin (slip, buffers, the car at
-        # the top landing) diverges at its default step within 4 ms (docs/segmented_held_car.md).
+        # which): the reference, and twice as fast as the segmented MuJoCo twin, which needs
+        # the slip step there (plant.segmented.slip_step_limit, docs/segmented_held_car.md).
         test_model = "analytic" if test_rope == "segments" else model
         try:
             result = simulate(scenario, test_model, rope=test_rope, rope_segments=segments)

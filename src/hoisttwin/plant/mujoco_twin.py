@@ -709,6 +709,8 @@ class MujocoTwin:
         if self.slip is not None:
             mujoco.mj_forward(self.model, self.data)  # tendon state of x0 (no callback yet)
             self.mode = self.slip.mode_after(*self.rope_tensions())
+        #: The stick/slip mode the session started in (sliding from the start, or not).
+        self.start_mode = self.mode
         self._tables = self.write_record()  # alive while stepping
         record = self.data.userdata
         self.energy, self.xi = native.energy_view(record), native.xi_view(record)
@@ -769,7 +771,9 @@ class MujocoTwin:
         t_last = float(d.time)
         dt = float(t_to_s) - t_last
         k = int(round(dt / h))
-        if k < 1 or abs(k * h - dt) > 1e-9 * max(dt, 1.0):
+        # (MuJoCo's time is a running sum: after millions of steps it is off the grid by
+        # ~1e-8 s, so the check allows a thousandth of a step.)
+        if k < 1 or abs(k * h - dt) > max(1e-9 * max(dt, 1.0), 1e-3 * h):
             raise ParameterError(f"step to t = {t_to_s!r} s from {t_last:.9g} s: expected a "
                                  f"whole multiple of the MuJoCo time step ({h:g} s)")
         if not self._hold:

@@ -90,10 +90,11 @@ from hoisttwin.plant.chain_ropes import (
     stored_energy_beyond_ropes,
 )
 from hoisttwin.plant.core import record as rec
-from hoisttwin.plant.health import check_recorded
+from hoisttwin.plant.health import SimulationError, check_recorded
 from hoisttwin.plant.mujoco_twin import (
     DEFAULT_TIMESTEP_S,
     INTEGRATORS,
+    MujocoDivergenceError,
     MujocoTwin,
     speed_loop_step_limit,
 )
@@ -114,7 +115,8 @@ from hoisttwin.plant.scenario import Scenario
 
 __all__ = ["DEFAULT_SEGMENTS", "MAX_SEGMENTS", "SEGMENTED_INTEGRATOR", "ChainState",
            "SegmentedRopes", "SegmentedCoupling", "SegmentedTwin", "simulate_segmented",
-           "segment_step_limit", "fixed_top_frequencies", "chain_frequencies",
+           "segment_step_limit", "slip_step_limit", "step_limit", "fixed_top_frequencies",
+           "chain_frequencies",
            "static_stretch", "rope_only_model", "rope_only_equilibrium",
            "rope_only_frequencies", "node_joint", "link_tendon"]
 
@@ -232,17 +234,70 @@ def needs_slack_step(scenario: Scenario) -> bool:
                                            for ev in scenario.events)
 
 
-def slack_timestep(scenario: Scenario, segments: int, timestep_s: float) -> float:
+#: The fraction of m_arc/((e^(f·α)_kin − 1)·c) below which the sliding law on N-link ropes
+#: is resolved (:func:`slip_step_limit`), measured.
+SLIP_STEP_FRACTION = 0.25
+
+
+def slip_step_limit(params: HoistParams, segments: int) -> float:
+    """Largest time step (s) at which the sliding capstan law on N-link ropes is resolved.
+
+    Sliding, the callback applies the kinetic friction F = (e^(f·α)_kin − 1)·T_low on the
+    slip coordinate (the rope on the arc, mass m_arc) once per step, and the top link's
+    tension T_low carries that link's damping c·ṡ: an explicit velocity feedback of rate
+    γ = (e^(f·α)_kin − 1)·c/m_arc, next to the top links' explicit cross-tree coupling
+    (core.mujoco_step._top_coupling). Above a fraction of 1/γ the slip speed alternates
+    from step to step around its mean and the mean friction is wrong — a wrong result (far
+    above it, a divergence). c is the stiffest top link's, d·N·E·A/(i·L0) (the car rope at its
+    shortest, L0: the car at the top landing), so the limit holds over the whole shaft.
+
+    The limit is :data:`SLIP_STEP_FRACTION`/γ, the fraction measured on ``en81_car_stalled``
+    (the car lifted in 0.5 s against the analytic chain model; wrong above, equal to 4–5
+    digits below): N = 10, 20, 40 with f = 0.1 and f = 0.05, 0.08 with N = 20 — five cases
+    whose thresholds all lie between 0.22/γ and 0.33/γ (N = 20, f = 0.1: 0.105 m at
+    3.125e-5 s against 0.0392 m, 0.03921 m at 1.5625e-5 s). Lumped ropes (N = 1) are far
+    from it (3.6e-4 s with the thesis machine's L0).
+    """
+    law = SlipCoupling.from_params(params)
+    rope = params.rope
+    c = (rope.damping_per_stiffness_s * segments * rope.axial_stiffness_N
+         / (params.roping.ratio * rope.length_beyond_travel_m))
+    if law.kinetic_gain <= 0.0 or c <= 0.0:
+        return math.inf
+    return SLIP_STEP_FRACTION * law.slip_inertia_kg / (law.kinetic_gain * c)
+
+
+def slack_timestep(scenario: Scenario, segments: int, timestep_s: float, *,
+                   sliding: bool = False) -> float:
     """The step a run takes: ``timestep_s``, or, for the default step on a run that
-    :func:`needs_slack_step`, the default halved until it is below :func:`slack_step_limit`
-    (halving keeps it a whole divisor of the 0.005 s sample interval). An explicit step
-    above the limit is kept: :class:`SegmentedTwin` refuses it with its message."""
-    if timestep_s != DEFAULT_TIMESTEP_S or not needs_slack_step(scenario):
+    :func:`needs_slack_step` (or, with ``sliding``, slides on the sheave:
+    :func:`slip_step_limit`), the default halved until it is below the limit (halving keeps
+    it a whole divisor of the 0.005 s sample interval). An explicit step above the slack
+    limit is kept: :class:`SegmentedTwin` refuses it with its message."""
+    limit = step_limit(scenario, segments, sliding=sliding)
+    if timestep_s != DEFAULT_TIMESTEP_S or limit is None:
         return timestep_s
-    limit = slack_step_limit(scenario.params, segments)
-    while timestep_s > limit:
+    while timestep_s > limit[0]:
         timestep_s *= 0.5
     return timestep_s
+
+
+def step_limit(scenario: Scenario, segments: int, *,
+               sliding: bool = False) -> tuple[float, str] | None:
+    """The smallest of the step limits a run needs beyond the taut chain's — slack links
+    (:func:`slack_step_limit`) and, with ``sliding``, the ropes sliding on the sheave
+    (:func:`slip_step_limit`) — and why; None when neither applies."""
+    limits = []
+    if needs_slack_step(scenario):
+        why = "the zero start" if scenario.start == "zero" else "a held car"
+        limits.append((slack_step_limit(scenario.params, segments),
+                       f"{why} (its links go slack and taut: the slack-link limit for "
+                       f"{segments} links, plant.segmented.slack_step_limit)"))
+    if sliding and scenario.coupling == "slip":
+        limits.append((slip_step_limit(scenario.params, segments),
+                       f"ropes sliding on the sheave (the sliding friction on {segments}-link "
+                       "ropes, plant.segmented.slip_step_limit)"))
+    return min(limits) if limits else None
 
 
 # -- MJCF ------------------------------------------------------------------------------------
@@ -460,14 +515,10 @@ class SegmentedTwin(MujocoTwin):
 
     def __init__(self, scenario: Scenario, segments: int = DEFAULT_SEGMENTS, *,
                  timestep_s: float = DEFAULT_TIMESTEP_S, callback: str = "auto") -> None:
-        if needs_slack_step(scenario):
-            h_slack = slack_step_limit(scenario.params, segments)
-            if not 0.0 < timestep_s <= h_slack:
-                why = "the zero start" if scenario.start == "zero" else "a held car"
-                raise ParameterError(
-                    f"timestep_s = {timestep_s!r}: expected 0 < step ≤ {h_slack:.3g} s with "
-                    f"{why} (its links go slack and taut: the slack-link limit for "
-                    f"{segments} links, plant.segmented.slack_step_limit)")
+        limit = step_limit(scenario, segments)
+        if limit is not None and not 0.0 < timestep_s <= limit[0]:
+            raise ParameterError(f"timestep_s = {timestep_s!r}: expected 0 < step ≤ "
+                                 f"{limit[0]:.3g} s with {limit[1]}")
         p = scenario.params
         if p.compensation.moving_sheave:  # N-link ropes: the tension sheave's weight only
             raise ParameterError("compensation.sheave_model = 'moving': the N-link ropes keep "
@@ -808,6 +859,27 @@ class SegmentedTwin(MujocoTwin):
             + stored_energy_beyond_ropes(self.scenario, rec["q"])
 
 
+def _retry_step(scenario: Scenario, segments: int, asked_s: float,
+                timestep_s: float) -> float | None:
+    """The step to run again at after a divergence at ``timestep_s``, or None (give up).
+
+    Only for the default step (an explicit one is the user's). With the slip coupling: the
+    slip step (far above it sliding diverges: ``en81_car_stalled`` within 3 ms at the
+    default). Otherwise half the step, down to the slack-link limit: a rope that slackens
+    and turns taut again (after a buffer strike, a jump) needs it as a held car does
+    (measured: the 6 m/s machine's counterweight strike with a tie-down diverged at 7.10 s
+    at the default step and ran at half of it).
+    """
+    if asked_s != DEFAULT_TIMESTEP_S:
+        return None
+    if scenario.coupling == "slip":
+        h = slack_timestep(scenario, segments, asked_s, sliding=True)
+        return h if h < timestep_s else None
+    if timestep_s <= slack_step_limit(scenario.params, segments):
+        return None
+    return 0.5 * timestep_s
+
+
 def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                        progress: bool = False, timestep_s: float = DEFAULT_TIMESTEP_S,
                        track_energy: bool = False, callback: str = "auto") -> RunResult:
@@ -822,18 +894,46 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
     stiffness E·A/L. ``callback`` picks the per-step callback as for the lumped twin
     (:class:`~hoisttwin.plant.mujoco_twin.MujocoTwin`); the solver JSON says which ran.
     """
-    timestep_s = slack_timestep(scenario, segments, timestep_s)
-    twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
-    twin.track_energy = track_energy
-    if twin.callback == "compiled":
-        native.compile_kernel(twin.data)  # once per process, outside the run's wall time
-    x0 = twin.initial_state()
+    asked_s = timestep_s
+    timestep_s = slack_timestep(scenario, segments, asked_s)
     t = sample_times(scenario)
-    cb = stderr_progress(scenario.duration_s, f"mujoco (segments) {scenario.label}") \
-        if progress else None
-    wall0 = time.perf_counter()
-    rec_ = twin.run(t, x0, progress=cb)
-    wall = time.perf_counter() - wall0
+    wall = 0.0
+    retries: list[dict[str, Any]] = []  # runs at a larger default step, and why not kept
+    while True:
+        twin = SegmentedTwin(scenario, segments, timestep_s=timestep_s, callback=callback)
+        twin.track_energy = track_energy
+        if twin.callback == "compiled":
+            native.compile_kernel(twin.data)  # once per process, outside the run's wall time
+        x0 = twin.initial_state()
+        cb = stderr_progress(scenario.duration_s, f"mujoco (segments) {scenario.label}") \
+            if progress else None
+        wall0 = time.perf_counter()
+        try:
+            rec_ = twin.run(t, x0, progress=cb)
+        except MujocoDivergenceError:
+            smaller = _retry_step(scenario, segments, asked_s, timestep_s)
+            if smaller is None:
+                raise
+            retries.append({"timestep_s": timestep_s, "because": "diverged"})
+            timestep_s = smaller
+            continue
+        finally:
+            wall += time.perf_counter() - wall0
+        # Sliding on N-link ropes is resolved only below the slip step (slip_step_limit);
+        # a run whose ropes held needs no such step, so the step is chosen after the fact.
+        slid = twin.slip is not None and (twin.switches > 0
+                                          or twin.start_mode != SlipCoupling.STICK)
+        h_slip = slip_step_limit(scenario.params, segments) if slid else math.inf
+        if timestep_s <= h_slip:
+            break
+        if asked_s != DEFAULT_TIMESTEP_S:
+            raise SimulationError(
+                f"segmented twin: the ropes slid on the sheave at timestep_s = {asked_s:g} s, "
+                f"above the step that resolves sliding on {segments}-link ropes "
+                f"({h_slip:.3g} s, plant.segmented.slip_step_limit): not a result; expected "
+                f"a step ≤ {h_slip:.3g} s, or the default (chosen then)")
+        retries.append({"timestep_s": timestep_s, "because": "the ropes slid on the sheave"})
+        timestep_s = slack_timestep(scenario, segments, asked_s, sliding=True)
     energy = {k: rec_[k] for k in (*ENERGY_KEYS, "W_motor_gross")}
     used = native.BACKEND_NAME if twin.callback == "compiled" else "Python"
     solver = {"backend": f"MuJoCo {mujoco.__version__} (models/hoist.xml + {segments}-link "
@@ -847,6 +947,8 @@ def simulate_segmented(scenario: Scenario, *, segments: int = DEFAULT_SEGMENTS,
                                      "car_accel_m_s2"]}
     if twin.fallback_reason is not None and callback == "auto":
         solver["callback_fallback"] = twin.fallback_reason
+    if retries:
+        solver["step_retries"] = retries  # each not kept; wall_time_s counts every run
     if twin.restore_coupling:
         solver["top_link_coupling"] = ("the top links' damping coupling that the implicit "
                                        "step drops between trees, applied per step "
