@@ -25,6 +25,15 @@ from hoisttwin.cli.boundary import STOP_DEADLINE_S
 #: The promise: a signal ends the command within this many seconds (docs/reliability.md).
 STOP_WITHIN_S = 2.0
 
+#: The end of each program: ``command`` run as the ``hoisttwin`` process runs its command.
+AS_THE_CLI = """
+try:
+    code = boundary.guard(command, process=True)
+except SystemExit as exc:
+    code = exc.code
+boundary.end_process(code)
+"""
+
 #: A command that prepares a staged output and a hard-stop clean-up, says it is ready, then
 #: loops swallowing every interrupt for 30 s (a signal lost inside a C callback).
 PROGRAM = r"""
@@ -52,31 +61,33 @@ def command():
                 pass  # lost, as inside a C callback
     return 0
 
-try:
-    code = boundary.guard(command, process=True)
-except SystemExit as exc:
-    code = exc.code
-boundary.end_process(code)
-"""
+""" + AS_THE_CLI
+
+
+def signal_when_ready(argv: list[str], sig: int, ready: str, cwd: Path,
+                      **popen: object) -> tuple[int, float, str, str]:
+    """Start ``argv``, wait for the line ``ready`` on its stdout, send ``sig``; the exit
+    code, the seconds from the signal to the end, stdout and stderr (killed if it hangs)."""
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=cwd, **popen)
+    try:
+        assert proc.stdout.readline().strip() == ready
+        t0 = time.monotonic()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=30)
+        return proc.returncode, time.monotonic() - t0, out, err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_swallowed_signal_ends_the_process_by_the_deadline(tmp_path: Path, sig: int) -> None:
     out, marker = tmp_path / "o", tmp_path / "cleaned.txt"
-    proc = subprocess.Popen([sys.executable, "-c", PROGRAM, str(out), str(marker)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=tmp_path)
-    try:
-        assert proc.stdout.readline().strip() == "ready"
-        t0 = time.monotonic()
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=30)
-        took = time.monotonic() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate(timeout=10)
-    assert proc.returncode == 128 + sig, err
+    code, took, _, err = signal_when_ready([sys.executable, "-c", PROGRAM, str(out),
+                                            str(marker)], sig, "ready", tmp_path)
+    assert code == 128 + sig, err
     assert STOP_DEADLINE_S - 0.05 <= took < STOP_WITHIN_S, took  # the deadline ended it
     lines = err.strip().splitlines()
     assert lines == [f"hoisttwin: interrupted ({signal.Signals(sig).name}); nothing written"]
@@ -90,20 +101,10 @@ def test_a_normal_interrupt_is_not_cut_by_the_deadline(tmp_path: Path) -> None:
     (the deadline thread never prints a second line)."""
     out = tmp_path / "o"
     program = PROGRAM.replace("pass  # lost, as inside a C callback", "raise")
-    proc = subprocess.Popen([sys.executable, "-c", program, str(out),
-                             str(tmp_path / "m")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-    try:
-        assert proc.stdout.readline().strip() == "ready"
-        t0 = time.monotonic()
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=30)
-        took = time.monotonic() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate(timeout=10)
-    assert proc.returncode == 143, err
+    code, took, _, err = signal_when_ready([sys.executable, "-c", program, str(out),
+                                            str(tmp_path / "m")], signal.SIGTERM, "ready",
+                                           tmp_path)
+    assert code == 143, err
     assert took < STOP_DEADLINE_S, took
     assert err.strip().splitlines() == ["hoisttwin: interrupted (SIGTERM); nothing written"]
     assert not out.exists() and not (tmp_path / "m").exists()  # unwound: no hard stop
@@ -135,21 +136,11 @@ def test_started_with_sigint_ignored_it_still_answers_sigint_at_start_up(
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-m", "hoisttwin", "run", "--case", "case1",
-                             "--quiet", "--out", str(tmp_path / "o")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=tmp_path, preexec_fn=ignore_sigint, env=env)
-    try:
-        assert proc.stdout.readline().strip() == "importing"  # inside the start-up
-        t0 = time.monotonic()
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=30)
-        took = time.monotonic() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate(timeout=10)
-    assert proc.returncode == 130, err
+    code, took, _, err = signal_when_ready(
+        [sys.executable, "-m", "hoisttwin", "run", "--case", "case1", "--quiet", "--out",
+         str(tmp_path / "o")], signal.SIGINT, "importing", tmp_path,
+        preexec_fn=ignore_sigint, env=env)  # "importing": inside the start-up
+    assert code == 130, err
     assert took < STOP_WITHIN_S, took
     assert err.strip().splitlines() == [
         "hoisttwin: interrupted (SIGINT) during start-up; nothing written"], err
@@ -182,12 +173,7 @@ def command():
     interrupt.check()
     return 0
 
-try:
-    code = boundary.guard(command, process=True)
-except SystemExit as exc:
-    code = exc.code
-boundary.end_process(code)
-"""
+""" + AS_THE_CLI
 
 
 def test_a_signal_during_an_extension_import_is_acted_on_after_it(tmp_path: Path) -> None:
@@ -196,16 +182,8 @@ def test_a_signal_during_an_extension_import_is_acted_on_after_it(tmp_path: Path
     (tmp_path / "slowpkg").mkdir()
     (tmp_path / "slowpkg" / "__init__.py").write_text(SLOW_PACKAGE)
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-c", IMPORTING_PROGRAM], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
-    try:
-        assert proc.stdout.readline().strip() == "importing"
-        proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate(timeout=10)
-    assert proc.returncode == 143, err
+    code, _, out, err = signal_when_ready([sys.executable, "-c", IMPORTING_PROGRAM],
+                                          signal.SIGTERM, "importing", tmp_path, env=env)
+    assert code == 143, err
     assert err.strip().splitlines() == ["hoisttwin: interrupted (SIGTERM); nothing written"]
     assert "imported" not in out  # raised at the import statement, once the import was whole
