@@ -4,6 +4,7 @@ deflector sheave (docs/hoistway.md), against hand formulas, on both backends."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -29,25 +30,52 @@ def _at(result: ht.RunResult, name: str, t_s: float) -> float:
 
 
 # -- 2:1 roping -------------------------------------------------------------------------------
-@pytest.mark.parametrize("model", ["analytic", "mujoco"])
-def test_two_to_one_rotor_speed_and_tension_per_fall(model):
-    """2:1: at constant 6 m/s the rotor turns at 2·v/r = 60 rad/s (r = 0.2 m), and the static
-    tension per fall at the sheave is (m_c + m_L)·g/2 + ρA·g·L_fall (one fall's weight hangs
-    below the sheave), at the top and at the bottom landing, within 0.5 %."""
+def assert_two_to_one_speed_and_tensions(r: ht.RunResult, t_bottom_s: float) -> None:
+    """The thesis machine at 2:1, case 2, the thesis trip: at constant 6 m/s (10 s) the rotor
+    turns at 2·v/r (1e-4); at rest at the top (1 s) and the bottom (``t_bottom_s``) the
+    static tension per fall at the sheave is (m_c + m_L)·g/2 + ρA·g·L_fall within 0.5 %."""
     p = thesis_params()
-    r = _run({"roping.ratio": 2}, model, load="case2")
     v = _at(r, "car_speed_m_s", 10.0)
     assert v == pytest.approx(-6.0, abs=1e-3)
     assert _at(r, "rotor_speed_rad_s", 10.0) == pytest.approx(2 * v / 0.2, rel=1e-4)
     rhoA, L0, travel = p.rope.mass_per_length_kg_m, p.rope.length_beyond_travel_m, \
         p.rope.travel_m
     load = p.cases["case2"]
-    for t, q4 in ((1.0, 0.0), (DURATION_S - 0.5, -travel)):
+    for t, q4 in ((1.0, 0.0), (t_bottom_s, -travel)):
         assert abs(_at(r, "car_speed_m_s", t)) < 1e-3  # at rest
         hand_car = (p.car.car_mass_kg + load) * G / 2 + rhoA * G * (L0 - q4)
         hand_cw = p.car.counterweight_mass_kg * G / 2 + rhoA * G * (L0 + travel + q4)
         assert _at(r, "rope_tension_car_N", t) == pytest.approx(hand_car, rel=5e-3)
         assert _at(r, "rope_tension_cw_N", t) == pytest.approx(hand_cw, rel=5e-3)
+
+
+def assert_two_to_one_car_rope_modes(method: str) -> None:
+    """``modes --rope segments`` (``method``) on the 2:1 machine, rated load: the first
+    car-rope frequency at the top, middle and bottom against the 2:1 suspension's closed
+    form (:func:`two_to_one_frequencies_Hz`) within 0.3 %."""
+    from hoisttwin.analysis.modes import modes_along_travel
+    from hoisttwin.params import load_params
+    from hoisttwin.plant.chain_ropes import SegmentedRopes
+
+    p = load_params("mrl_2to1_1p6ms")
+    sc = ht.build_case(case="rated", params=p)
+    pos = [0.0, -22.5, -45.0]
+    sets = modes_along_travel(sc, pos, method=method, rope="segments", segments=SEGMENTS)
+    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
+    for q4, ms in zip(pos, sets, strict=True):
+        f1 = next(m.frequency_Hz for m in ms.modes if m.family == "car_rope" and m.order == 1)
+        hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
+                                         p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
+        assert f1 == pytest.approx(hand[0], rel=3e-3), q4
+
+
+@pytest.mark.parametrize("model", ["analytic", "mujoco"])
+def test_two_to_one_rotor_speed_and_tension_per_fall(model):
+    """2:1: at constant 6 m/s the rotor turns at 2·v/r = 60 rad/s (r = 0.2 m), and the static
+    tension per fall at the sheave is (m_c + m_L)·g/2 + ρA·g·L_fall (one fall's weight hangs
+    below the sheave), at the top and at the bottom landing, within 0.5 %."""
+    assert_two_to_one_speed_and_tensions(_run({"roping.ratio": 2}, model, load="case2"),
+                                         DURATION_S - 0.5)
 
 
 def test_two_to_one_static_landing_check_is_per_fall():
@@ -92,20 +120,28 @@ def test_full_compensation_balances_hand():
     assert abs(change_full) < 0.03 * abs(change_bare)
 
 
-@pytest.mark.parametrize("model", ["analytic", "mujoco"])
-def test_full_compensation_balances_simulated(model):
-    """The same in a run (at rest at the top, then at the bottom), both backends."""
-    p = thesis_params()
-    rhoA, travel = p.rope.mass_per_length_kg_m, p.rope.travel_m
+def compensation_balance(run: Any) -> dict[str, float]:
+    """Change of the static sheave-tension difference T_cw − T_car from the car at the top
+    (1 s) to the car at the bottom (the end), N, without ("bare") and with full
+    compensation ("full"); ``run(overrides)`` gives the thesis trip's RunResult."""
+    rhoA = thesis_params().rope.mass_per_length_kg_m
     comp = {"compensation.mass_per_length_kg_m": rhoA,
             "compensation.tension_sheave_mass_kg": 800.0, "compensation.hang_below_m": 3.0}
     diffs = {}
     for label, over in (("bare", {}), ("full", comp)):
-        r = _run(over, model)
+        r = run(over)
         top = _at(r, "rope_tension_cw_N", 1.0) - _at(r, "rope_tension_car_N", 1.0)
         bottom = (_at(r, "rope_tension_cw_N", DURATION_S - 0.5)
                   - _at(r, "rope_tension_car_N", DURATION_S - 0.5))
         diffs[label] = top - bottom
+    return diffs
+
+
+@pytest.mark.parametrize("model", ["analytic", "mujoco"])
+def test_full_compensation_balances_simulated(model):
+    """The same in a run (at rest at the top, then at the bottom), both backends."""
+    diffs = compensation_balance(lambda over: _run(over, model))
+    rhoA, travel = thesis_params().rope.mass_per_length_kg_m, thesis_params().rope.travel_m
     assert diffs["bare"] == pytest.approx(2 * rhoA * G * travel, rel=0.01)
     assert abs(diffs["full"]) < 0.03 * diffs["bare"]
 
@@ -325,37 +361,16 @@ def test_chain_two_to_one_rotor_speed_and_tension_per_fall():
     static tension per fall where the rope leaves the sheave is (m_c + m_L)·g/2 + ρA·g·L
     at the top and the bottom landing within 0.5 % (measured: 0 and 0.06 %, the residual
     rope oscillation after the stop)."""
-    p = thesis_params()
-    r = _chain({"roping.ratio": 2}, load="case2")
-    v = _at(r, "car_speed_m_s", 10.0)
-    assert v == pytest.approx(-6.0, abs=1e-3)
-    assert _at(r, "rotor_speed_rad_s", 10.0) == pytest.approx(2 * v / 0.2, rel=1e-4)
-    rhoA, L0, travel = p.rope.mass_per_length_kg_m, p.rope.length_beyond_travel_m, \
-        p.rope.travel_m
-    load = p.cases["case2"]
-    for t, q4 in ((1.0, 0.0), (DURATION_S - 0.5, -travel)):
-        assert abs(_at(r, "car_speed_m_s", t)) < 1e-3
-        hand_car = (p.car.car_mass_kg + load) * G / 2 + rhoA * G * (L0 - q4)
-        hand_cw = p.car.counterweight_mass_kg * G / 2 + rhoA * G * (L0 + travel + q4)
-        assert _at(r, "rope_tension_car_N", t) == pytest.approx(hand_car, rel=5e-3)
-        assert _at(r, "rope_tension_cw_N", t) == pytest.approx(hand_cw, rel=5e-3)
+    assert_two_to_one_speed_and_tensions(_chain({"roping.ratio": 2}, load="case2"),
+                                         DURATION_S - 0.5)
 
 
 def test_chain_full_compensation_balances():
     """Full compensation on 20-link ropes: the static difference of the sheave tensions,
     car at top vs car at bottom, changes by < 3 % of 2·ρA·g·travel (11.9 kN), against
     ≈ 100 % without compensation."""
-    p = thesis_params()
-    rhoA, travel = p.rope.mass_per_length_kg_m, p.rope.travel_m
-    comp = {"compensation.mass_per_length_kg_m": rhoA,
-            "compensation.tension_sheave_mass_kg": 800.0, "compensation.hang_below_m": 3.0}
-    diffs = {}
-    for label, over in (("bare", {}), ("full", comp)):
-        r = _chain(over)
-        top = _at(r, "rope_tension_cw_N", 1.0) - _at(r, "rope_tension_car_N", 1.0)
-        bottom = (_at(r, "rope_tension_cw_N", DURATION_S - 0.5)
-                  - _at(r, "rope_tension_car_N", DURATION_S - 0.5))
-        diffs[label] = top - bottom
+    diffs = compensation_balance(_chain)
+    rhoA, travel = thesis_params().rope.mass_per_length_kg_m, thesis_params().rope.travel_m
     assert diffs["bare"] == pytest.approx(2 * rhoA * G * travel, rel=0.01)
     assert abs(diffs["full"]) < 0.03 * 2 * rhoA * G * travel
 
@@ -474,20 +489,7 @@ def test_chain_modes_two_to_one_closed_form():
     car-rope frequency at the top, middle and bottom landing against the 2:1 suspension's
     closed form within 0.3 % (measured 0.16 %, 0.07 %, 0.06 %: the sheave is not quite a
     fixed top); the lumped ropes 1.8 % low at the bottom (their rope mass sits on the car)."""
-    from hoisttwin.analysis.modes import modes_along_travel
-    from hoisttwin.params import load_params
-    from hoisttwin.plant.chain_ropes import SegmentedRopes
-
-    p = load_params("mrl_2to1_1p6ms")
-    sc = ht.build_case(case="rated", params=p)
-    pos = [0.0, -22.5, -45.0]
-    sets = modes_along_travel(sc, pos, method="analytic", rope="segments", segments=SEGMENTS)
-    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
-    for q4, ms in zip(pos, sets, strict=True):
-        f1 = next(m.frequency_Hz for m in ms.modes if m.family == "car_rope" and m.order == 1)
-        hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
-                                         p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
-        assert f1 == pytest.approx(hand[0], rel=3e-3), q4
+    assert_two_to_one_car_rope_modes("analytic")
 
 
 @pytest.mark.slow

@@ -15,7 +15,7 @@ import pytest
 
 import hoisttwin as ht
 from hoisttwin.errors import ParameterError
-from hoisttwin.params import load_params, thesis_params
+from hoisttwin.params import load_params
 from hoisttwin.plant import segmented as sg
 from hoisttwin.plant.analytic_chain import simulate_analytic_chain
 
@@ -85,21 +85,11 @@ def test_two_to_one_rotor_speed_and_tension_per_fall_on_the_twin():
     2·v/r (1e-4); the static tension per fall where the rope leaves the sheave is
     (m_c + m_L)·g/2 + ρA·g·L at the top and the bottom landing within 0.5 %; the car within
     50 µm of the analytic chain model."""
-    p = thesis_params()
+    from test_hoistway import assert_two_to_one_speed_and_tensions
+
     sc = ht.build_case(case="case2", overrides={"roping.ratio": 2}, duration_s=20.0)
     a, r = _both(sc)
-    v = _at(r, "car_speed_m_s", 10.0)
-    assert v == pytest.approx(-6.0, abs=1e-3)
-    assert _at(r, "rotor_speed_rad_s", 10.0) == pytest.approx(2 * v / 0.2, rel=1e-4)
-    rhoA, L0, travel = p.rope.mass_per_length_kg_m, p.rope.length_beyond_travel_m, \
-        p.rope.travel_m
-    load = p.cases["case2"]
-    for t, q4 in ((1.0, 0.0), (19.5, -travel)):
-        assert abs(_at(r, "car_speed_m_s", t)) < 1e-3
-        hand_car = (p.car.car_mass_kg + load) * G / 2 + rhoA * G * (L0 - q4)
-        hand_cw = p.car.counterweight_mass_kg * G / 2 + rhoA * G * (L0 + travel + q4)
-        assert _at(r, "rope_tension_car_N", t) == pytest.approx(hand_car, rel=5e-3)
-        assert _at(r, "rope_tension_cw_N", t) == pytest.approx(hand_cw, rel=5e-3)
+    assert_two_to_one_speed_and_tensions(r, 19.5)
     assert np.max(np.abs(r["car_position_m"] - a["car_position_m"])) < 50e-6
 
 
@@ -139,21 +129,9 @@ def test_two_to_one_car_rope_mode_on_the_twin_closed_form():
     the first car-rope mode at the top, middle and bottom of the travel against the 2:1
     suspension's β·tan β = i·ρA·L/M (docs/hoistway_chain.md §2) within 0.3 %, as the
     analytic chain model's test (measured −0.11 %, −0.013 %, −0.008 %)."""
-    from test_hoistway import two_to_one_frequencies_Hz
+    from test_hoistway import assert_two_to_one_car_rope_modes
 
-    from hoisttwin.analysis.modes import modes_along_travel
-    from hoisttwin.plant.chain_ropes import SegmentedRopes
-
-    p = load_params("mrl_2to1_1p6ms")
-    sc = ht.build_case(case="rated", params=p)
-    pos = [0.0, -22.5, -45.0]
-    sets = modes_along_travel(sc, pos, method="mujoco", rope="segments", segments=SEGMENTS)
-    ro = SegmentedRopes(p, sc.load_kg, SEGMENTS, hoistway=True)
-    for q4, ms in zip(pos, sets, strict=True):
-        f1 = next(m.frequency_Hz for m in ms.modes if m.family == "car_rope" and m.order == 1)
-        hand = two_to_one_frequencies_Hz(ro.lengths(q4)["car"], ro.body_mass("car", q4), 2,
-                                         p.rope.axial_stiffness_N, p.rope.mass_per_length_kg_m)
-        assert f1 == pytest.approx(hand[0], rel=3e-3), q4
+    assert_two_to_one_car_rope_modes("mujoco")
 
 
 def test_run_command_on_a_hoistway_machine(tmp_path, capsys):
